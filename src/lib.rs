@@ -1,0 +1,12 @@
+//! poulaine: a toolchain for motion-capture labs that study bipedal walking.
+//!
+//! From C3D captures to poulaines (the ankle joint centre's path relative to
+//! the mid-hip point), a versioned walk database, and the synthesis of a walk
+//! for a new skeleton by inverse kinematics, after Pronost et al.
+//! (`shared/seed`). The stages are modules with plain-data inputs and
+//! outputs; the binary only parses arguments and calls them.
+
+pub mod atomic;
+pub mod bench;
+pub mod c3d;
+pub mod inspect;
