@@ -574,7 +574,7 @@ impl Parameters {
         for (i, mut r) in records.into_iter().enumerate() {
             if i + 1 == n {
                 // The last record points nowhere.
-                let nlen = usize::from(r[0] & 0x7f);
+                let nlen = usize::from((r[0] as i8).unsigned_abs());
                 r[2 + nlen] = 0;
                 r[3 + nlen] = 0;
             }

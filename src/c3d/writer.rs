@@ -193,7 +193,12 @@ pub fn write_bytes(c3d: &C3d, storage: Storage) -> Result<Vec<u8>> {
             }
         }
         params.set("ANALOG", Parameter::int16("USED", channels as u16 as i16));
-        params.set("ANALOG", Parameter::float("RATE", an.rate as f32));
+        // The rate the data have: samples per frame × frame rate (files
+        // such as evart.c3d declare a rate their layout does not have).
+        params.set(
+            "ANALOG",
+            Parameter::float("RATE", (c3d.rate * spf as f64) as f32),
+        );
         params.set("ANALOG", Parameter::floats("SCALE", ascale));
         params.set(
             "ANALOG",
