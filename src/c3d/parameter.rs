@@ -350,7 +350,7 @@ impl Parameters {
                 Some(off_pos + offset)
             };
             let (end, next) = match next {
-                Some(n) if n > limit => {
+                Some(n) if n > limit || n < off_pos + 2 => {
                     // Some writers get the offset wrong (byte order, a
                     // missing description byte) while the record itself is
                     // whole: fall back on the record's own size.
@@ -360,7 +360,8 @@ impl Parameters {
                                 warnings,
                                 pos,
                                 format!(
-                                    "record {name:?}: its offset points to byte {n}, past the end of the parameter section (byte {limit}); its contents end at byte {e}, where reading goes on"
+                                    "record {name:?}: its offset points to byte {n}, outside the parameter section (bytes {} to {limit}); its contents end at byte {e}, where reading goes on",
+                                    off_pos + 2
                                 ),
                             );
                             (e, Some(e))
@@ -370,7 +371,8 @@ impl Parameters {
                                 warnings,
                                 pos,
                                 format!(
-                                    "record {name:?} claims to end at byte {n}, past the end of the parameter section (byte {limit}{}); it is dropped and the section is read up to here",
+                                    "record {name:?} claims to end at byte {n}, outside the parameter section (bytes {} to {limit}{}); it is dropped and the section is read up to here",
+                                    off_pos + 2,
                                     if limit < bytes.len() {
                                         ", where the data section starts"
                                     } else {
