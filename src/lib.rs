@@ -9,4 +9,5 @@
 pub mod atomic;
 pub mod bench;
 pub mod c3d;
+pub mod fixtures;
 pub mod inspect;

@@ -88,6 +88,51 @@ impl C3d {
         (time * self.rate).round() as i64 - (i64::from(self.first_frame) - 1)
     }
 
+    /// A new capture of `points` at `rate` Hz in `units`, with no analog
+    /// data and only the parameters that describe the points; the writer
+    /// adds the layout parameters. For generators of test captures.
+    pub fn new(rate: f64, units: &str, labels: Vec<String>, points: Points) -> C3d {
+        let mut parameters = Parameters::default();
+        parameters.set("POINT", Parameter::string("UNITS", units));
+        let descriptions: Vec<&str> = labels.iter().map(|_| "").collect();
+        parameters.set("POINT", Parameter::strings("DESCRIPTIONS", &descriptions));
+        parameters.set("ANALOG", Parameter::int16("USED", 0));
+        C3d {
+            processor: Processor::Intel,
+            storage: Storage::Float,
+            scale: -0.1,
+            rate,
+            first_frame: 1,
+            units: Some(units.to_string()),
+            labels,
+            points,
+            analog: Analog {
+                gen_scale: 1.0,
+                ..Analog::default()
+            },
+            events: Vec::new(),
+            header: Header {
+                parameter_block: 2,
+                point_count: 0,
+                analog_total_per_frame: 0,
+                first_frame: 1,
+                last_frame: 1,
+                max_gap: 0,
+                scale: -0.1,
+                data_block: 0,
+                analog_per_frame: 0,
+                frame_rate: rate as f32,
+                label_range_key: 0,
+                label_range_block: 0,
+                event_label_key: 12345,
+                events: Vec::new(),
+                event_count: 0,
+            },
+            parameters,
+            warnings: Vec::new(),
+        }
+    }
+
     /// Replaces the EVENT group with `events` (labels, contexts, times as
     /// 2 × n minutes and seconds, USED), for writers of new captures.
     pub fn set_events(&mut self, events: &[Event]) {

@@ -343,6 +343,16 @@ impl Parameters {
                 break;
             }
             let name = String::from_utf8_lossy(&bytes[pos + 2..off_pos]).into_owned();
+            // The record as a user knows it: GROUP:NAME when the group is
+            // already known, for the warnings.
+            let shown = if gid > 0 {
+                match groups.iter().find(|g| g.id == gid as u8) {
+                    Some(g) => format!("{}:{name}", g.name),
+                    None => format!("{name} (group id {gid})"),
+                }
+            } else {
+                format!("group {name}")
+            };
             let offset = usize::from(processor.u16([bytes[off_pos], bytes[off_pos + 1]]));
             let next = if offset == 0 {
                 None
@@ -360,7 +370,7 @@ impl Parameters {
                                 warnings,
                                 pos,
                                 format!(
-                                    "record {name:?}: its offset points to byte {n}, outside the parameter section (bytes {} to {limit}); its contents end at byte {e}, where reading goes on",
+                                    "record {shown}: its offset points to byte {n}, outside the parameter section (bytes {} to {limit}); its contents end at byte {e}, where reading goes on",
                                     off_pos + 2
                                 ),
                             );
@@ -371,7 +381,7 @@ impl Parameters {
                                 warnings,
                                 pos,
                                 format!(
-                                    "record {name:?} claims to end at byte {n}, outside the parameter section (bytes {} to {limit}{}); it is dropped and the section is read up to here",
+                                    "record {shown} claims to end at byte {n}, outside the parameter section (bytes {} to {limit}{}); it is dropped and the section is read up to here",
                                     off_pos + 2,
                                     if limit < bytes.len() {
                                         ", where the data section starts"
@@ -390,7 +400,7 @@ impl Parameters {
             let body = &bytes[off_pos + 2..end];
             if gid < 0 {
                 let id = gid.unsigned_abs();
-                let description = read_description(body, 0, &name, pos, warnings, next.is_some());
+                let description = read_description(body, 0, &shown, pos, warnings, next.is_some());
                 if let Some(g) = groups.iter_mut().find(|g| g.id == id) {
                     warn(
                         warnings,
@@ -409,7 +419,9 @@ impl Parameters {
                         parameters: Vec::new(),
                     });
                 }
-            } else if let Some(p) = parse_parameter(body, &name, locked, pos, processor, warnings) {
+            } else if let Some(p) =
+                parse_parameter(body, &name, &shown, locked, pos, processor, warnings)
+            {
                 orphans.push((gid as u8, p, pos));
             }
             match next {
@@ -671,7 +683,7 @@ fn read_description(
             warnings.push(Warning::new(
                 Section::Parameters,
                 Some(record as u64),
-                format!("record {name:?} has no description-length byte (its offset ends the record early)"),
+                format!("record {name} has no description-length byte (its offset ends the record early)"),
             ));
         }
         return String::new();
@@ -683,7 +695,7 @@ fn read_description(
             Section::Parameters,
             Some(record as u64),
             format!(
-                "record {name:?} declares a {len}-character description but holds {avail}; kept what it holds"
+                "record {name} declares a {len}-character description but holds {avail}; kept what it holds"
             ),
         ));
     }
@@ -694,6 +706,7 @@ fn read_description(
 fn parse_parameter(
     body: &[u8],
     name: &str,
+    shown: &str,
     locked: bool,
     record: usize,
     processor: Processor,
@@ -705,7 +718,7 @@ fn parse_parameter(
     if body.len() < 2 {
         warn(
             warnings,
-            format!("parameter {name:?}: record too short for its type and dimensions; dropped"),
+            format!("parameter {shown}: record too short for its type and dimensions; dropped"),
         );
         return None;
     }
@@ -717,7 +730,7 @@ fn parse_parameter(
         t => {
             warn(
                 warnings,
-                format!("parameter {name:?}: unknown type {t}; dropped"),
+                format!("parameter {shown}: unknown type {t}; dropped"),
             );
             return None;
         }
@@ -726,7 +739,7 @@ fn parse_parameter(
     if body.len() < 2 + ndims {
         warn(
             warnings,
-            format!("parameter {name:?}: its {ndims} dimensions run past the record; dropped"),
+            format!("parameter {shown}: its {ndims} dimensions run past the record; dropped"),
         );
         return None;
     }
@@ -742,7 +755,7 @@ fn parse_parameter(
         warn(
             warnings,
             format!(
-                "parameter {name:?}: dimensions {dimensions:?} need {nbytes} bytes of data but the record holds {}; dropped",
+                "parameter {shown}: dimensions {dimensions:?} need {nbytes} bytes of data but the record holds {}; dropped",
                 body.len() - data_start
             ),
         );
@@ -763,7 +776,7 @@ fn parse_parameter(
                 .collect(),
         ),
     };
-    let description = read_description(body, data_start + nbytes, name, record, warnings, true);
+    let description = read_description(body, data_start + nbytes, shown, record, warnings, true);
     Some(Parameter {
         name: name.to_string(),
         description,

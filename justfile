@@ -1,0 +1,38 @@
+# Lab recipes. Every recipe is a plain cargo/poulaine command: `just` is optional.
+
+corpus := "../shared/data/c3d"
+
+# The main job on the embedded default data.
+default:
+    cargo run --release -- inspect fixtures/static_trial.c3d
+
+# Summarise a capture (add --json for scripts).
+inspect FILE *ARGS:
+    cargo run --release -- inspect "{{FILE}}" {{ARGS}}
+
+# Rewrite a capture as standard Intel C3D (--storage float|int).
+convert IN OUT *ARGS:
+    cargo run --release -- convert "{{IN}}" "{{OUT}}" {{ARGS}}
+
+# Install the interop readers and run every test.
+test:
+    python3 -m pip install -q -r tests/python-requirements.txt
+    cargo test
+
+# C3D read throughput over the public corpus (every non-empty file).
+bench:
+    cargo build --release
+    find {{corpus}} -iname '*.c3d' -size +0 -print0 | xargs -0 ./target/release/poulaine bench read
+
+# Fuzz the C3D reader (needs nightly and `cargo install cargo-fuzz`).
+fuzz SECONDS="300":
+    cargo +nightly fuzz run read_c3d -- -max_total_time={{SECONDS}}
+
+# Regenerate the committed fixtures from the generator.
+fixtures:
+    POULAINE_UPDATE_FIXTURES=1 cargo test --test fixtures
+
+# Formatting and lints, as before every commit.
+lint:
+    cargo fmt --check
+    cargo clippy --all-targets -- -D warnings
