@@ -64,19 +64,7 @@ pub struct Header {
 impl Header {
     /// Parses the header block. `bytes` is the whole file.
     pub fn parse(bytes: &[u8], processor: Processor) -> Result<Header> {
-        if bytes.is_empty() {
-            return Err(Error::at(Section::File, 0, "empty file (0 bytes)"));
-        }
-        if bytes.len() < BLOCK {
-            return Err(Error::at(
-                Section::Header,
-                0,
-                format!(
-                    "file is {} bytes, shorter than the 512-byte C3D header",
-                    bytes.len()
-                ),
-            ));
-        }
+        check_size(bytes)?;
         if bytes[1] != 0x50 {
             return Err(Error::at(
                 Section::Header,
@@ -161,6 +149,25 @@ impl Header {
         }
         b
     }
+}
+
+/// Fails unless `bytes` can hold a header block: an empty file and a file
+/// shorter than 512 bytes are errors saying so.
+pub fn check_size(bytes: &[u8]) -> Result<()> {
+    if bytes.is_empty() {
+        return Err(Error::at(Section::File, 0, "empty file (0 bytes)"));
+    }
+    if bytes.len() < BLOCK {
+        return Err(Error::at(
+            Section::Header,
+            0,
+            format!(
+                "file is {} bytes, shorter than the 512-byte C3D header",
+                bytes.len()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Bytes as text with trailing blanks and NULs removed (C3D pads with both).

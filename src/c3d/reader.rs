@@ -49,19 +49,7 @@ fn labels(params: &Parameters, group: &str) -> Vec<String> {
 /// Reads a C3D file from its bytes.
 pub fn read_bytes(bytes: &[u8]) -> Result<C3d> {
     let mut warnings = Vec::new();
-    if bytes.is_empty() {
-        return Err(Error::at(Section::File, 0, "empty file (0 bytes)"));
-    }
-    if bytes.len() < BLOCK {
-        return Err(Error::at(
-            Section::Header,
-            0,
-            format!(
-                "file is {} bytes, shorter than the 512-byte C3D header",
-                bytes.len()
-            ),
-        ));
-    }
+    super::header::check_size(bytes)?;
     let parameter_block = bytes[0];
     if parameter_block == 0 {
         return Err(Error::at(

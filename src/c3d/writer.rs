@@ -106,21 +106,7 @@ pub fn write_bytes(c3d: &C3d, storage: Storage) -> Result<Vec<u8>> {
     if labels.len() < pts.count {
         labels.resize(pts.count, String::new());
     }
-    for k in 2.. {
-        let name = format!("LABELS{k}");
-        if params.get("POINT", &name).is_none() {
-            break;
-        }
-        params.remove("POINT", &name);
-    }
-    for (k, chunk) in labels.chunks(255).enumerate() {
-        let name = if k == 0 {
-            "LABELS".to_string()
-        } else {
-            format!("LABELS{}", k + 1)
-        };
-        params.set("POINT", Parameter::strings(&name, chunk));
-    }
+    set_labels(&mut params, "POINT", &labels);
     if labels.is_empty() {
         params.set("POINT", Parameter::strings::<&str>("LABELS", &[]));
     }
@@ -216,21 +202,7 @@ pub fn write_bytes(c3d: &C3d, storage: Storage) -> Result<Vec<u8>> {
                     *l = format!("Channel_{:02}", i + 1);
                 }
             }
-            for k in 2.. {
-                let name = format!("LABELS{k}");
-                if params.get("ANALOG", &name).is_none() {
-                    break;
-                }
-                params.remove("ANALOG", &name);
-            }
-            for (k, chunk) in alabels.chunks(255).enumerate() {
-                let name = if k == 0 {
-                    "LABELS".to_string()
-                } else {
-                    format!("LABELS{}", k + 1)
-                };
-                params.set("ANALOG", Parameter::strings(&name, chunk));
-            }
+            set_labels(&mut params, "ANALOG", &alabels);
         }
     } else if params.group("ANALOG").is_some() || c3d.analog.channels > 0 {
         params.set("ANALOG", Parameter::int16("USED", 0));
@@ -337,6 +309,26 @@ pub fn write_bytes(c3d: &C3d, storage: Storage) -> Result<Vec<u8>> {
     }
     out.resize(out.len().div_ceil(BLOCK) * BLOCK, 0);
     Ok(out)
+}
+
+/// Sets `group:LABELS` (255 labels at most), then LABELS2, LABELS3, ... for
+/// the rest, removing any previous continuation.
+fn set_labels(params: &mut Parameters, group: &str, labels: &[String]) {
+    for k in 2.. {
+        let name = format!("LABELS{k}");
+        if params.get(group, &name).is_none() {
+            break;
+        }
+        params.remove(group, &name);
+    }
+    for (k, chunk) in labels.chunks(255).enumerate() {
+        let name = if k == 0 {
+            "LABELS".to_string()
+        } else {
+            format!("LABELS{}", k + 1)
+        };
+        params.set(group, Parameter::strings(&name, chunk));
+    }
 }
 
 /// Writes `c3d` to `path` atomically (a temporary file renamed into place):
