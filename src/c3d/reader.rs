@@ -390,14 +390,37 @@ fn resolve(
                         .enumerate()
                         .find(|(_, f)| need(f).is_some_and(|n| n <= avail))
                 });
+            // The header's 16-bit count saturates at 65535 and nothing else
+            // declares the frames: the data size says how many there are.
+            let saturated = header.last_frame == u16::MAX
+                && frame_counts.iter().all(|f| match f.source {
+                    "TRIAL:ACTUAL_START/END_FIELD" => false,
+                    "POINT:FRAMES" => f.value >= usize::from(u16::MAX),
+                    _ => true,
+                });
+            let declared = if saturated && stride > 0 && avail / stride > header_frames as u64 {
+                None
+            } else {
+                declared
+            };
             let (frames, frame_count) = match declared {
                 Some((fi, f)) => (Some(fi), f.value),
                 // From the data size: only when the header count saturates
                 // or nothing declares the frames.
-                None if stride > 0
-                    && (header.last_frame == u16::MAX || frame_counts.is_empty()) =>
-                {
-                    (None, usize::try_from(avail / stride).ok()?)
+                None if stride > 0 && (saturated || frame_counts.is_empty()) => {
+                    // Zero bytes that pad the last block are not frames.
+                    let tail = bytes
+                        .iter()
+                        .rev()
+                        .take(BLOCK)
+                        .take_while(|&&b| b == 0)
+                        .count() as u64;
+                    let tail = if tail < BLOCK as u64 { tail } else { 0 };
+                    (
+                        None,
+                        usize::try_from((avail - tail).div_ceil(stride).min(avail / stride))
+                            .ok()?,
+                    )
                 }
                 None => return None,
             };
@@ -675,7 +698,31 @@ fn build_analog(
         v.truncate(channels);
         v
     };
-    let offset = per_channel("OFFSET", 0.0, warnings);
+    let mut offset = per_channel("OFFSET", 0.0, warnings);
+    // A negative int16 offset on a channel whose raw values are all
+    // non-negative ADC counts is an unsigned zero (32768 stored as -32768,
+    // as in c3d.org's 16bitanalog.c3d): a signed one would put every value
+    // outside the 16-bit range.
+    if !unsigned {
+        let mut fixed = Vec::new();
+        for (c, o) in offset.iter_mut().enumerate() {
+            if *o < 0.0
+                && *o >= -32768.0
+                && o.fract() == 0.0
+                && raw.iter().skip(c).step_by(channels).all(|&v| v >= 0.0)
+            {
+                *o += 65536.0;
+                fixed.push(c + 1);
+            }
+        }
+        if !fixed.is_empty() {
+            warnings.push(Warning::new(
+                Section::Parameters,
+                None,
+                format!("ANALOG:OFFSET is negative on channels {fixed:?} whose samples are all non-negative counts; read as unsigned"),
+            ));
+        }
+    }
     let scale = per_channel("SCALE", 1.0, warnings);
     let gen_scale = match params
         .get("ANALOG", "GEN_SCALE")

@@ -96,11 +96,9 @@ pub fn write_bytes(c3d: &C3d, storage: Storage) -> Result<Vec<u8>> {
     params.set("POINT", Parameter::float("SCALE", scale));
     params.set("POINT", Parameter::float("RATE", c3d.rate as f32));
     let frames = pts.frames;
-    let frames_param = if frames <= usize::from(u16::MAX) {
-        Parameter::int16("FRAMES", frames as u16 as i16)
-    } else {
-        Parameter::float("FRAMES", frames as f32)
-    };
+    // An int16 (read as unsigned) saturating at 65535, as ezc3d requires;
+    // TRIAL:ACTUAL_*_FIELD below carries longer counts.
+    let frames_param = Parameter::int16("FRAMES", frames.min(usize::from(u16::MAX)) as u16 as i16);
     params.set("POINT", frames_param);
     let mut labels: Vec<String> = c3d.labels.clone();
     if labels.len() < pts.count {
@@ -307,7 +305,11 @@ pub fn write_bytes(c3d: &C3d, storage: Storage) -> Result<Vec<u8>> {
             }
         }
     }
-    out.resize(out.len().div_ceil(BLOCK) * BLOCK, 0);
+    // Pad to whole blocks, except past 65535 frames: readers that count
+    // such frames from the data size (ezc3d) would count the padding too.
+    if fits_header {
+        out.resize(out.len().div_ceil(BLOCK) * BLOCK, 0);
+    }
     Ok(out)
 }
 

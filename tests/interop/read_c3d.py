@@ -61,7 +61,11 @@ def read_ezc3d(path):
                     processing[name.upper()] = [float(x) for x in np.asarray(p["value"]).ravel()]
                 except (TypeError, ValueError):
                     pass
+    analogs = c["data"]["analogs"]  # 1 x channels x samples, scaled
+    analog_sum = [float(np.sum(analogs[0, ch, :], dtype=np.float64)) for ch in range(analogs.shape[1])]
     return {
+        "analog_sum": analog_sum,
+        "analog_samples": int(analogs.shape[2]),
         "frames": int(frames),
         "points": int(n),
         "rate": float(params["POINT"]["RATE"]["value"][0]),
