@@ -45,6 +45,27 @@ fn inspect_json_has_the_fixed_keys_and_the_reference_values() {
     ] {
         assert!(j.get(key).is_some(), "missing key {key}");
     }
+    // Exactly the keys the schema in schemas/ names, no more.
+    let schema: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/inspect.schema.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let props = schema["properties"].as_object().unwrap();
+    for k in j.as_object().unwrap().keys() {
+        assert!(
+            props.contains_key(k),
+            "key {k} not in schemas/inspect.schema.json"
+        );
+    }
+    for k in schema["required"].as_array().unwrap() {
+        assert!(
+            j.get(k.as_str().unwrap()).is_some(),
+            "required key {k} missing"
+        );
+    }
     let r = entries().into_iter().find(|e| e["path"] == path).unwrap();
     assert_eq!(j["frames"], r["frames"]);
     assert_eq!(j["first_frame"], r["header"]["first_frame"]);
