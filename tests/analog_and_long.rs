@@ -3,31 +3,14 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 use common::{corpus_dir, entries};
 use poulaine::c3d::{self, C3d, Points, Storage};
 use serde_json::Value;
 
 fn ezc3d(files: &[PathBuf]) -> Vec<Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop/read_c3d.py");
-    let out = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .arg(script)
-        .arg("ezc3d")
-        .args(files)
-        .output()
-        .expect("python3 (pip install -r tests/python-requirements.txt)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    common::read_with("ezc3d", files)
 }
 
 /// Per channel, the sum of (raw − offset) · scale · gen_scale equals

@@ -1,8 +1,9 @@
 //! The committed fixtures are exactly what the generator writes, and hold
 //! what the formulas say.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::Command;
 
 use poulaine::c3d::{self, Storage};
 use poulaine::fixtures::{self, STATIC_FRAMES, STATIC_GAP, STATIC_MARKERS, STATIC_SUBJECT};
@@ -71,19 +72,7 @@ fn static_trial_reads_back_as_its_formulas() {
 
 #[test]
 fn static_trial_reads_the_same_in_ezc3d() {
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/interop/read_c3d.py");
-    let out = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .arg(script)
-        .arg("ezc3d")
-        .arg(static_path())
-        .output()
-        .expect("python3 (pip install -r tests/python-requirements.txt)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let j = common::read_with("ezc3d", &[static_path()]).remove(0);
     assert!(j.get("error").is_none(), "{j}");
     assert_eq!(j["frames"], STATIC_FRAMES);
     let gap = STATIC_GAP.1 - STATIC_GAP.0 + 1;

@@ -10,7 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{close, corpus_dir, entries};
+use common::{close, corpus_dir, entries, read_with};
 use poulaine::c3d::{self, C3d, ParameterData, Storage};
 use poulaine::inspect::marker_statistics;
 use serde_json::Value;
@@ -198,31 +198,6 @@ fn compare_c3d(orig: &C3d, back: &C3d, storage: Storage) -> Vec<String> {
         }
     }
     d
-}
-
-fn python() -> String {
-    std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".to_string())
-}
-
-/// Runs the independent reader over `files`; one JSON object per file.
-fn read_with(reader: &str, files: &[PathBuf]) -> Vec<Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop/read_c3d.py");
-    let out = Command::new(python())
-        .arg(&script)
-        .arg(reader)
-        .args(files)
-        .output()
-        .expect("run python3 (install: pip install -r tests/python-requirements.txt)");
-    assert!(
-        out.status.success(),
-        "{reader} reader failed (pip install -r tests/python-requirements.txt): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
 }
 
 /// `nan_invalid`: the reader counts valid samples with NaN coordinates as

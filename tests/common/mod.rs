@@ -1,7 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// `shared/data/c3d`, the public corpus with reference values. Tests fail
 /// loudly when it is missing: CI lays it beside the checkout.
@@ -33,4 +34,27 @@ pub fn entries() -> Vec<serde_json::Value> {
 /// Tolerance of the corpus README: 1e-3 in file units or 1e-6 relative.
 pub fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-3_f64.max(1e-6 * b.abs())
+}
+
+/// Runs the independent reader `reader` ("ezc3d" or "pyc3d", through
+/// `tests/interop/read_c3d.py`) over `files`: one JSON object per file.
+pub fn read_with(reader: &str, files: &[PathBuf]) -> Vec<serde_json::Value> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/interop/read_c3d.py");
+    let python = std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".to_string());
+    let out = Command::new(python)
+        .arg(&script)
+        .arg(reader)
+        .args(files)
+        .output()
+        .expect("run python3 (install: pip install -r tests/python-requirements.txt)");
+    assert!(
+        out.status.success(),
+        "{reader} reader failed (pip install -r tests/python-requirements.txt): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
 }
