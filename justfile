@@ -4,7 +4,7 @@ corpus := "../shared/data/c3d"
 
 # The main job on the embedded default data.
 default:
-    cargo run --release -- inspect fixtures/static_trial.c3d
+    cargo run --release -- inspect fixtures/walks/S01_W1.c3d
 
 # Summarise a capture (add --json for scripts).
 inspect FILE *ARGS:
@@ -30,7 +30,11 @@ fuzz SECONDS="300":
 
 # Regenerate the committed fixtures from the generator.
 fixtures:
-    POULAINE_UPDATE_FIXTURES=1 cargo test --test fixtures
+    POULAINE_UPDATE_FIXTURES=1 cargo test --test fixtures --test walker committed
+
+# Synthetic walking captures with ground truth (e.g. just walkers out/w --gaps --skeleton australopithecus).
+walkers OUT *ARGS:
+    cargo run --release -- fixtures --out "{{OUT}}" {{ARGS}}
 
 # Formatting and lints, as before every commit.
 lint:
