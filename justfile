@@ -14,6 +14,14 @@ inspect FILE *ARGS:
 convert IN OUT *ARGS:
     cargo run --release -- convert "{{IN}}" "{{OUT}}" {{ARGS}}
 
+# Fill the gaps of a capture or of a folder of captures (--report R.json, --self-test, ...).
+fill IN OUT *ARGS:
+    cargo run --release -- fill "{{IN}}" -o "{{OUT}}" {{ARGS}}
+
+# Gap-filling accuracy and speed on the corpus's complete gait trials.
+bench-fill:
+    cargo run --release -- bench fill "{{corpus}}/c3d-org/sample_00/pyCGM2 lower limb CGM24 Walking01.c3d" "{{corpus}}/c3d-org/sample_03/gait-pig-nz.c3d"
+
 # Install the interop readers and run every test.
 test:
     python3 -m pip install -q -r tests/python-requirements.txt

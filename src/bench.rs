@@ -73,3 +73,136 @@ pub fn bench_read(paths: &[&Path], min_seconds: f64) -> c3d::Result<ReadBenchmar
         },
     })
 }
+
+/// The gap-filling evaluation of every file and its mean over files.
+#[derive(Debug, serde::Serialize)]
+pub struct FillBench {
+    /// Per file: its name, the markers used, and its rows.
+    pub files: Vec<FillBenchFile>,
+    /// Mean of the files' rows, line by line.
+    pub mean: Vec<crate::fill::evaluate::EvalRow>,
+}
+
+/// The evaluation of one file.
+#[derive(Debug, serde::Serialize)]
+pub struct FillBenchFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Frames and markers used (the set's markers measured in every frame).
+    pub frames: usize,
+    /// Marker labels used.
+    pub markers: Vec<String>,
+    /// Rows of [`crate::fill::evaluate::evaluate`].
+    pub rows: Vec<crate::fill::evaluate::EvalRow>,
+}
+
+/// Runs the gap-filling evaluation on `files`, with the markers of `set`
+/// that are measured in every frame.
+pub fn bench_fill(
+    files: &[PathBuf],
+    set: &crate::fill::markerset::MarkerSet,
+    windows: usize,
+) -> crate::c3d::Result<FillBench> {
+    use crate::fill::{evaluate, markers};
+    let mut out = Vec::new();
+    for path in files {
+        let c = crate::c3d::read_file(path)?;
+        let t = markers::trajectories(&c);
+        let m = t.markers();
+        let keep: Vec<usize> = (0..m.count)
+            .filter(|&k| set.segment_of(&t.labels[k]).is_some() && m.valid_over(k, 0..m.frames))
+            .collect();
+        let t = t.select(&keep);
+        let segments: Vec<String> = set.segments.keys().cloned().collect();
+        let segment: Vec<Option<usize>> = t
+            .labels
+            .iter()
+            .map(|l| {
+                set.segment_of(l)
+                    .and_then(|s| segments.iter().position(|x| x == s))
+            })
+            .collect();
+        let rows = evaluate::evaluate(&t.markers(), &segment, windows, 1);
+        out.push(FillBenchFile {
+            path: path.clone(),
+            frames: t.frames,
+            markers: t.labels.clone(),
+            rows,
+        });
+    }
+    let mut mean = Vec::new();
+    if let Some(first) = out.first() {
+        for row in &first.rows {
+            let matching = |r: &&crate::fill::evaluate::EvalRow| {
+                r.scenario == row.scenario && r.length_s == row.length_s && r.method == row.method
+            };
+            let rows: Vec<&crate::fill::evaluate::EvalRow> = out
+                .iter()
+                .flat_map(|f| f.rows.iter().filter(matching))
+                .collect();
+            let same: Vec<&crate::fill::evaluate::EvalRow> =
+                rows.iter().copied().filter(|r| r.filled > 0).collect();
+            let k = same.len().max(1) as f64;
+            mean.push(crate::fill::evaluate::EvalRow {
+                mean_rmse_mm: same.iter().map(|r| r.mean_rmse_mm).sum::<f64>() / k,
+                mean_ms: row
+                    .mean_ms
+                    .map(|_| same.iter().filter_map(|r| r.mean_ms).sum::<f64>() / k),
+                filled: same.iter().map(|r| r.filled).sum(),
+                tried: rows.iter().map(|r| r.tried).sum(),
+                ..row.clone()
+            });
+        }
+    }
+    Ok(FillBench { files: out, mean })
+}
+
+/// The evaluation as a table: one line per scenario and length, one
+/// column per method (mean RMSE, mm), then the cascade's time per fill.
+pub fn render_fill(r: &FillBench) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    for f in &r.files {
+        let _ = writeln!(
+            s,
+            "{}: {} frames, {} markers",
+            f.path.display(),
+            f.frames,
+            f.markers.len()
+        );
+    }
+    let _ = writeln!(s, "mean RMSE (mm) over {} file(s):", r.files.len());
+    let _ = writeln!(
+        s,
+        "{:<8} {:>6}  {:>8} {:>8} {:>8} {:>8} {:>8}  {:>9}",
+        "gaps", "length", "cascade", "spline", "rigid", "pattern", "pca", "ms/fill"
+    );
+    for chunk in r.mean.chunks(5) {
+        let get = |name: &str| chunk.iter().find(|row| row.method == name);
+        let cell = |name: &str| {
+            get(name).map_or("-".to_string(), |row| {
+                if row.filled == 0 {
+                    "-".into()
+                } else {
+                    format!("{:.2}", row.mean_rmse_mm)
+                }
+            })
+        };
+        let first = &chunk[0];
+        let _ = writeln!(
+            s,
+            "{:<8} {:>5.2}s  {:>8} {:>8} {:>8} {:>8} {:>8}  {:>9}",
+            first.scenario,
+            first.length_s,
+            cell("cascade"),
+            cell("spline"),
+            cell("rigid"),
+            cell("pattern"),
+            cell("pca"),
+            get("cascade")
+                .and_then(|r| r.mean_ms)
+                .map_or("-".into(), |ms| format!("{ms:.2}"))
+        );
+    }
+    s
+}

@@ -9,5 +9,6 @@
 pub mod atomic;
 pub mod bench;
 pub mod c3d;
+pub mod fill;
 pub mod fixtures;
 pub mod inspect;

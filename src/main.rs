@@ -84,6 +84,28 @@ enum Command {
         #[arg(long)]
         medial: bool,
     },
+    /// Reconstruct occluded markers: a cascade of spline, rigid-body, pattern and PCA fills,
+    /// chosen per gap by the error each makes on this trial. Measured samples are never changed.
+    Fill {
+        /// A C3D file, or a folder of them (filled in parallel).
+        input: PathBuf,
+        /// The filled C3D file, or the output folder (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+        /// Write the gap report as JSON here (a folder: one report per file).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Longest gap filled, s.
+        #[arg(long, default_value_t = 2.0)]
+        max_gap: f64,
+        /// Methods allowed, comma-separated, from spline,rigid,pattern,pca.
+        #[arg(long, value_delimiter = ',')]
+        methods: Option<Vec<String>>,
+        /// Hide measured stretches (0.1, 0.25, 0.5, 1, 2 s), fill them with each method and
+        /// print the mean and p90 error per length and method.
+        #[arg(long)]
+        self_test: bool,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -104,6 +126,22 @@ enum BenchCommand {
         /// Minimum time spent on each file, in seconds.
         #[arg(long, default_value_t = 0.5)]
         seconds: f64,
+    },
+    /// Gap-filling accuracy and speed on complete trials: markers hidden over random windows
+    /// (0.1-2 s, one marker or three of different segments), filled, compared with what was measured.
+    Fill {
+        /// Complete C3D trials.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The physical markers and their segments: plug-in-gait (built in) or a JSON file.
+        #[arg(long, default_value = "plug-in-gait")]
+        markerset: String,
+        /// Windows per length and scenario.
+        #[arg(long, default_value_t = 20)]
+        windows: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -135,6 +173,28 @@ enum VerticalArg {
     Y,
 }
 
+/// Writes to stdout; a closed pipe (`poulaine inspect F | head`) ends the
+/// program quietly instead of panicking as `print!` does.
+fn emit_str(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("poulaine: cannot write to stdout: {e}");
+        std::process::exit(2);
+    }
+}
+
+macro_rules! emit {
+    ($($arg:tt)*) => { emit_str(&format!($($arg)*)) };
+}
+
+macro_rules! emitln {
+    ($($arg:tt)*) => { emit_str(&format!("{}\n", format!($($arg)*))) };
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -152,9 +212,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let c = c3d::read_file(&file)?;
             let s = inspect::summarise(&c);
             if json {
-                println!("{}", serde_json::to_string(&s)?);
+                emitln!("{}", serde_json::to_string(&s)?);
             } else {
-                print!("{}", inspect::render_text(&file.display().to_string(), &s));
+                emit!("{}", inspect::render_text(&file.display().to_string(), &s));
             }
         }
         Command::Convert {
@@ -230,7 +290,40 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let trials = database::generate(&o)?;
             database::write(&out, &trials)?;
-            println!("{} trials written to {}", trials.len(), out.display());
+            emitln!("{} trials written to {}", trials.len(), out.display());
+        }
+        Command::Fill {
+            input,
+            output,
+            report,
+            max_gap,
+            methods,
+            self_test,
+        } => run_fill(
+            &input,
+            &output,
+            report.as_deref(),
+            max_gap,
+            methods,
+            self_test,
+        )?,
+        Command::Bench {
+            what:
+                BenchCommand::Fill {
+                    files,
+                    markerset,
+                    windows,
+                    json,
+                },
+        } => {
+            let set = poulaine::fill::markerset::MarkerSet::load(&markerset)
+                .map_err(|e| anyhow::anyhow!(e))?;
+            let r = poulaine::bench::bench_fill(&files, &set, windows)?;
+            if json {
+                emitln!("{}", serde_json::to_string(&r)?);
+            } else {
+                emit!("{}", poulaine::bench::render_fill(&r));
+            }
         }
         Command::Bench {
             what:
@@ -243,23 +336,111 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let paths: Vec<&std::path::Path> = files.iter().map(PathBuf::as_path).collect();
             let r = bench::bench_read(&paths, seconds)?;
             if json {
-                println!("{}", serde_json::to_string(&r)?);
+                emitln!("{}", serde_json::to_string(&r)?);
             } else {
                 for f in &r.files {
-                    println!(
+                    emitln!(
                         "{:>10.1} MB/s  {:>10} bytes  {}",
                         f.mb_s,
                         f.bytes,
                         f.path.display()
                     );
                 }
-                println!(
+                emitln!(
                     "{:>10.1} MB/s  aggregate over {} files",
                     r.aggregate_mb_s,
                     r.files.len()
                 );
             }
         }
+    }
+    Ok(())
+}
+
+fn run_fill(
+    input: &std::path::Path,
+    output: &std::path::Path,
+    report: Option<&std::path::Path>,
+    max_gap: f64,
+    methods: Option<Vec<String>>,
+    self_test: bool,
+) -> anyhow::Result<()> {
+    use poulaine::fill::{FillOptions, Method, file, report as fill_report};
+    anyhow::ensure!(
+        max_gap.is_finite() && max_gap >= 0.0,
+        "--max-gap must be a non-negative number of seconds"
+    );
+    let methods = match methods {
+        None => Method::ALL.to_vec(),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                Method::parse(n).ok_or_else(|| {
+                    anyhow::anyhow!("--methods: unknown method {n:?} (spline, rigid, pattern, pca)")
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?,
+    };
+    let o = FillOptions {
+        max_gap_s: max_gap,
+        methods,
+        ..FillOptions::default()
+    };
+    let write_report =
+        |path: &std::path::Path, r: &fill_report::FillReport| -> anyhow::Result<()> {
+            let mut json = serde_json::to_string_pretty(r)?;
+            json.push('\n');
+            poulaine::atomic::write_atomic(path, json.as_bytes())
+                .map_err(|e| anyhow::anyhow!("{}: cannot write the report: {e}", path.display()))
+        };
+    if input.is_dir() {
+        let files = file::c3d_files(input)
+            .map_err(|e| anyhow::anyhow!("{}: cannot list the folder: {e}", input.display()))?;
+        anyhow::ensure!(
+            !files.is_empty(),
+            "{}: no .c3d file in this folder",
+            input.display()
+        );
+        std::fs::create_dir_all(output)
+            .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
+        if let Some(r) = report {
+            std::fs::create_dir_all(r)
+                .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", r.display()))?;
+        }
+        let bar = indicatif::ProgressBar::new(files.len() as u64);
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let results = file::fill_folder(&files, output, &o, self_test, threads, &|_| bar.inc(1));
+        bar.finish_and_clear();
+        let mut failed = 0;
+        let mut texts = Vec::new();
+        for (path, r) in files.iter().zip(results) {
+            match r {
+                Ok(rep) => {
+                    if let Some(dir) = report {
+                        let name = path.with_extension("json");
+                        let name = name.file_name().unwrap_or_default();
+                        write_report(&dir.join(name), &rep)?;
+                    }
+                    texts.push(fill_report::render_text(&rep));
+                }
+                Err(e) => {
+                    failed += 1;
+                    eprintln!("poulaine: {e}");
+                }
+            }
+        }
+        emit!("{}", texts.concat());
+        anyhow::ensure!(
+            failed == 0,
+            "{failed} of {} files could not be filled",
+            files.len()
+        );
+    } else {
+        let rep = file::fill_file(input, output, &o, self_test)?;
+        if let Some(r) = report {
+            write_report(r, &rep)?;
+        }
+        emit!("{}", fill_report::render_text(&rep));
     }
     Ok(())
 }

@@ -1,0 +1,298 @@
+//! The cascade: per gap, the method with the lowest error expected on this
+//! trial for a gap of that length fills it. The expected errors come from
+//! the trial itself, as in the self-test: measured stretches of about the
+//! gap's length (lengths within a factor 1.5 share them) are hidden across
+//! the trial's markers and filled by each method. That error is reported
+//! as the gap's expected error.
+
+use super::gaps::{Gap, find_gaps};
+use super::markers::Markers;
+use super::{Method, Refusal};
+
+/// How `fill` works.
+#[derive(Clone, Debug)]
+pub struct FillOptions {
+    /// Longest gap filled, s.
+    pub max_gap_s: f64,
+    /// Methods allowed, in cascade order.
+    pub methods: Vec<Method>,
+    /// Measured stretches hidden per gap length to estimate each method's
+    /// error on this trial.
+    pub probes: usize,
+}
+
+impl Default for FillOptions {
+    fn default() -> FillOptions {
+        FillOptions {
+            max_gap_s: 2.0,
+            methods: Method::ALL.to_vec(),
+            probes: 8,
+        }
+    }
+}
+
+/// A filled gap.
+#[derive(Clone, Debug)]
+pub struct Filled {
+    /// The method chosen.
+    pub method: Method,
+    /// Donor markers it used.
+    pub donors: Vec<usize>,
+    /// Error expected from the probes, mm (None when no probe could be
+    /// placed: the method was the only one to apply).
+    pub expected_error_mm: Option<f64>,
+    /// Positions over the gap.
+    pub positions: Vec<[f64; 3]>,
+}
+
+/// One gap and what the cascade did with it.
+#[derive(Clone, Debug)]
+pub struct GapFill {
+    /// The gap.
+    pub gap: Gap,
+    /// The fill, or None.
+    pub filled: Option<Filled>,
+    /// Why it stays missing.
+    pub refused: Option<Refusal>,
+}
+
+/// Root-mean-square distance between `a` and the measured samples of
+/// `marker` over `frames`.
+pub fn rmse(m: &Markers, marker: usize, frames: std::ops::Range<usize>, a: &[[f64; 3]]) -> f64 {
+    let mut s = 0.0;
+    for (p, f) in a.iter().zip(frames.clone()) {
+        let q = m.at(f, marker);
+        s += (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+    }
+    (s / frames.len().max(1) as f64).sqrt()
+}
+
+/// Root-mean-square error of `method` over `probes` (None if it refuses
+/// them all).
+pub fn probe_error(
+    m: &Markers,
+    method: Method,
+    probes: &[(Gap, std::ops::Range<usize>)],
+) -> Option<f64> {
+    let mut errors = Vec::new();
+    let mut valid = m.valid.to_vec();
+    for (probe, measured) in probes {
+        for f in probe.range() {
+            valid[f * m.count + probe.marker] = false;
+        }
+        let hidden = Markers {
+            valid: &valid,
+            ..*m
+        };
+        if let Ok((p, _)) = method.run(&hidden, probe) {
+            let offset = measured.start - probe.first;
+            errors.push(rmse(
+                m,
+                probe.marker,
+                measured.clone(),
+                &p[offset..offset + measured.len()],
+            ));
+        }
+        for f in probe.range() {
+            valid[f * m.count + probe.marker] = m.valid[f * m.count + probe.marker];
+        }
+    }
+    // Quadratic mean: one bad probe weighs more than in a plain mean, as a
+    // method that fails somewhere in the cycle can fail on the gap too.
+    (!errors.is_empty())
+        .then(|| (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt())
+}
+
+/// Expected error of each method (in [`Method::ALL`] order) for gaps of
+/// about `len` frames on this trial: the mean RMSE of the method on
+/// `o.probes` measured stretches of that length hidden across the trial's
+/// markers, as the self-test does.
+pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>; 4] {
+    let stretches = super::self_test::stretches(m, len, o.probes, 0xf111);
+    let mut out = [None; 4];
+    for (i, method) in Method::ALL.into_iter().enumerate() {
+        if !o.methods.contains(&method) {
+            continue;
+        }
+        let errors: Vec<f64> = stretches
+            .iter()
+            .filter_map(|g| probe_error(m, method, &[(*g, g.first..g.last + 1)]))
+            .collect();
+        if !errors.is_empty() {
+            out[i] = Some(errors.iter().sum::<f64>() / errors.len() as f64);
+        }
+    }
+    out
+}
+
+/// Length buckets of the expected-error table: lengths within a factor
+/// 1.5 share their estimate.
+fn bucket(len: usize) -> (i64, usize) {
+    let b = ((len as f64).ln() / 1.5f64.ln()).round() as i64;
+    (b, (1.5f64.powi(b as i32).round() as usize).max(1))
+}
+
+/// Largest frame-to-frame displacement of `marker` over its measured
+/// samples.
+fn max_step(m: &Markers, marker: usize) -> f64 {
+    (1..m.frames)
+        .filter(|&f| m.is_valid(f, marker) && m.is_valid(f - 1, marker))
+        .map(|f| {
+            let (p, q) = (m.at(f, marker), m.at(f - 1, marker));
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Whether a fill moves no faster than 1.5 times the fastest the marker
+/// was measured (plus 2 mm a frame), joins at both ends included: a fill
+/// that flies off is refused and the next method tried.
+fn plausible(m: &Markers, gap: &Gap, p: &[[f64; 3]], limit: f64) -> bool {
+    let mut prev = gap
+        .first
+        .checked_sub(1)
+        .filter(|&f| m.is_valid(f, gap.marker))
+        .map(|f| m.at(f, gap.marker));
+    let next = Some(gap.last + 1)
+        .filter(|&f| f < m.frames && m.is_valid(f, gap.marker))
+        .map(|f| m.at(f, gap.marker));
+    for q in p.iter().copied().chain(next) {
+        if let Some(a) = prev {
+            let d = ((q[0] - a[0]).powi(2) + (q[1] - a[1]).powi(2) + (q[2] - a[2]).powi(2)).sqrt();
+            if d > limit || !d.is_finite() {
+                return false;
+            }
+        }
+        prev = Some(q);
+    }
+    true
+}
+
+/// Fills every gap of `m` it can, never touching a measured sample.
+///
+/// Shorter gaps are filled first, and their fills may serve as donors for
+/// the longer gaps that follow (several markers hidden at once); measured
+/// samples are never changed, and expected errors are estimated on the
+/// measured data only.
+pub fn fill(m: &Markers, o: &FillOptions) -> Vec<GapFill> {
+    let max_frames = (o.max_gap_s * m.rate).round() as usize;
+    let mut table: std::collections::HashMap<i64, [Option<f64>; 4]> =
+        std::collections::HashMap::new();
+    let mut gaps = find_gaps(m);
+    let mut order: Vec<usize> = (0..gaps.len()).collect();
+    order.sort_by_key(|&i| (gaps[i].len(), i));
+    let mut xyz = m.xyz.to_vec();
+    let mut valid = m.valid.to_vec();
+    let limits: Vec<f64> = (0..m.count).map(|k| 1.5 * max_step(m, k) + 2.0).collect();
+    let mut results: Vec<Option<GapFill>> = gaps.iter().map(|_| None).collect();
+    for i in order {
+        let gap = gaps[i];
+        let work = Markers {
+            xyz: &xyz,
+            valid: &valid,
+            ..*m
+        };
+        let result = fill_one(
+            &work,
+            m,
+            &gap,
+            o,
+            max_frames,
+            &mut table,
+            limits[gap.marker],
+        );
+        if let Some(f) = &result.filled {
+            for (p, fr) in f.positions.iter().zip(gap.range()) {
+                xyz[fr * m.count + gap.marker] = *p;
+                valid[fr * m.count + gap.marker] = true;
+            }
+        }
+        results[i] = Some(result);
+    }
+    gaps.clear();
+    results.into_iter().flatten().collect()
+}
+
+/// The cascade on one gap of `work` (measured samples plus the fills so
+/// far); `measured` estimates the expected errors.
+fn fill_one(
+    work: &Markers,
+    measured: &Markers,
+    gap: &Gap,
+    o: &FillOptions,
+    max_frames: usize,
+    table: &mut std::collections::HashMap<i64, [Option<f64>; 4]>,
+    limit: f64,
+) -> GapFill {
+    let gap = *gap;
+    if gap.len() == work.frames {
+        return GapFill {
+            gap,
+            filled: None,
+            refused: Some(Refusal::NoValidSample),
+        };
+    }
+    if gap.len() > max_frames {
+        return GapFill {
+            gap,
+            filled: None,
+            refused: Some(Refusal::TooLong { max_s: o.max_gap_s }),
+        };
+    }
+    let edge = gap.is_edge(work.frames);
+    let (key, len) = bucket(gap.len());
+    let expected = *table
+        .entry(key)
+        .or_insert_with(|| expected_errors(measured, len, o));
+    let mut best: Option<Filled> = None;
+    let mut reasons = Vec::new();
+    for &method in &o.methods {
+        if edge && !method.uses_donors() {
+            reasons.push(format!("{}: {}", method.name(), Refusal::Edge));
+            continue;
+        }
+        let (positions, donors) = match method.run(work, &gap) {
+            Ok(p) => p,
+            Err(e) => {
+                reasons.push(format!("{}: {e}", method.name()));
+                continue;
+            }
+        };
+        if !plausible(work, &gap, &positions, limit) {
+            reasons.push(format!(
+                "{}: its fill moves faster than the marker ever does",
+                method.name()
+            ));
+            continue;
+        }
+        let e = Method::ALL
+            .iter()
+            .position(|x| *x == method)
+            .and_then(|i| expected[i]);
+        let better = match (&best, e) {
+            (None, _) => true,
+            (Some(b), Some(e)) => b.expected_error_mm.is_none_or(|be| e < be),
+            (Some(_), None) => false,
+        };
+        if better {
+            best = Some(Filled {
+                method,
+                donors,
+                expected_error_mm: e,
+                positions,
+            });
+        }
+    }
+    match best {
+        Some(f) => GapFill {
+            gap,
+            filled: Some(f),
+            refused: None,
+        },
+        None => GapFill {
+            gap,
+            filled: None,
+            refused: Some(Refusal::NoMethod(reasons.join("; "))),
+        },
+    }
+}

@@ -1,0 +1,158 @@
+//! The gap-filling evaluation (`poulaine bench fill`): on complete trials,
+//! hide one marker over a random window of 0.1, 0.25, 0.5, 1 or 2 s (and,
+//! separately, three markers of different segments over overlapping
+//! windows), never within 10 frames of either end; fill; RMSE over the
+//! hidden samples against what was measured. The cascade is compared with
+//! each method alone, and the time of each cascade fill is measured.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::cascade::{FillOptions, fill};
+use super::markers::Markers;
+use super::{Gap, Method};
+use crate::fixtures::rng::Rng;
+
+/// Gap lengths of the evaluation, s.
+pub const LENGTHS_S: [f64; 5] = [0.1, 0.25, 0.5, 1.0, 2.0];
+
+/// One line of the evaluation: a scenario, a length and a method.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalRow {
+    /// "single" (one marker) or "triple" (three markers of three segments).
+    pub scenario: String,
+    /// Gap length, s.
+    pub length_s: f64,
+    /// "cascade" or a method name.
+    pub method: String,
+    /// Windows filled (of those tried).
+    pub filled: usize,
+    /// Windows tried.
+    pub tried: usize,
+    /// Mean RMSE over the windows, mm.
+    pub mean_rmse_mm: f64,
+    /// Mean time of one fill of the whole trial, ms (cascade only).
+    pub mean_ms: Option<f64>,
+}
+
+/// The evaluation of `m`: `windows` random windows per length and
+/// scenario; `segment` gives each marker's segment (None: every marker its
+/// own segment).
+pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u64) -> Vec<EvalRow> {
+    let mut rows = Vec::new();
+    let mut rng = Rng::new(seed);
+    for scenario in ["single", "triple"] {
+        let count = if scenario == "single" { 1 } else { 3 };
+        for &length_s in &LENGTHS_S {
+            let len = ((length_s * m.rate).round() as usize).max(1);
+            if m.frames < len + 2 * 10 + len / 2 + 1 {
+                continue;
+            }
+            // The windows: `count` markers of distinct segments.
+            let mut trials: Vec<Vec<Gap>> = Vec::new();
+            for _ in 0..windows {
+                let mut gaps: Vec<Gap> = Vec::new();
+                let start = 10 + rng.below(m.frames - 20 - len - len / 2);
+                for _attempt in 0..100 {
+                    if gaps.len() == count {
+                        break;
+                    }
+                    let marker = rng.below(m.count);
+                    let seg = segment[marker].unwrap_or(usize::MAX - marker);
+                    if gaps.iter().any(|g| {
+                        g.marker == marker
+                            || segment[g.marker].unwrap_or(usize::MAX - g.marker) == seg
+                    }) {
+                        continue;
+                    }
+                    let first = start
+                        + if gaps.is_empty() {
+                            0
+                        } else {
+                            rng.below(len / 2 + 1)
+                        };
+                    gaps.push(Gap {
+                        marker,
+                        first,
+                        last: first + len - 1,
+                    });
+                }
+                if gaps.len() == count
+                    && gaps
+                        .iter()
+                        .all(|g| m.valid_over(g.marker, g.first..g.last + 1))
+                {
+                    trials.push(gaps);
+                }
+            }
+            let mut methods: Vec<Option<Method>> = vec![None];
+            methods.extend(Method::ALL.into_iter().map(Some));
+            for method in methods {
+                let mut errors = Vec::new();
+                let mut times = Vec::new();
+                for gaps in &trials {
+                    let mut valid = m.valid.to_vec();
+                    for g in gaps {
+                        for f in g.range() {
+                            valid[f * m.count + g.marker] = false;
+                        }
+                    }
+                    let hidden = Markers {
+                        valid: &valid,
+                        ..*m
+                    };
+                    let mut sq = 0.0;
+                    let mut n = 0usize;
+                    let mut complete = true;
+                    let fills: Vec<(Gap, Option<Vec<[f64; 3]>>)> = match method {
+                        None => {
+                            let o = FillOptions::default();
+                            let t0 = Instant::now();
+                            let out = fill(&hidden, &o);
+                            times.push(t0.elapsed().as_secs_f64() * 1000.0);
+                            out.into_iter()
+                                .map(|g| (g.gap, g.filled.map(|f| f.positions)))
+                                .collect()
+                        }
+                        Some(method) => gaps
+                            .iter()
+                            .map(|g| (*g, method.run(&hidden, g).ok().map(|p| p.0)))
+                            .collect(),
+                    };
+                    for (g, p) in fills {
+                        let Some(p) = p else {
+                            complete = false;
+                            continue;
+                        };
+                        for (q, f) in p.iter().zip(g.range()) {
+                            let r = m.at(f, g.marker);
+                            sq += (q[0] - r[0]).powi(2)
+                                + (q[1] - r[1]).powi(2)
+                                + (q[2] - r[2]).powi(2);
+                            n += 1;
+                        }
+                    }
+                    if complete && n > 0 {
+                        errors.push((sq / n as f64).sqrt());
+                    }
+                }
+                rows.push(EvalRow {
+                    scenario: scenario.to_string(),
+                    length_s,
+                    method: method.map_or("cascade", Method::name).to_string(),
+                    filled: errors.len(),
+                    tried: trials.len(),
+                    mean_rmse_mm: if errors.is_empty() {
+                        f64::NAN
+                    } else {
+                        errors.iter().sum::<f64>() / errors.len() as f64
+                    },
+                    mean_ms: (!times.is_empty())
+                        .then(|| times.iter().sum::<f64>() / times.len() as f64),
+                });
+            }
+        }
+    }
+    rows
+}

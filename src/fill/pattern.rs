@@ -1,0 +1,82 @@
+//! Pattern: the gapped marker follows the shape of the trajectory of the
+//! donor that moved most like it (highest correlation of velocities over
+//! the second before and after the gap), offset so that the fill meets
+//! the measured samples at both ends (the offset interpolated linearly
+//! across the gap; held constant for a gap at the trial's start or end).
+
+use super::Refusal;
+use super::gaps::Gap;
+use super::markers::Markers;
+
+/// Correlation of frame-to-frame velocities of markers `a` and `b` over
+/// `frames` where both are measured at consecutive frames.
+fn velocity_correlation(
+    m: &Markers,
+    a: usize,
+    b: usize,
+    frames: std::ops::Range<usize>,
+) -> Option<f64> {
+    let (mut saa, mut sbb, mut sab, mut n) = (0.0, 0.0, 0.0, 0);
+    for f in frames {
+        if f + 1 >= m.frames
+            || !(m.is_valid(f, a)
+                && m.is_valid(f + 1, a)
+                && m.is_valid(f, b)
+                && m.is_valid(f + 1, b))
+        {
+            continue;
+        }
+        let (pa, qa, pb, qb) = (m.at(f, a), m.at(f + 1, a), m.at(f, b), m.at(f + 1, b));
+        for k in 0..3 {
+            let (va, vb) = (qa[k] - pa[k], qb[k] - pb[k]);
+            saa += va * va;
+            sbb += vb * vb;
+            sab += va * vb;
+        }
+        n += 1;
+    }
+    (n >= 10 && saa > 0.0 && sbb > 0.0).then(|| sab / (saa * sbb).sqrt())
+}
+
+/// Fills `gap` from the best-correlated donor, returning the positions and
+/// the donor.
+pub fn fill_pattern(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), Refusal> {
+    let before = gap.first.checked_sub(1);
+    let after = (gap.last + 1 < m.frames).then_some(gap.last + 1);
+    let window = m.rate.round().max(10.0) as usize;
+    let around = gap.first.saturating_sub(window)..(gap.last + window).min(m.frames);
+    let span = before.unwrap_or(gap.first)..after.map_or(gap.last + 1, |a| a + 1);
+    let donor = (0..m.count)
+        .filter(|&d| d != gap.marker && m.valid_over(d, span.clone()))
+        .filter_map(|d| Some((velocity_correlation(m, gap.marker, d, around.clone())?, d)))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((r, donor)) = donor else {
+        return Err(Refusal::TooFewDonors);
+    };
+    if r < 0.5 {
+        return Err(Refusal::TooFewDonors);
+    }
+    let offset = |f: usize| -> [f64; 3] {
+        let (p, q) = (m.at(f, gap.marker), m.at(f, donor));
+        [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
+    };
+    let (o0, o1) = match (before, after) {
+        (Some(a), Some(b)) => (offset(a), offset(b)),
+        (Some(a), None) | (None, Some(a)) => (offset(a), offset(a)),
+        (None, None) => return Err(Refusal::NoValidSample),
+    };
+    let (a, b) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
+    let out = gap
+        .range()
+        .map(|f| {
+            let w = if b > a {
+                (f - a) as f64 / (b - a) as f64
+            } else {
+                0.0
+            };
+            let q = m.at(f, donor);
+            [0, 1, 2].map(|k| q[k] + o0[k] * (1.0 - w) + o1[k] * w)
+        })
+        .collect();
+    Ok((out, vec![donor]))
+}

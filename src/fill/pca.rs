@@ -1,0 +1,178 @@
+//! Low-rank reconstruction from all markers, after Gløersen & Federolf 2016
+//! (PredictMissingMarkers), made local: in a window around the gap (the
+//! gap plus one second or one gap length each side), the donors are the
+//! markers measured through the gap; positions are taken relative to
+//! the donors' centroid in each frame (the walk's translation is not a
+//! shape to learn); donors are weighted by their closeness to the gapped
+//! marker; the principal components of the donors over the frames where
+//! the marker is seen are regressed onto it, and the regression predicts it
+//! through the gap (principal component regression). The prediction is
+//! then offset to meet the measured samples at both ends. Other markers'
+//! simultaneous gaps cost training frames, or remove those markers from the
+//! donors when they miss too much of the window.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+
+use super::Refusal;
+use super::gaps::Gap;
+use super::markers::Markers;
+
+/// Fraction of the donors' variance the kept components explain.
+pub const VARIANCE_KEPT: f64 = 0.999;
+
+/// Fills `gap` by principal component regression on its donors.
+pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), Refusal> {
+    let margin = gap.len().max(m.rate.round() as usize).max(10);
+    let lo = gap.first.saturating_sub(margin);
+    let hi = (gap.last + 1 + margin).min(m.frames);
+    // Donors: measured through the gap; training frames: where the marker
+    // and every donor are measured. Donors missing most often in the window
+    // are dropped until enough training frames remain.
+    let mut donors: Vec<usize> = (0..m.count)
+        .filter(|&d| d != gap.marker && m.valid_over(d, gap.first..gap.last + 1))
+        .collect();
+    let missing = |d: usize| (lo..hi).filter(|&f| !m.is_valid(f, d)).count();
+    donors.sort_by_key(|&d| missing(d));
+    let needed = (margin / 2).max(20);
+    let train = loop {
+        if donors.len() < 3 {
+            return Err(Refusal::TooFewDonors);
+        }
+        let train: Vec<usize> = (lo..hi)
+            .filter(|&f| m.is_valid(f, gap.marker) && donors.iter().all(|&d| m.is_valid(f, d)))
+            .collect();
+        if train.len() >= needed {
+            break train;
+        }
+        donors.pop();
+    };
+    donors.sort();
+    let centroid = |f: usize| -> [f64; 3] {
+        let mut c = [0.0; 3];
+        for &d in &donors {
+            let p = m.at(f, d);
+            for k in 0..3 {
+                c[k] += p[k];
+            }
+        }
+        c.map(|x| x / donors.len() as f64)
+    };
+    // Closeness weights: 1 / (1 + (distance / median distance)²).
+    let mean_distance: Vec<f64> = donors
+        .iter()
+        .map(|&d| {
+            train
+                .iter()
+                .map(|&f| {
+                    let (p, q) = (m.at(f, d), m.at(f, gap.marker));
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+                })
+                .sum::<f64>()
+                / train.len() as f64
+        })
+        .collect();
+    let mut sorted = mean_distance.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2].max(1.0);
+    let weights: Vec<f64> = mean_distance
+        .iter()
+        .map(|d| 1.0 / (1.0 + (d / median).powi(2)))
+        .collect();
+    let features = |f: usize| -> Vec<f64> {
+        let c = centroid(f);
+        let mut row = Vec::with_capacity(3 * donors.len());
+        for (&d, w) in donors.iter().zip(&weights) {
+            let p = m.at(f, d);
+            for k in 0..3 {
+                row.push((p[k] - c[k]) * w);
+            }
+        }
+        row
+    };
+    let cols = 3 * donors.len();
+    // Features and centroids of every window frame, computed once.
+    let rows: Vec<Vec<f64>> = (lo..hi).map(features).collect();
+    let centroids: Vec<[f64; 3]> = (lo..hi).map(centroid).collect();
+    let x = DMatrix::from_fn(train.len(), cols, |i, j| rows[train[i] - lo][j]);
+    let y = DMatrix::from_fn(train.len(), 3, |i, k| {
+        m.at(train[i], gap.marker)[k] - centroids[train[i] - lo][k]
+    });
+    let mx = x.row_mean();
+    let my = y.row_mean();
+    let mut xc = x.clone();
+    for mut row in xc.row_iter_mut() {
+        row -= &mx;
+    }
+    let mut yc = y.clone();
+    for mut row in yc.row_iter_mut() {
+        row -= &my;
+    }
+    let cov = xc.transpose() * &xc;
+    let eig = SymmetricEigen::new(cov);
+    let mut order: Vec<usize> = (0..cols).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let total: f64 = eig.eigenvalues.iter().map(|v| v.max(0.0)).sum();
+    if total <= 0.0 {
+        return Err(Refusal::TooFewDonors);
+    }
+    let cap = (train.len() / 3).clamp(1, cols);
+    let mut kept = Vec::new();
+    let mut acc = 0.0;
+    for &i in &order {
+        if kept.len() >= cap || acc >= VARIANCE_KEPT * total {
+            break;
+        }
+        let l = eig.eigenvalues[i];
+        if l <= 1e-9 * total {
+            break;
+        }
+        kept.push(i);
+        acc += l;
+    }
+    // Regression of the marker on the kept components' scores: the
+    // components are orthogonal, so each coefficient is a projection.
+    let v = DMatrix::from_fn(cols, kept.len(), |r, c| eig.eigenvectors[(r, kept[c])]);
+    let scores = &xc * &v;
+    let mut b = scores.transpose() * &yc;
+    for (c, &i) in kept.iter().enumerate() {
+        let l = eig.eigenvalues[i];
+        for k in 0..3 {
+            b[(c, k)] /= l;
+        }
+    }
+    // Coefficients from features straight to the marker: V·B.
+    let vb = &v * &b;
+    let predict = |f: usize| -> [f64; 3] {
+        let row = DMatrix::from_row_slice(1, cols, &rows[f - lo]) - &mx;
+        let yhat = row * &vb + &my;
+        let c = centroids[f - lo];
+        [0, 1, 2].map(|k| yhat[(0, k)] + c[k])
+    };
+    // The end points: the nearest training frames (marker and donors all
+    // measured) before and after the gap.
+    let before = train.iter().rev().copied().find(|&f| f < gap.first);
+    let after = train.iter().copied().find(|&f| f > gap.last);
+    let residual = |f: usize| {
+        let (p, q) = (m.at(f, gap.marker), predict(f));
+        [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
+    };
+    let (e0, e1) = match (before, after) {
+        (Some(a), Some(b)) => (residual(a), residual(b)),
+        (Some(a), None) | (None, Some(a)) => (residual(a), residual(a)),
+        (None, None) => ([0.0; 3], [0.0; 3]),
+    };
+    let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
+    let out = gap
+        .range()
+        .map(|f| {
+            let w = if bb > a {
+                (f - a) as f64 / (bb - a) as f64
+            } else {
+                0.0
+            };
+            let p = predict(f);
+            [0, 1, 2].map(|k| p[k] + e0[k] * (1.0 - w) + e1[k] * w)
+        })
+        .collect();
+    Ok((out, donors))
+}

@@ -1,0 +1,246 @@
+//! The gap report (`fill --report`, schema `schemas/fill-report.schema.json`)
+//! and its readable table. Frames are C3D frame numbers (data index +
+//! the file's first frame), as Vicon Nexus shows them.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::cascade::GapFill;
+use super::markers::Trajectories;
+use super::self_test::SelfTestRow;
+
+/// The whole report of one file.
+#[derive(Clone, Debug, Serialize)]
+pub struct FillReport {
+    /// The input file.
+    pub file: String,
+    /// Frames in the trial.
+    pub frames: usize,
+    /// Frame rate, Hz.
+    pub rate: f64,
+    /// C3D number of the first frame.
+    pub first_frame: u32,
+    /// `--max-gap`, s.
+    pub max_gap_s: f64,
+    /// Methods allowed.
+    pub methods: Vec<String>,
+    /// Every gap.
+    pub gaps: Vec<GapReport>,
+    /// Totals per marker (markers without gaps omitted).
+    pub markers: Vec<MarkerTotal>,
+    /// Totals per method.
+    pub by_method: Vec<MethodTotal>,
+    /// Gaps left missing.
+    pub unfilled: usize,
+    /// Points not treated as trajectories (model outputs).
+    pub skipped_points: Vec<String>,
+    /// Warnings (valid samples with non-finite coordinates, ...).
+    pub warnings: Vec<String>,
+    /// The self-test table, when asked for.
+    pub self_test: Option<Vec<SelfTestRow>>,
+}
+
+/// One gap.
+#[derive(Clone, Debug, Serialize)]
+pub struct GapReport {
+    /// Marker label (without prefix).
+    pub marker: String,
+    /// First missing frame (C3D frame number).
+    pub first_frame: usize,
+    /// Last missing frame (C3D frame number, inclusive).
+    pub last_frame: usize,
+    /// Missing frames.
+    pub frames: usize,
+    /// Duration, ms.
+    pub ms: f64,
+    /// Whether it touches the trial's start or end.
+    pub edge: bool,
+    /// Method that filled it, or null.
+    pub method: Option<String>,
+    /// Donor markers used.
+    pub donors: Vec<String>,
+    /// Error expected from hidden stretches of the same marker, mm.
+    pub expected_error_mm: Option<f64>,
+    /// Why it stays missing, or null.
+    pub reason: Option<String>,
+}
+
+/// Totals of one marker.
+#[derive(Clone, Debug, Serialize)]
+pub struct MarkerTotal {
+    /// Marker label.
+    pub marker: String,
+    /// Gaps.
+    pub gaps: usize,
+    /// Frames missing in the input.
+    pub missing_frames: usize,
+    /// Frames filled.
+    pub filled_frames: usize,
+}
+
+/// Totals of one method.
+#[derive(Clone, Debug, Serialize)]
+pub struct MethodTotal {
+    /// Method name.
+    pub method: String,
+    /// Gaps it filled.
+    pub gaps: usize,
+    /// Frames it filled.
+    pub frames: usize,
+}
+
+/// Builds the report of `fills` on `t`.
+pub fn build(
+    file: &str,
+    t: &Trajectories,
+    first_frame: u32,
+    max_gap_s: f64,
+    methods: &[super::Method],
+    fills: &[GapFill],
+) -> FillReport {
+    let frame = |i: usize| i + first_frame as usize;
+    let gaps: Vec<GapReport> = fills
+        .iter()
+        .map(|g| GapReport {
+            marker: t.labels[g.gap.marker].clone(),
+            first_frame: frame(g.gap.first),
+            last_frame: frame(g.gap.last),
+            frames: g.gap.len(),
+            ms: g.gap.len() as f64 * 1000.0 / t.rate,
+            edge: g.gap.is_edge(t.frames),
+            method: g.filled.as_ref().map(|f| f.method.name().to_string()),
+            donors: g.filled.as_ref().map_or(Vec::new(), |f| {
+                f.donors.iter().map(|&d| t.labels[d].clone()).collect()
+            }),
+            expected_error_mm: g
+                .filled
+                .as_ref()
+                .and_then(|f| f.expected_error_mm)
+                .map(|e| (e * 1000.0).round() / 1000.0),
+            reason: g.refused.as_ref().map(|r| r.to_string()),
+        })
+        .collect();
+    let mut markers: BTreeMap<usize, MarkerTotal> = BTreeMap::new();
+    let mut by_method: BTreeMap<String, MethodTotal> = BTreeMap::new();
+    for g in fills {
+        let e = markers.entry(g.gap.marker).or_insert_with(|| MarkerTotal {
+            marker: t.labels[g.gap.marker].clone(),
+            gaps: 0,
+            missing_frames: 0,
+            filled_frames: 0,
+        });
+        e.gaps += 1;
+        e.missing_frames += g.gap.len();
+        if let Some(f) = &g.filled {
+            e.filled_frames += g.gap.len();
+            let m = by_method
+                .entry(f.method.name().to_string())
+                .or_insert_with(|| MethodTotal {
+                    method: f.method.name().to_string(),
+                    gaps: 0,
+                    frames: 0,
+                });
+            m.gaps += 1;
+            m.frames += g.gap.len();
+        }
+    }
+    let warnings = t
+        .non_finite
+        .iter()
+        .map(|&(m, f)| {
+            format!(
+                "{} frame {}: valid sample with non-finite coordinates, treated as missing",
+                t.labels[m],
+                frame(f)
+            )
+        })
+        .collect();
+    FillReport {
+        file: file.to_string(),
+        frames: t.frames,
+        rate: t.rate,
+        first_frame,
+        max_gap_s,
+        methods: methods.iter().map(|m| m.name().to_string()).collect(),
+        unfilled: fills.iter().filter(|g| g.filled.is_none()).count(),
+        gaps,
+        markers: markers.into_values().collect(),
+        by_method: by_method.into_values().collect(),
+        skipped_points: Vec::new(),
+        warnings,
+        self_test: None,
+    }
+}
+
+/// The readable table printed on stdout.
+pub fn render_text(r: &FillReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {} gaps, {} filled, {} left missing",
+        r.file,
+        r.gaps.len(),
+        r.gaps.len() - r.unfilled,
+        r.unfilled
+    );
+    if !r.gaps.is_empty() {
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>7} {:>7} {:>6} {:>8}  {:<8} {:>9}  donors / reason",
+            "marker", "first", "last", "frames", "ms", "method", "exp. mm"
+        );
+    }
+    for g in &r.gaps {
+        let detail = match &g.reason {
+            Some(reason) => reason.clone(),
+            None => g.donors.join(" "),
+        };
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>7} {:>7} {:>6} {:>8.0}  {:<8} {:>9}  {}{}",
+            g.marker,
+            g.first_frame,
+            g.last_frame,
+            g.frames,
+            g.ms,
+            g.method.as_deref().unwrap_or("-"),
+            g.expected_error_mm
+                .map_or("-".to_string(), |e| format!("{e:.2}")),
+            if g.edge { "(edge) " } else { "" },
+            detail
+        );
+    }
+    for m in &r.by_method {
+        let _ = writeln!(
+            s,
+            "  {:<8} {:>4} gaps {:>6} frames",
+            m.method, m.gaps, m.frames
+        );
+    }
+    for w in &r.warnings {
+        let _ = writeln!(s, "  warning: {w}");
+    }
+    if let Some(rows) = &r.self_test {
+        let _ = writeln!(s, "  self-test (hidden stretches of this trial):");
+        let _ = writeln!(
+            s,
+            "  {:>8}  {:<8} {:>7} {:>9} {:>9}",
+            "length", "method", "filled", "mean mm", "p90 mm"
+        );
+        for row in rows {
+            let _ = writeln!(
+                s,
+                "  {:>7.2}s  {:<8} {:>3}/{:<3} {:>9.2} {:>9.2}",
+                row.length_s,
+                row.method.name(),
+                row.filled,
+                row.tried,
+                row.mean_mm,
+                row.p90_mm
+            );
+        }
+    }
+    s
+}

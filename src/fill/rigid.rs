@@ -1,0 +1,153 @@
+//! Rigid body: the gapped marker moves with at least three donors of its
+//! segment. Donors are the markers whose distance to it stays constant
+//! (standard deviation under [`RIGID_SD_MM`] over the frames where both
+//! are seen), so no marker set is needed; each frame of the gap gets the
+//! least-squares rigid motion (Kabsch, by SVD) of the donors from a
+//! reference frame, applied to the marker's position there. Interior gaps
+//! use the frames just before and just after as references and blend the
+//! two predictions linearly across the gap, so the fill meets the measured
+//! samples at both ends.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::Refusal;
+use super::gaps::Gap;
+use super::markers::Markers;
+
+/// Largest standard deviation of a donor's distance to the marker, mm.
+pub const RIGID_SD_MM: f64 = 2.5;
+/// Donors used at most (the most rigid).
+pub const MAX_DONORS: usize = 5;
+
+type V3 = Vector3<f64>;
+
+fn v(p: [f64; 3]) -> V3 {
+    V3::new(p[0], p[1], p[2])
+}
+
+/// Standard deviation of the distance between markers `a` and `b` over
+/// the frames where both are measured (None with fewer than 10 such
+/// frames).
+pub fn distance_sd(m: &Markers, a: usize, b: usize) -> Option<f64> {
+    let (mut n, mut s, mut s2) = (0usize, 0.0, 0.0);
+    for f in 0..m.frames {
+        if m.is_valid(f, a) && m.is_valid(f, b) {
+            let d = (v(m.at(f, a)) - v(m.at(f, b))).norm();
+            n += 1;
+            s += d;
+            s2 += d * d;
+        }
+    }
+    (n >= 10).then(|| {
+        let mean = s / n as f64;
+        (s2 / n as f64 - mean * mean).max(0.0).sqrt()
+    })
+}
+
+/// The rigid motion (R, t) that best maps points `from` onto `to`.
+pub fn kabsch(from: &[V3], to: &[V3]) -> (Matrix3<f64>, V3) {
+    let n = from.len() as f64;
+    let cf = from.iter().sum::<V3>() / n;
+    let ct = to.iter().sum::<V3>() / n;
+    let mut h = Matrix3::zeros();
+    for (a, b) in from.iter().zip(to) {
+        h += (a - cf) * (b - ct).transpose();
+    }
+    let svd = h.svd(true, true);
+    let (Some(u), Some(vt)) = (svd.u, svd.v_t) else {
+        return (Matrix3::identity(), ct - cf);
+    };
+    let mut d = Matrix3::identity();
+    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
+        d[(2, 2)] = -1.0;
+    }
+    let r = vt.transpose() * d * u.transpose();
+    (r, ct - r * cf)
+}
+
+/// Donors of the gap's marker measured through the gap and at the
+/// references, rigid with it and with each other, most rigid first.
+pub fn rigid_donors(m: &Markers, gap: &Gap, references: &[usize]) -> Vec<usize> {
+    let span = gap.first..gap.last + 1;
+    let mut donors: Vec<(f64, usize)> = (0..m.count)
+        .filter(|&d| d != gap.marker)
+        .filter(|&d| m.valid_over(d, span.clone()) && references.iter().all(|&r| m.is_valid(r, d)))
+        .filter_map(|d| {
+            let sd = distance_sd(m, gap.marker, d)?;
+            (sd < RIGID_SD_MM).then_some((sd, d))
+        })
+        .collect();
+    donors.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The donors must be rigid with each other too: a marker on a hinge
+    // axis (the lateral knee marker) keeps its distance to both segments,
+    // which do not move together.
+    let mut chosen: Vec<usize> = Vec::new();
+    for (_, d) in donors {
+        if chosen.len() == MAX_DONORS {
+            break;
+        }
+        if chosen
+            .iter()
+            .all(|&c| distance_sd(m, c, d).is_some_and(|sd| sd < RIGID_SD_MM))
+        {
+            chosen.push(d);
+        }
+    }
+    chosen
+}
+
+/// Fills `gap` by rigid-body motion of its donors, returning the positions
+/// and the donors used.
+pub fn fill_rigid(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), Refusal> {
+    let before = gap.first.checked_sub(1);
+    let after = (gap.last + 1 < m.frames).then_some(gap.last + 1);
+    let references: Vec<usize> = before.into_iter().chain(after).collect();
+    if references.is_empty() {
+        return Err(Refusal::NoValidSample);
+    }
+    let donors = rigid_donors(m, gap, &references);
+    if donors.len() < 3 {
+        return Err(Refusal::TooFewDonors);
+    }
+    let predict = |reference: usize, f: usize| -> V3 {
+        let from: Vec<V3> = donors.iter().map(|&d| v(m.at(reference, d))).collect();
+        let to: Vec<V3> = donors.iter().map(|&d| v(m.at(f, d))).collect();
+        let (r, t) = kabsch(&from, &to);
+        r * v(m.at(reference, gap.marker)) + t
+    };
+    let out = gap
+        .range()
+        .map(|f| {
+            let p = match (before, after) {
+                (Some(a), Some(b)) => {
+                    let w = (f - a) as f64 / (b - a) as f64;
+                    predict(a, f) * (1.0 - w) + predict(b, f) * w
+                }
+                (Some(a), None) | (None, Some(a)) => predict(a, f),
+                (None, None) => V3::zeros(),
+            };
+            [p.x, p.y, p.z]
+        })
+        .collect();
+    Ok((out, donors))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kabsch_recovers_a_rotation_and_translation() {
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 1.1).into_inner();
+        let t = V3::new(10.0, -4.0, 2.5);
+        let from = [
+            V3::new(0.0, 0.0, 0.0),
+            V3::new(100.0, 0.0, 0.0),
+            V3::new(0.0, 80.0, 0.0),
+            V3::new(10.0, 20.0, 50.0),
+        ];
+        let to: Vec<V3> = from.iter().map(|p| r * p + t).collect();
+        let (r2, t2) = kabsch(&from, &to);
+        assert!((r2 - r).norm() < 1e-12 && (t2 - t).norm() < 1e-9);
+    }
+}

@@ -1,0 +1,96 @@
+//! `fill --self-test`: hides measured stretches of the user's own trial
+//! (0.1, 0.25, 0.5, 1 and 2 s by default), fills them with each method and
+//! reports the mean and 90th percentile error per length and method: how
+//! far each method can be trusted on this very capture.
+
+use serde::Serialize;
+
+use super::Method;
+use super::cascade::probe_error;
+use super::gaps::Gap;
+use super::markers::Markers;
+use crate::fixtures::rng::Rng;
+
+/// Gap lengths of the self-test, s.
+pub const LENGTHS_S: [f64; 5] = [0.1, 0.25, 0.5, 1.0, 2.0];
+
+/// One line of the self-test table.
+#[derive(Clone, Debug, Serialize)]
+pub struct SelfTestRow {
+    /// Length of the hidden stretches, s.
+    pub length_s: f64,
+    /// The method.
+    pub method: Method,
+    /// Stretches it filled.
+    pub filled: usize,
+    /// Stretches tried.
+    pub tried: usize,
+    /// Mean RMSE over the filled stretches, mm.
+    pub mean_mm: f64,
+    /// 90th percentile of the RMSE, mm.
+    pub p90_mm: f64,
+}
+
+/// Up to `per_length` stretches of each length, one per marker in turn at
+/// a seeded random place, at least 10 frames from either end, where the
+/// marker is measured with two frames to spare.
+pub fn stretches(m: &Markers, len: usize, per_length: usize, seed: u64) -> Vec<Gap> {
+    let mut rng = Rng::new(seed ^ len as u64);
+    let mut out = Vec::new();
+    if m.frames < len + 24 {
+        return out;
+    }
+    let mut attempts = 0;
+    while out.len() < per_length && attempts < 50 * per_length {
+        attempts += 1;
+        let marker = rng.below(m.count);
+        let first = 10 + rng.below(m.frames - len - 20);
+        if m.valid_over(marker, first - 2..first + len + 2) {
+            out.push(Gap {
+                marker,
+                first,
+                last: first + len - 1,
+            });
+        }
+    }
+    out
+}
+
+/// The self-test table of `methods` on `m`.
+pub fn self_test(
+    m: &Markers,
+    lengths_s: &[f64],
+    methods: &[Method],
+    per_length: usize,
+) -> Vec<SelfTestRow> {
+    let mut rows = Vec::new();
+    for &length_s in lengths_s {
+        let len = ((length_s * m.rate).round() as usize).max(1);
+        let gaps = stretches(m, len, per_length, 0x5e1f);
+        for &method in methods {
+            let mut errors: Vec<f64> = gaps
+                .iter()
+                .filter_map(|g| probe_error(m, method, &[(*g, g.first..g.last + 1)]))
+                .collect();
+            errors.sort_by(f64::total_cmp);
+            let mean = if errors.is_empty() {
+                f64::NAN
+            } else {
+                errors.iter().sum::<f64>() / errors.len() as f64
+            };
+            let p90 = errors
+                .get(((errors.len() as f64 * 0.9).ceil() as usize).saturating_sub(1))
+                .copied()
+                .unwrap_or(f64::NAN);
+            rows.push(SelfTestRow {
+                length_s,
+                method,
+                filled: errors.len(),
+                tried: gaps.len(),
+                mean_mm: mean,
+                p90_mm: p90,
+            });
+        }
+    }
+    rows
+}

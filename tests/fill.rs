@@ -1,0 +1,395 @@
+//! `poulaine fill` as a lab runs it: the binary on the gapped fixtures
+//! (whose truth is known) and on real trials of the corpus.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::corpus_dir;
+use poulaine::c3d;
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn poulaine(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_poulaine"))
+        .args(args)
+        .output()
+        .expect("run poulaine")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("poulaine-fill-{}-{name}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Fills the whole gapped fixture folder once (folder mode, with reports).
+fn fill_fixtures(out: &Path) {
+    let o = poulaine(&[
+        "fill",
+        root().join("fixtures/walks-gapped").to_str().unwrap(),
+        "-o",
+        out.join("c3d").to_str().unwrap(),
+        "--report",
+        out.join("reports").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn names() -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(root().join("fixtures/walks-gapped"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "c3d").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    v.sort();
+    assert_eq!(v.len(), 20);
+    v
+}
+
+#[test]
+fn measured_samples_are_untouched_and_every_gap_is_reported() {
+    let out = tmp("folder");
+    fill_fixtures(&out);
+    let mut reports = Vec::new();
+    for name in names() {
+        let input =
+            c3d::read_file(root().join(format!("fixtures/walks-gapped/{name}.c3d"))).unwrap();
+        let output = c3d::read_file(out.join(format!("c3d/{name}.c3d"))).unwrap();
+        let report_path = out.join(format!("reports/{name}.json"));
+        let report = json(&report_path);
+        reports.push(report_path);
+        assert_eq!(input.labels, output.labels);
+        assert_eq!(input.points.frames, output.points.frames);
+        assert_eq!(input.events.len(), output.events.len());
+        for group in ["PROCESSING", "SUBJECTS", "EVENT"] {
+            let a = input.parameters.group(group).unwrap();
+            let b = output.parameters.group(group).unwrap();
+            assert_eq!(a.parameters.len(), b.parameters.len(), "{name} {group}");
+            for (p, q) in a.parameters.iter().zip(&b.parameters) {
+                assert_eq!(p.name, q.name);
+                assert_eq!(p.data, q.data, "{name} {group}:{}", p.name);
+            }
+        }
+        // Gaps found here, independently of the filler: runs of invalid samples.
+        let n = input.points.count;
+        let mut gaps: Vec<(String, usize, usize)> = Vec::new();
+        let frames = input.points.frames;
+        for m in 0..n {
+            let mut f = 0;
+            while f < frames {
+                if input.points.is_valid(f, m) {
+                    f += 1;
+                    continue;
+                }
+                let start = f;
+                while f < frames && !input.points.is_valid(f, m) {
+                    f += 1;
+                }
+                // C3D frame numbers (first frame 1).
+                gaps.push((input.normalised_label(m).to_string(), start + 1, f));
+            }
+        }
+        let reported: Vec<(String, usize, usize)> = report["gaps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| {
+                (
+                    g["marker"].as_str().unwrap().to_string(),
+                    g["first_frame"].as_u64().unwrap() as usize,
+                    g["last_frame"].as_u64().unwrap() as usize,
+                )
+            })
+            .collect();
+        let mut sorted = reported.clone();
+        sorted.sort();
+        gaps.sort();
+        assert_eq!(sorted, gaps, "{name}: the report's gaps");
+        for f in 0..input.points.frames {
+            for m in 0..n {
+                let (a, b) = (input.points.sample(f, m), output.points.sample(f, m));
+                if input.points.is_valid(f, m) {
+                    assert_eq!(
+                        a.map(f32::to_bits),
+                        b.map(f32::to_bits),
+                        "{name}: measured sample changed"
+                    );
+                    assert_eq!(
+                        input.points.camera_masks[f * n + m],
+                        output.points.camera_masks[f * n + m]
+                    );
+                }
+            }
+        }
+        for g in report["gaps"].as_array().unwrap() {
+            let m = (0..n)
+                .find(|&i| input.normalised_label(i) == g["marker"])
+                .unwrap();
+            let filled = !g["method"].is_null();
+            assert_eq!(filled, g["reason"].is_null());
+            for frame in g["first_frame"].as_u64().unwrap()..=g["last_frame"].as_u64().unwrap() {
+                let s = output.points.sample(frame as usize - 1, m);
+                if filled {
+                    assert_eq!(s[3], 0.0, "{name}: filled samples have residual 0");
+                } else {
+                    assert!(s[3] < 0.0);
+                }
+            }
+        }
+    }
+    // The reports match their schema (the jsonschema package checks).
+    let python = std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".to_string());
+    let o = Command::new(python)
+        .arg(root().join("tests/interop/validate_json.py"))
+        .arg(root().join("schemas/fill-report.schema.json"))
+        .args(&reports)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn fills_are_close_to_the_truth() {
+    let out = tmp("truth");
+    fill_fixtures(&out);
+    // Mean RMSE against the noise-free truth per gap length (frames at
+    // 100 Hz), and the count, for the README's table.
+    let buckets = [(1, 10, 2.5), (11, 30, 9.0), (31, 60, 10.0), (61, 250, 16.0)];
+    let mut sums = [(0.0, 0usize); 4];
+    for name in names() {
+        let truth = json(&root().join(format!("fixtures/walks-gapped/truth/{name}.json")));
+        let report = json(&out.join(format!("reports/{name}.json")));
+        let c = c3d::read_file(out.join(format!("c3d/{name}.c3d"))).unwrap();
+        for (g, r) in truth["gaps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(report["gaps"].as_array().unwrap())
+        {
+            assert_eq!(g["marker"], r["marker"]);
+            assert!(!r["method"].is_null(), "{name}: {r} left missing");
+            let m = (0..c.points.count)
+                .find(|&i| c.normalised_label(i) == g["marker"])
+                .unwrap();
+            let first = g["first_frame"].as_u64().unwrap() as usize;
+            let pos = g["positions"].as_array().unwrap();
+            let mut sq = 0.0;
+            for (k, p) in pos.iter().enumerate() {
+                let s = c.points.sample(first + k, m);
+                for a in 0..3 {
+                    sq += (f64::from(s[a]) - p[a].as_f64().unwrap()).powi(2);
+                }
+            }
+            let rmse = (sq / pos.len() as f64).sqrt();
+            let b = buckets
+                .iter()
+                .position(|&(lo, hi, _)| (lo..=hi).contains(&pos.len()))
+                .unwrap();
+            sums[b].0 += rmse;
+            sums[b].1 += 1;
+        }
+    }
+    for (b, &(lo, hi, bound)) in buckets.iter().enumerate() {
+        let mean = sums[b].0 / sums[b].1 as f64;
+        eprintln!(
+            "gaps of {lo}-{hi} frames: {} filled, mean RMSE {mean:.2} mm against the truth",
+            sums[b].1
+        );
+        assert!(sums[b].1 > 10, "too few gaps of {lo}-{hi} frames");
+        assert!(
+            mean < bound,
+            "gaps of {lo}-{hi} frames: mean RMSE {mean:.2} mm (bound {bound})"
+        );
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn max_gap_and_methods_are_respected() {
+    let out = tmp("options");
+    std::fs::create_dir_all(&out).unwrap();
+    let input = root().join("fixtures/walks-gapped/S01_W1.c3d");
+    let run = |args: &[&str]| -> Value {
+        let report = out.join("r.json");
+        let mut a: Vec<String> = ["fill", input.to_str().unwrap(), "-o"]
+            .map(String::from)
+            .to_vec();
+        a.push(out.join("o.c3d").display().to_string());
+        a.push("--report".into());
+        a.push(report.display().to_string());
+        a.extend(args.iter().map(|s| s.to_string()));
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let o = poulaine(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        json(&report)
+    };
+    let r = run(&["--max-gap", "0.05"]);
+    for g in r["gaps"].as_array().unwrap() {
+        let long = g["frames"].as_u64().unwrap() > 5;
+        assert_eq!(long, g["method"].is_null(), "{g}");
+        if long {
+            assert!(
+                g["reason"]
+                    .as_str()
+                    .unwrap()
+                    .contains("longer than the maximum gap of 0.05 s")
+            );
+        }
+    }
+    let r = run(&["--methods", "spline"]);
+    let mut edges = 0;
+    for g in r["gaps"].as_array().unwrap() {
+        assert!(g["method"].is_null() || g["method"] == "spline");
+        if g["edge"].as_bool().unwrap() {
+            edges += 1;
+            assert!(
+                g["method"].is_null() && g["reason"].as_str().unwrap().contains("start or end"),
+                "{g}"
+            );
+        }
+    }
+    assert!(edges > 0);
+    let o = poulaine(&[
+        "fill",
+        input.to_str().unwrap(),
+        "-o",
+        out.join("o.c3d").to_str().unwrap(),
+        "--self-test",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "self-test",
+        "0.10s",
+        "0.25s",
+        "0.50s",
+        "1.00s",
+        "2.00s",
+        "pca",
+        "rigid",
+    ] {
+        assert!(text.contains(needle), "{needle} missing:\n{text}");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn bad_input_fails_cleanly() {
+    let out = tmp("bad");
+    std::fs::create_dir_all(&out).unwrap();
+    let target = out.join("out.c3d");
+    let missing = out.join("nope.c3d");
+    let o = poulaine(&[
+        "fill",
+        missing.to_str().unwrap(),
+        "-o",
+        target.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope.c3d"));
+    // A truncated capture: error naming the file, nothing written.
+    let bytes = std::fs::read(root().join("fixtures/walks-gapped/S01_W1.c3d")).unwrap();
+    let cut = out.join("cut.c3d");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = poulaine(&[
+        "fill",
+        cut.to_str().unwrap(),
+        "-o",
+        target.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cut.c3d"));
+    assert!(!target.exists());
+    let o = poulaine(&[
+        "fill",
+        cut.to_str().unwrap(),
+        "-o",
+        target.to_str().unwrap(),
+        "--methods",
+        "spline,magic",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("magic"));
+    // In a folder, the broken file fails and the others are filled.
+    let dir = out.join("in");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(&cut, dir.join("a_cut.c3d")).unwrap();
+    std::fs::write(dir.join("b_good.c3d"), &bytes).unwrap();
+    let o = poulaine(&[
+        "fill",
+        dir.to_str().unwrap(),
+        "-o",
+        out.join("filled").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a_cut.c3d"));
+    assert!(out.join("filled/b_good.c3d").is_file() && !out.join("filled/a_cut.c3d").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(out.join("filled")).unwrap().collect();
+    assert_eq!(leftovers.len(), 1, "temporary files left behind");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn the_cascade_holds_its_own_on_real_gait_trials() {
+    // The evaluation protocol of `poulaine bench fill` on the two complete
+    // gait trials of the corpus (a few windows: this is a check of the
+    // cascade's choices, the README's table uses more).
+    let dir = corpus_dir().join("c3d-org");
+    let files = [
+        dir.join("sample_00/pyCGM2 lower limb CGM24 Walking01.c3d"),
+        dir.join("sample_03/gait-pig-nz.c3d"),
+    ];
+    let o = poulaine(&[
+        "bench",
+        "fill",
+        "--json",
+        "--windows",
+        "20",
+        files[0].to_str().unwrap(),
+        files[1].to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["files"][0]["markers"].as_array().unwrap().len(), 28);
+    assert_eq!(r["files"][1]["markers"].as_array().unwrap().len(), 13);
+    let rows = r["mean"].as_array().unwrap();
+    let get = |scenario: &str, length: f64, method: &str| -> Option<f64> {
+        rows.iter()
+            .find(|x| {
+                x["scenario"] == scenario
+                    && x["length_s"].as_f64() == Some(length)
+                    && x["method"] == method
+            })
+            .and_then(|x| x["mean_rmse_mm"].as_f64())
+    };
+    for scenario in ["single", "triple"] {
+        // At 0.1 s, as good as the spline (within the windows' spread).
+        let (c, s) = (
+            get(scenario, 0.1, "cascade").unwrap(),
+            get(scenario, 0.1, "spline").unwrap(),
+        );
+        assert!(c <= 1.15 * s, "{scenario} 0.1 s: cascade {c} spline {s}");
+        // From 0.25 s, never far from the best single method that fills
+        // every window, and far better than the spline.
+        for length in [0.25, 0.5, 1.0, 2.0] {
+            let c = get(scenario, length, "cascade").unwrap();
+            let pca = get(scenario, length, "pca").unwrap();
+            assert!(
+                c <= 1.4 * pca,
+                "{scenario} {length} s: cascade {c} pca {pca}"
+            );
+            assert!(c < 12.0, "{scenario} {length} s: cascade {c} mm");
+        }
+    }
+}
