@@ -166,7 +166,7 @@ fn fills_are_close_to_the_truth() {
     fill_fixtures(&out);
     // Mean RMSE against the noise-free truth per gap length (frames at
     // 100 Hz), and the count, for the README's table.
-    let buckets = [(1, 10, 2.5), (11, 30, 9.0), (31, 60, 10.0), (61, 250, 16.0)];
+    let buckets = [(1, 10, 2.0), (11, 30, 3.5), (31, 60, 3.0), (61, 250, 3.0)];
     let mut sums = [(0.0, 0usize); 4];
     for name in names() {
         let truth = json(&root().join(format!("fixtures/walks-gapped/truth/{name}.json")));

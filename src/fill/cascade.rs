@@ -26,7 +26,7 @@ impl Default for FillOptions {
         FillOptions {
             max_gap_s: 2.0,
             methods: Method::ALL.to_vec(),
-            probes: 8,
+            probes: 6,
         }
     }
 }
@@ -43,6 +43,8 @@ pub struct Filled {
     pub expected_error_mm: Option<f64>,
     /// Positions over the gap.
     pub positions: Vec<[f64; 3]>,
+    /// The second method averaged in, if any.
+    pub blended: Option<Method>,
 }
 
 /// One gap and what the cascade did with it.
@@ -131,6 +133,10 @@ fn bucket(len: usize) -> (i64, usize) {
     let b = ((len as f64).ln() / 1.5f64.ln()).round() as i64;
     (b, (1.5f64.powi(b as i32).round() as usize).max(1))
 }
+
+/// Second method averaged in when its expected error is within this
+/// factor of the best one's.
+pub const BLEND_RATIO: f64 = 1.5;
 
 /// Largest frame-to-frame displacement of `marker` over its measured
 /// samples.
@@ -244,7 +250,7 @@ fn fill_one(
     let expected = *table
         .entry(key)
         .or_insert_with(|| expected_errors(measured, len, o));
-    let mut best: Option<Filled> = None;
+    let mut candidates: Vec<Filled> = Vec::new();
     let mut reasons = Vec::new();
     for &method in &o.methods {
         if edge && !method.uses_donors() {
@@ -269,19 +275,43 @@ fn fill_one(
             .iter()
             .position(|x| *x == method)
             .and_then(|i| expected[i]);
-        let better = match (&best, e) {
-            (None, _) => true,
-            (Some(b), Some(e)) => b.expected_error_mm.is_none_or(|be| e < be),
-            (Some(_), None) => false,
-        };
-        if better {
-            best = Some(Filled {
-                method,
-                donors,
-                expected_error_mm: e,
-                positions,
-            });
+        candidates.push(Filled {
+            method,
+            donors,
+            expected_error_mm: e,
+            positions,
+            blended: None,
+        });
+    }
+    // The lowest expected error first (a method without an estimate last).
+    candidates.sort_by(|a, b| {
+        let key = |f: &Filled| f.expected_error_mm.unwrap_or(f64::INFINITY);
+        key(a).total_cmp(&key(b))
+    });
+    let mut best = candidates.first().cloned();
+    // Two methods nearly as good make different errors: their average,
+    // weighted by the inverse squared expected errors, is better than
+    // either (measured by `poulaine bench fill`: a fifth lower at 0.1 s;
+    // with pattern in the pair it was worse, so pattern is never blended).
+    if let (Some(b), Some(second)) = (&mut best, candidates.get(1))
+        && let (Some(e1), Some(e2)) = (b.expected_error_mm, second.expected_error_mm)
+        && e2 <= BLEND_RATIO * e1
+        && e1 > 0.0
+        && b.method != Method::Pattern
+        && second.method != Method::Pattern
+    {
+        let (w1, w2) = (1.0 / (e1 * e1), 1.0 / (e2 * e2));
+        for (p, q) in b.positions.iter_mut().zip(&second.positions) {
+            for k in 0..3 {
+                p[k] = (w1 * p[k] + w2 * q[k]) / (w1 + w2);
+            }
         }
+        for d in &second.donors {
+            if !b.donors.contains(d) {
+                b.donors.push(*d);
+            }
+        }
+        b.blended = Some(second.method);
     }
     match best {
         Some(f) => GapFill {

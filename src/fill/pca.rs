@@ -1,7 +1,8 @@
 //! Low-rank reconstruction from all markers, after Gløersen & Federolf 2016
-//! (PredictMissingMarkers), made local: in a window around the gap (the
-//! gap plus one second or one gap length each side), the donors are the
-//! markers measured through the gap; positions are taken relative to
+//! (PredictMissingMarkers), changed where `poulaine bench fill` showed it
+//! pays: the donors are the markers measured through the gap, trained on
+//! every frame of the trial where the marker and they are all measured;
+//! positions are taken relative to
 //! the donors' centroid in each frame (the walk's translation is not a
 //! shape to learn); donors are weighted by their closeness to the gapped
 //! marker; the principal components of the donors over the frames where
@@ -17,23 +18,48 @@ use super::Refusal;
 use super::gaps::Gap;
 use super::markers::Markers;
 
-/// Fraction of the donors' variance the kept components explain.
-pub const VARIANCE_KEPT: f64 = 0.999;
+/// Donors used at most, the nearest.
+pub const MAX_DONORS: usize = 10;
+
+/// Fraction of the donors' variance the kept components explain: nearly
+/// all of it. On gait data the small components still carry the marker
+/// (measured: 99.9 % gives errors 2-3 times those of 99.999 %).
+pub const VARIANCE_KEPT: f64 = 0.99999;
 
 /// Fills `gap` by principal component regression on its donors.
 pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), Refusal> {
-    let margin = gap.len().max(m.rate.round() as usize).max(10);
-    let lo = gap.first.saturating_sub(margin);
-    let hi = (gap.last + 1 + margin).min(m.frames);
+    // The whole trial trains: more of the gait cycle's phases than a local
+    // window (measured: 10-30 % lower errors beyond 0.25 s).
+    let (lo, hi) = (0, m.frames);
     // Donors: measured through the gap; training frames: where the marker
     // and every donor are measured. Donors missing most often in the window
     // are dropped until enough training frames remain.
     let mut donors: Vec<usize> = (0..m.count)
         .filter(|&d| d != gap.marker && m.valid_over(d, gap.first..gap.last + 1))
         .collect();
+    // The nearest donors only (mean distance over every 4th frame where
+    // both are measured): far markers add columns, time and noise.
+    let near = |d: usize| {
+        let (mut s, mut n) = (0.0, 0usize);
+        for f in (lo..hi).step_by(4) {
+            if m.is_valid(f, d) && m.is_valid(f, gap.marker) {
+                let (p, q) = (m.at(f, d), m.at(f, gap.marker));
+                s += ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+                n += 1;
+            }
+        }
+        if n == 0 { f64::INFINITY } else { s / n as f64 }
+    };
+    let mut by_distance: Vec<(f64, usize)> = donors.iter().map(|&d| (near(d), d)).collect();
+    by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
+    donors = by_distance
+        .into_iter()
+        .take(MAX_DONORS)
+        .map(|(_, d)| d)
+        .collect();
     let missing = |d: usize| (lo..hi).filter(|&f| !m.is_valid(f, d)).count();
     donors.sort_by_key(|&d| missing(d));
-    let needed = (margin / 2).max(20);
+    let needed = gap.len().clamp(20, 200);
     let train = loop {
         if donors.len() < 3 {
             return Err(Refusal::TooFewDonors);

@@ -58,6 +58,9 @@ pub struct GapReport {
     pub edge: bool,
     /// Method that filled it, or null.
     pub method: Option<String>,
+    /// A second method averaged in (weighted by the inverse squared
+    /// expected errors), or null.
+    pub blended_with: Option<String>,
     /// Donor markers used.
     pub donors: Vec<String>,
     /// Error expected from hidden stretches of the same marker, mm.
@@ -110,6 +113,11 @@ pub fn build(
             ms: g.gap.len() as f64 * 1000.0 / t.rate,
             edge: g.gap.is_edge(t.frames),
             method: g.filled.as_ref().map(|f| f.method.name().to_string()),
+            blended_with: g
+                .filled
+                .as_ref()
+                .and_then(|f| f.blended)
+                .map(|m| m.name().to_string()),
             donors: g.filled.as_ref().map_or(Vec::new(), |f| {
                 f.donors.iter().map(|&d| t.labels[d].clone()).collect()
             }),
@@ -188,7 +196,7 @@ pub fn render_text(r: &FillReport) -> String {
     if !r.gaps.is_empty() {
         let _ = writeln!(
             s,
-            "  {:<12} {:>7} {:>7} {:>6} {:>8}  {:<8} {:>9}  donors / reason",
+            "  {:<12} {:>7} {:>7} {:>6} {:>8}  {:<12} {:>9}  donors / reason",
             "marker", "first", "last", "frames", "ms", "method", "exp. mm"
         );
     }
@@ -199,13 +207,17 @@ pub fn render_text(r: &FillReport) -> String {
         };
         let _ = writeln!(
             s,
-            "  {:<12} {:>7} {:>7} {:>6} {:>8.0}  {:<8} {:>9}  {}{}",
+            "  {:<12} {:>7} {:>7} {:>6} {:>8.0}  {:<12} {:>9}  {}{}",
             g.marker,
             g.first_frame,
             g.last_frame,
             g.frames,
             g.ms,
-            g.method.as_deref().unwrap_or("-"),
+            match (&g.method, &g.blended_with) {
+                (Some(a), Some(b)) => format!("{a}+{b}"),
+                (Some(a), None) => a.clone(),
+                _ => "-".to_string(),
+            },
             g.expected_error_mm
                 .map_or("-".to_string(), |e| format!("{e:.2}")),
             if g.edge { "(edge) " } else { "" },
