@@ -105,6 +105,10 @@ enum Command {
         /// print the mean and p90 error per length and method.
         #[arg(long)]
         self_test: bool,
+        /// Marker set whose segments give the rigid-body donors: plug-in-gait (built in) or a
+        /// JSON file (see markersets/). Without it, rigid groups are found from the data.
+        #[arg(long)]
+        markerset: Option<String>,
     },
     /// Benchmarks.
     Bench {
@@ -299,6 +303,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_gap,
             methods,
             self_test,
+            markerset,
         } => run_fill(
             &input,
             &output,
@@ -306,6 +311,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_gap,
             methods,
             self_test,
+            markerset.as_deref(),
         )?,
         Command::Bench {
             what:
@@ -364,8 +370,13 @@ fn run_fill(
     max_gap: f64,
     methods: Option<Vec<String>>,
     self_test: bool,
+    markerset: Option<&str>,
 ) -> anyhow::Result<()> {
-    use poulaine::fill::{FillOptions, Method, file, report as fill_report};
+    use poulaine::fill::{FillOptions, Method, file, markerset::MarkerSet, report as fill_report};
+    let set = markerset
+        .map(MarkerSet::load)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--markerset: {e}"))?;
     anyhow::ensure!(
         max_gap.is_finite() && max_gap >= 0.0,
         "--max-gap must be a non-negative number of seconds"
@@ -409,7 +420,15 @@ fn run_fill(
         }
         let bar = indicatif::ProgressBar::new(files.len() as u64);
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let results = file::fill_folder(&files, output, &o, self_test, threads, &|_| bar.inc(1));
+        let results = file::fill_folder(
+            &files,
+            output,
+            &o,
+            self_test,
+            set.as_ref(),
+            threads,
+            &|_| bar.inc(1),
+        );
         bar.finish_and_clear();
         let mut failed = 0;
         let mut texts = Vec::new();
@@ -436,7 +455,7 @@ fn run_fill(
             files.len()
         );
     } else {
-        let rep = file::fill_file(input, output, &o, self_test)?;
+        let rep = file::fill_file(input, output, &o, self_test, set.as_ref())?;
         if let Some(r) = report {
             write_report(r, &rep)?;
         }

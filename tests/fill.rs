@@ -393,3 +393,74 @@ fn the_cascade_holds_its_own_on_real_gait_trials() {
         }
     }
 }
+
+#[test]
+fn a_marker_set_gives_rigid_donors_from_the_segment() {
+    let out = tmp("markerset");
+    std::fs::create_dir_all(&out).unwrap();
+    let set: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("markersets/plug-in-gait.json")).unwrap(),
+    )
+    .unwrap();
+    let segment_of = |label: &str| -> String {
+        set["segments"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .find(|(_, v)| v.as_array().unwrap().iter().any(|m| m == label))
+            .map(|(k, _)| k.clone())
+            .unwrap_or_default()
+    };
+    let mut rigid = 0;
+    for name in names() {
+        let input = root().join(format!("fixtures/walks-gapped/{name}.c3d"));
+        let report = out.join("r.json");
+        let o = poulaine(&[
+            "fill",
+            input.to_str().unwrap(),
+            "-o",
+            out.join("o.c3d").to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+            "--markerset",
+            "plug-in-gait",
+            "--methods",
+            "rigid",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r = json(&report);
+        // The set's extra markers (CGM 2.x, SACR) are not in the fixtures.
+        assert!(
+            r["warnings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|w| w.as_str().unwrap().contains("LTHAP"))
+        );
+        for g in r["gaps"].as_array().unwrap() {
+            if g["method"] == "rigid" {
+                rigid += 1;
+                let seg = segment_of(g["marker"].as_str().unwrap());
+                for d in g["donors"].as_array().unwrap() {
+                    assert_eq!(segment_of(d.as_str().unwrap()), seg, "{g}");
+                }
+            }
+        }
+    }
+    assert!(rigid > 5, "{rigid} rigid fills");
+    let bad = out.join("bad.json");
+    std::fs::write(&bad, "{\"name\": 3}").unwrap();
+    let input = root().join("fixtures/walks-gapped/S01_W1.c3d");
+    let o = poulaine(&[
+        "fill",
+        input.to_str().unwrap(),
+        "-o",
+        out.join("x.c3d").to_str().unwrap(),
+        "--markerset",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
+    assert!(!out.join("x.c3d").exists());
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -10,15 +10,19 @@ use super::{apply, markers};
 use crate::c3d;
 
 /// Fills `input` into `output` (written atomically) and returns the report.
-/// With `with_self_test`, the report carries the self-test table.
+/// With `with_self_test`, the report carries the self-test table; with a
+/// marker set, rigid donors come from the marker's segment and the set's
+/// labels the file lacks are a warning.
 pub fn fill_file(
     input: &Path,
     output: &Path,
     o: &FillOptions,
     with_self_test: bool,
+    set: Option<&super::markerset::MarkerSet>,
 ) -> c3d::Result<FillReport> {
     let mut c = c3d::read_file(input)?;
-    let t = markers::trajectories(&c);
+    let mut t = markers::trajectories(&c);
+    let lacking = set.map(|s| (s.name.clone(), t.apply_marker_set(s)));
     let m = t.markers();
     let fills = fill(&m, o);
     let mut report = build(
@@ -36,6 +40,15 @@ pub fn fill_file(
     report
         .warnings
         .extend(c.warnings.iter().map(|w| w.to_string()));
+    if let Some((name, lacking)) = lacking
+        && !lacking.is_empty()
+    {
+        report.warnings.push(format!(
+            "marker set {name}: {} of its labels are not in the file: {}",
+            lacking.len(),
+            lacking.join(", ")
+        ));
+    }
     if with_self_test {
         report.self_test = Some(self_test(&m, &LENGTHS_S, &o.methods, 20));
     }
@@ -63,6 +76,7 @@ pub fn fill_folder(
     out_dir: &Path,
     o: &FillOptions,
     with_self_test: bool,
+    set: Option<&super::markerset::MarkerSet>,
     threads: usize,
     progress: &(dyn Fn(&Path) + Sync),
 ) -> Vec<c3d::Result<FillReport>> {
@@ -78,7 +92,7 @@ pub fn fill_folder(
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(input) = files.get(i) else { break };
                     let name = input.file_name().unwrap_or_default();
-                    let r = fill_file(input, &out_dir.join(name), o, with_self_test);
+                    let r = fill_file(input, &out_dir.join(name), o, with_self_test, set);
                     if let Ok(mut all) = results.lock() {
                         all[i] = Some(r);
                     }

@@ -18,6 +18,9 @@ pub struct Markers<'a> {
     pub xyz: &'a [[f64; 3]],
     /// Whether each sample was measured (valid, finite).
     pub valid: &'a [bool],
+    /// Segment of each marker in the marker set given (`--markerset`), or
+    /// empty when none was: rigid donors then come from the data alone.
+    pub segments: &'a [Option<u16>],
 }
 
 impl Markers<'_> {
@@ -56,6 +59,8 @@ pub struct Trajectories {
     /// Valid samples whose coordinates are not finite (treated as missing):
     /// (marker, frame).
     pub non_finite: Vec<(usize, usize)>,
+    /// Segment of each marker in the marker set, if one was given.
+    pub segments: Vec<Option<u16>>,
 }
 
 impl Trajectories {
@@ -67,6 +72,7 @@ impl Trajectories {
             rate: self.rate,
             xyz: &self.xyz,
             valid: &self.valid,
+            segments: &self.segments,
         }
     }
 }
@@ -129,6 +135,7 @@ pub fn trajectories(c3d: &C3d) -> Trajectories {
         xyz,
         valid,
         non_finite,
+        segments: Vec::new(),
     }
 }
 
@@ -152,6 +159,33 @@ impl Trajectories {
             xyz,
             valid,
             non_finite: Vec::new(),
+            segments: if self.segments.is_empty() {
+                Vec::new()
+            } else {
+                keep.iter().map(|&k| self.segments[k]).collect()
+            },
         }
+    }
+}
+
+impl Trajectories {
+    /// Assigns each marker its segment in `set` and returns the set's
+    /// labels the file lacks.
+    pub fn apply_marker_set(&mut self, set: &super::markerset::MarkerSet) -> Vec<String> {
+        let names: Vec<&String> = set.segments.keys().collect();
+        self.segments = self
+            .labels
+            .iter()
+            .map(|l| {
+                let s = set.segment_of(l)?;
+                names.iter().position(|n| n.as_str() == s).map(|i| i as u16)
+            })
+            .collect();
+        set.segments
+            .values()
+            .flatten()
+            .filter(|m| !self.labels.iter().any(|l| l.eq_ignore_ascii_case(m)))
+            .cloned()
+            .collect()
     }
 }

@@ -69,12 +69,22 @@ pub fn kabsch(from: &[V3], to: &[V3]) -> (Matrix3<f64>, V3) {
 /// references, rigid with it and with each other, most rigid first.
 pub fn rigid_donors(m: &Markers, gap: &Gap, references: &[usize]) -> Vec<usize> {
     let span = gap.first..gap.last + 1;
+    // With a marker set, the donors are the marker's segment mates (still
+    // checked for rigidity, with the margin of skin motion); without one,
+    // any marker rigid with it.
+    let segment = m.segments.get(gap.marker).copied().flatten();
+    let limit = if segment.is_some() {
+        2.0 * RIGID_SD_MM
+    } else {
+        RIGID_SD_MM
+    };
     let mut donors: Vec<(f64, usize)> = (0..m.count)
         .filter(|&d| d != gap.marker)
+        .filter(|&d| segment.is_none() || m.segments.get(d).copied().flatten() == segment)
         .filter(|&d| m.valid_over(d, span.clone()) && references.iter().all(|&r| m.is_valid(r, d)))
         .filter_map(|d| {
             let sd = distance_sd(m, gap.marker, d)?;
-            (sd < RIGID_SD_MM).then_some((sd, d))
+            (sd < limit).then_some((sd, d))
         })
         .collect();
     donors.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -88,7 +98,7 @@ pub fn rigid_donors(m: &Markers, gap: &Gap, references: &[usize]) -> Vec<usize> 
         }
         if chosen
             .iter()
-            .all(|&c| distance_sd(m, c, d).is_some_and(|sd| sd < RIGID_SD_MM))
+            .all(|&c| distance_sd(m, c, d).is_some_and(|sd| sd < limit))
         {
             chosen.push(d);
         }

@@ -111,6 +111,7 @@ mod tests {
             rate: 100.0,
             xyz: &xyz,
             valid: &valid,
+            segments: &[],
         };
         let gap = Gap {
             marker: 0,
