@@ -464,3 +464,48 @@ fn a_marker_set_gives_rigid_donors_from_the_segment() {
     assert!(!out.join("x.c3d").exists());
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn every_readable_corpus_file_is_filled_or_refused_cleanly() {
+    // Real files of every flavour (processors, storages, rates, model
+    // outputs, gaps of every kind): each is filled, or refused with an
+    // error naming it; never a panic, and measured samples never change.
+    let out = tmp("corpus");
+    std::fs::create_dir_all(&out).unwrap();
+    let mut filled = 0;
+    for e in common::entries() {
+        let path = corpus_dir().join(e["path"].as_str().unwrap());
+        let Ok(input) = c3d::read_file(&path) else {
+            continue;
+        };
+        let target = out.join("o.c3d");
+        let o = poulaine::fill::FillOptions::default();
+        match poulaine::fill::file::fill_file(&path, &target, &o, false, None) {
+            Ok(report) => {
+                filled += 1;
+                let output = c3d::read_file(&target).unwrap();
+                for f in 0..input.points.frames {
+                    for m in 0..input.points.count {
+                        if input.points.is_valid(f, m) {
+                            let (a, b) = (input.points.sample(f, m), output.points.sample(f, m));
+                            assert_eq!(
+                                a.map(f32::to_bits),
+                                b.map(f32::to_bits),
+                                "{}",
+                                path.display()
+                            );
+                        }
+                    }
+                }
+                assert_eq!(report.frames, input.points.frames);
+            }
+            Err(err) => assert!(
+                err.to_string()
+                    .contains(path.file_name().unwrap().to_str().unwrap()),
+                "{err}"
+            ),
+        }
+    }
+    assert!(filled >= 40, "only {filled} corpus files filled");
+    std::fs::remove_dir_all(&out).ok();
+}

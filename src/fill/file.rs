@@ -21,6 +21,7 @@ pub fn fill_file(
     set: Option<&super::markerset::MarkerSet>,
 ) -> c3d::Result<FillReport> {
     let mut c = c3d::read_file(input)?;
+    // The reader refuses a frame rate that is not a positive number.
     let mut t = markers::trajectories(&c);
     let lacking = set.map(|s| (s.name.clone(), t.apply_marker_set(s)));
     let m = t.markers();

@@ -7,8 +7,9 @@
 //! shape to learn); donors are weighted by their closeness to the gapped
 //! marker; the principal components of the donors over the frames where
 //! the marker is seen are regressed onto it, and the regression predicts it
-//! through the gap (principal component regression). The prediction is
-//! then offset to meet the measured samples at both ends. Other markers'
+//! through the gap (principal component regression), corrected by the
+//! residuals of the training frames whose donors looked most alike. The
+//! prediction is then offset to meet the measured samples at both ends. Other markers'
 //! simultaneous gaps cost training frames, or remove those markers from the
 //! donors when they miss too much of the window.
 
@@ -17,6 +18,11 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use super::Refusal;
 use super::gaps::Gap;
 use super::markers::Markers;
+
+/// Training frames whose residuals correct the linear prediction.
+pub const NEIGHBOURS: usize = 8;
+/// Components defining "donors looked alike" for those neighbours.
+pub const LEAD_COMPONENTS: usize = 6;
 
 /// Donors used at most, the nearest.
 pub const MAX_DONORS: usize = 10;
@@ -168,11 +174,60 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     }
     // Coefficients from features straight to the marker: V·B.
     let vb = &v * &b;
+    // Scores and linear predictions of every window frame, in two products.
+    let mut all = DMatrix::from_fn(hi - lo, cols, |i, j| rows[i][j]);
+    for mut row in all.row_iter_mut() {
+        row -= &mx;
+    }
+    let scores_all = &all * &v;
+    let yhat_all = &all * &vb;
+    let linear = |f: usize| -> [f64; 3] {
+        let (i, c) = (f - lo, centroids[f - lo]);
+        [0, 1, 2].map(|k| yhat_all[(i, k)] + my[k] + c[k])
+    };
+    // What the linear model misses (rotations are not linear) comes back
+    // from the training frames whose donors looked most alike: the mean
+    // residual of the NEIGHBOURS nearest in the space of the first
+    // components, weighted by inverse distance.
+    let lead = kept.len().min(LEAD_COMPONENTS);
+    let train_residuals: Vec<[f64; 3]> = train
+        .iter()
+        .map(|&f| {
+            let (p, q) = (m.at(f, gap.marker), linear(f));
+            [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
+        })
+        .collect();
     let predict = |f: usize| -> [f64; 3] {
-        let row = DMatrix::from_row_slice(1, cols, &rows[f - lo]) - &mx;
-        let yhat = row * &vb + &my;
-        let c = centroids[f - lo];
-        [0, 1, 2].map(|k| yhat[(0, k)] + c[k])
+        let base = linear(f);
+        let i = f - lo;
+        // A training frame is not its own neighbour (the end points of the
+        // gap are training frames, and their residual sets the blend).
+        let mut nearest: Vec<(f64, usize)> = train
+            .iter()
+            .enumerate()
+            .filter(|&(_, &g)| g != f)
+            .map(|(t, &g)| {
+                let j = g - lo;
+                let d: f64 = (0..lead)
+                    .map(|c| (scores_all[(i, c)] - scores_all[(j, c)]).powi(2))
+                    .sum();
+                (d, t)
+            })
+            .collect();
+        let k = NEIGHBOURS.min(nearest.len());
+        if k == 0 {
+            return base;
+        }
+        nearest.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
+        let (mut w, mut r) = (0.0, [0.0; 3]);
+        for &(d2, t) in &nearest[..k] {
+            let wi = 1.0 / (d2.sqrt() + 1e-6);
+            w += wi;
+            for a in 0..3 {
+                r[a] += wi * train_residuals[t][a];
+            }
+        }
+        [0, 1, 2].map(|a| base[a] + r[a] / w)
     };
     // The end points: the nearest training frames (marker and donors all
     // measured) before and after the gap.
