@@ -110,7 +110,14 @@ pub fn probe_error(
 /// `o.probes` measured stretches of that length hidden across the trial's
 /// markers, as the self-test does.
 pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>; 4] {
-    let stretches = super::self_test::stretches(m, len, o.probes, 0xf111);
+    // Long gaps cost the most to try and vary the least between stretches:
+    // two thirds as many beyond half a second.
+    let probes = if len as f64 > 0.5 * m.rate {
+        (2 * o.probes).div_ceil(3)
+    } else {
+        o.probes
+    };
+    let stretches = super::self_test::stretches(m, len, probes, 0xf111);
     let mut out = [None; 4];
     for (i, method) in Method::ALL.into_iter().enumerate() {
         if !o.methods.contains(&method) {

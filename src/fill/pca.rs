@@ -24,6 +24,11 @@ pub const NEIGHBOURS: usize = 8;
 /// Components defining "donors looked alike" for those neighbours.
 pub const LEAD_COMPONENTS: usize = 6;
 
+/// Frames either side for the donors' velocity in the neighbour search.
+pub const VELOCITY_LAG: usize = 3;
+/// Weight of that velocity against position.
+pub const VELOCITY_WEIGHT: f64 = 4.0;
+
 /// Donors used at most, the nearest.
 pub const MAX_DONORS: usize = 10;
 
@@ -208,8 +213,19 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
             .filter(|&(_, &g)| g != f)
             .map(|(t, &g)| {
                 let j = g - lo;
+                let n = scores_all.nrows();
+                let vel = |r: usize, c: usize| {
+                    let (a, b) = (
+                        r.saturating_sub(VELOCITY_LAG),
+                        (r + VELOCITY_LAG).min(n - 1),
+                    );
+                    scores_all[(b, c)] - scores_all[(a, c)]
+                };
                 let d: f64 = (0..lead)
-                    .map(|c| (scores_all[(i, c)] - scores_all[(j, c)]).powi(2))
+                    .map(|c| {
+                        (scores_all[(i, c)] - scores_all[(j, c)]).powi(2)
+                            + VELOCITY_WEIGHT * (vel(i, c) - vel(j, c)).powi(2)
+                    })
                     .sum();
                 (d, t)
             })
