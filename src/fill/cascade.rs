@@ -333,3 +333,50 @@ fn fill_one(
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::rng::Rng;
+
+    #[test]
+    fn random_trials_never_panic_and_fills_stay_in_their_gaps() {
+        for seed in 0..150u64 {
+            let mut rng = Rng::new(seed);
+            let frames = 1 + rng.below(120);
+            let count = rng.below(7);
+            let kind = rng.below(4);
+            let xyz: Vec<[f64; 3]> = (0..frames * count)
+                .map(|i| match kind {
+                    // Constant markers (no variance at all).
+                    0 => [1.0, 2.0, 3.0],
+                    // Markers moving together (rigid, collinear).
+                    1 => {
+                        let f = (i / count.max(1)) as f64;
+                        [f, 2.0 * f, (i % count.max(1)) as f64]
+                    }
+                    // Noise.
+                    2 => [rng.normal() * 100.0, rng.normal(), rng.normal() * 1e6],
+                    // Smooth motion.
+                    _ => {
+                        let f = (i / count.max(1)) as f64 * 0.05;
+                        let k = (i % count.max(1)) as f64;
+                        [f.sin() * 100.0 + k * 50.0, f.cos() * 80.0, k * 30.0 + f]
+                    }
+                })
+                .collect();
+            let valid: Vec<bool> = (0..frames * count).map(|_| rng.uniform() > 0.3).collect();
+            let m = Markers { frames, count, rate: 100.0, xyz: &xyz, valid: &valid, segments: &[] };
+            for g in fill(&m, &FillOptions::default()) {
+                assert!(g.gap.last < frames);
+                for f in g.gap.range() {
+                    assert!(!m.is_valid(f, g.gap.marker), "a gap over a measured sample");
+                }
+                if let Some(filled) = g.filled {
+                    assert_eq!(filled.positions.len(), g.gap.len());
+                    assert!(filled.positions.iter().all(|p| p.iter().all(|x| x.is_finite())));
+                }
+            }
+        }
+    }
+}

@@ -46,7 +46,7 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
         let count = if scenario == "single" { 1 } else { 3 };
         for &length_s in &LENGTHS_S {
             let len = ((length_s * m.rate).round() as usize).max(1);
-            if m.frames < len + 2 * 10 + len / 2 + 1 {
+            if m.count == 0 || m.frames < len + 2 * 10 + len / 2 + 1 {
                 continue;
             }
             // The windows: `count` markers of distinct segments.

@@ -37,7 +37,7 @@ pub struct SelfTestRow {
 pub fn stretches(m: &Markers, len: usize, per_length: usize, seed: u64) -> Vec<Gap> {
     let mut rng = Rng::new(seed ^ len as u64);
     let mut out = Vec::new();
-    if m.frames < len + 24 {
+    if m.frames < len + 24 || m.count == 0 {
         return out;
     }
     let mut attempts = 0;
@@ -93,4 +93,34 @@ pub fn self_test(
         }
     }
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_markers_or_too_few_frames_give_an_empty_table() {
+        let m = Markers {
+            frames: 100,
+            count: 0,
+            rate: 100.0,
+            xyz: &[],
+            valid: &[],
+            segments: &[],
+        };
+        let rows = self_test(&m, &LENGTHS_S, &Method::ALL, 5);
+        assert!(rows.iter().all(|r| r.tried == 0 && r.filled == 0));
+        let xyz = vec![[0.0; 3]; 10];
+        let valid = vec![true; 10];
+        let m = Markers {
+            frames: 10,
+            count: 1,
+            rate: 100.0,
+            xyz: &xyz,
+            valid: &valid,
+            segments: &[],
+        };
+        assert!(stretches(&m, 5, 5, 1).is_empty());
+    }
 }
