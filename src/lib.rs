@@ -11,4 +11,6 @@ pub mod bench;
 pub mod c3d;
 pub mod fill;
 pub mod fixtures;
+pub mod gait;
 pub mod inspect;
+pub mod markerset;

@@ -366,7 +366,14 @@ mod tests {
                 })
                 .collect();
             let valid: Vec<bool> = (0..frames * count).map(|_| rng.uniform() > 0.3).collect();
-            let m = Markers { frames, count, rate: 100.0, xyz: &xyz, valid: &valid, segments: &[] };
+            let m = Markers {
+                frames,
+                count,
+                rate: 100.0,
+                xyz: &xyz,
+                valid: &valid,
+                segments: &[],
+            };
             for g in fill(&m, &FillOptions::default()) {
                 assert!(g.gap.last < frames);
                 for f in g.gap.range() {
@@ -374,7 +381,12 @@ mod tests {
                 }
                 if let Some(filled) = g.filled {
                     assert_eq!(filled.positions.len(), g.gap.len());
-                    assert!(filled.positions.iter().all(|p| p.iter().all(|x| x.is_finite())));
+                    assert!(
+                        filled
+                            .positions
+                            .iter()
+                            .all(|p| p.iter().all(|x| x.is_finite()))
+                    );
                 }
             }
         }

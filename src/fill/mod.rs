@@ -14,7 +14,7 @@ pub mod evaluate;
 pub mod file;
 pub mod gaps;
 pub mod markers;
-pub mod markerset;
+pub use crate::markerset;
 pub mod pattern;
 pub mod pca;
 pub mod report;

@@ -7,17 +7,25 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-/// A marker set: segments of marker labels (no subject prefix).
+/// A marker set: segments of marker labels (no subject prefix), and the
+/// labels each anatomical role (Plug-in Gait names: LASI, RKNE, ...) may
+/// carry in a lab's files.
 #[derive(Clone, Debug, Deserialize)]
 pub struct MarkerSet {
     /// Display name.
     pub name: String,
     /// Segment name → its markers.
     pub segments: BTreeMap<String, Vec<String>>,
+    /// Role → the labels that carry it, first match wins (case-insensitive).
+    #[serde(default)]
+    pub roles: BTreeMap<String, Vec<String>>,
 }
 
 /// The built-in Plug-in Gait lower-body set (with the CGM 2.x extras).
-pub const PLUG_IN_GAIT: &str = include_str!("../../markersets/plug-in-gait.json");
+pub const PLUG_IN_GAIT: &str = include_str!("../markersets/plug-in-gait.json");
+/// The built-in set for lowercase, underscore labels (`l_asis`), as in
+/// the corpus's Qualisys-style `Capture0002.c3d`.
+pub const QUALISYS: &str = include_str!("../markersets/qualisys-lower-body.json");
 
 impl MarkerSet {
     /// The built-in Plug-in Gait lower-body set.
@@ -26,6 +34,7 @@ impl MarkerSet {
         serde_json::from_str(PLUG_IN_GAIT).unwrap_or_else(|_| MarkerSet {
             name: "empty".into(),
             segments: BTreeMap::new(),
+            roles: BTreeMap::new(),
         })
     }
 
@@ -41,6 +50,17 @@ impl MarkerSet {
             .map_err(|e| format!("{}: cannot read the marker set: {e}", path.display()))?;
         serde_json::from_str(&text)
             .map_err(|e| format!("{}: not a marker set ({e})", path.display()))
+    }
+
+    /// The index of the marker carrying `role` among `labels` (no prefix),
+    /// if any.
+    pub fn find_role(&self, role: &str, labels: &[String]) -> Option<usize> {
+        let aliases = self.roles.get(role);
+        let by_alias = aliases
+            .into_iter()
+            .flatten()
+            .find_map(|a| labels.iter().position(|l| l.eq_ignore_ascii_case(a)));
+        by_alias.or_else(|| labels.iter().position(|l| l.eq_ignore_ascii_case(role)))
     }
 
     /// The segment of `label`, if the set has it.

@@ -1,0 +1,202 @@
+//! Joint centres per frame.
+//!
+//! - Hip: the regression of Harrington et al. 2007 (J Biomech 40:595)
+//!   from the ASIS and PSIS (or the sacral marker), in the pelvis frame
+//!   (origin mid-ASIS, y toward the left ASIS, x anterior in the plane of
+//!   the ASIS and the PSIS midpoint, z up): x = −0.24 PD − 9.9,
+//!   z = −0.30 PW − 10.9, y = ±(0.33 PW + 7.3) mm, with PW the inter-ASIS
+//!   distance and PD the ASIS-to-PSIS midpoint distance, both measured on
+//!   the markers in each frame; or the hip joint centres already in the
+//!   file (`LHJC`, `RHJC` roles).
+//! - Knee and ankle: the midpoint of the lateral and medial markers when
+//!   both are there; otherwise the Plug-in Gait chord: the joint centre
+//!   lies half the joint width plus the marker radius medial of the
+//!   lateral marker, at right angles to the segment above it (hip to
+//!   knee, knee to ankle), in the plane of that segment's wand marker.
+
+use super::V3;
+use super::input::GaitInput;
+
+/// How the hip joint centre is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HipMethod {
+    /// Harrington et al. 2007 regression.
+    Harrington,
+    /// Hip joint centres already in the file.
+    Markers,
+}
+
+/// Joint centres per frame, left and right (None where a marker is
+/// missing).
+#[derive(Clone, Debug)]
+pub struct JointCentres {
+    /// Hip joint centres.
+    pub hip: [Vec<Option<V3>>; 2],
+    /// Knee joint centres.
+    pub knee: [Vec<Option<V3>>; 2],
+    /// Ankle joint centres.
+    pub ankle: [Vec<Option<V3>>; 2],
+    /// The pelvis frame per frame (x anterior, y left, z up), when ASIS
+    /// and PSIS or SACR are there.
+    pub pelvis: Vec<Option<nalgebra::Matrix3<f64>>>,
+}
+
+/// Why joint centres cannot be computed.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum CentreError {
+    /// Markers of these roles are missing from the file.
+    #[error("the capture lacks markers for the roles {0:?} (give a --markerset that names them)")]
+    MissingRoles(Vec<String>),
+    /// A width is missing.
+    #[error(
+        "PROCESSING has no {0} and there is no medial marker: the joint centre needs one or the other"
+    )]
+    MissingWidth(String),
+}
+
+/// The pelvis frame and origin from ASIS and PSIS (or SACR).
+fn pelvis_frame(lasi: V3, rasi: V3, back: V3) -> Option<(V3, nalgebra::Matrix3<f64>)> {
+    let origin = (lasi + rasi) / 2.0;
+    let y = (lasi - rasi).try_normalize(1e-9)?;
+    let b = origin - back;
+    let x = (b - y * b.dot(&y)).try_normalize(1e-9)?;
+    let z = x.cross(&y);
+    Some((origin, nalgebra::Matrix3::from_columns(&[x, y, z])))
+}
+
+/// The Plug-in Gait chord: the joint centre `d` from the lateral marker
+/// `lateral`, at right angles to `proximal` (the joint above), in the plane
+/// of `proximal`, `lateral` and the wand `wand`, on the side away from the
+/// wand.
+pub fn chord(proximal: V3, lateral: V3, wand: V3, d: f64) -> Option<V3> {
+    let l = (proximal - lateral).norm();
+    if l <= d {
+        return None;
+    }
+    let u = (proximal - lateral) / l;
+    let w = wand - lateral;
+    let v = (w - u * w.dot(&u)).try_normalize(1e-9)?;
+    let cos = d / l;
+    let sin = (1.0 - cos * cos).sqrt();
+    // Away from the wand: the wand sits lateral of the segment's axis.
+    Some(lateral + (u * cos - v * sin) * d)
+}
+
+/// Joint centres of every frame of `g`.
+pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, CentreError> {
+    let mut missing: Vec<String> = Vec::new();
+    let need = |role: &str, missing: &mut Vec<String>| {
+        if !g.has(role) {
+            missing.push(role.to_string());
+        }
+    };
+    match hip {
+        HipMethod::Harrington => {
+            need("LASI", &mut missing);
+            need("RASI", &mut missing);
+            let back = g.has("SACR") || (g.has("LPSI") && g.has("RPSI"));
+            if !back {
+                missing.push("LPSI+RPSI or SACR".into());
+            }
+        }
+        HipMethod::Markers => {
+            need("LHJC", &mut missing);
+            need("RHJC", &mut missing);
+        }
+    }
+    for side in ["L", "R"] {
+        for r in ["KNE", "ANK"] {
+            need(&format!("{side}{r}"), &mut missing);
+        }
+    }
+    if !missing.is_empty() {
+        return Err(CentreError::MissingRoles(missing));
+    }
+    let r = g.body.marker_diameter / 2.0;
+    let n = g.frames;
+    let mut out = JointCentres {
+        hip: [vec![None; n], vec![None; n]],
+        knee: [vec![None; n], vec![None; n]],
+        ankle: [vec![None; n], vec![None; n]],
+        pelvis: vec![None; n],
+    };
+    for (s, side) in ["L", "R"].iter().enumerate() {
+        let lateral = |role: &str| format!("{side}{role}");
+        let medial_knee = g.has(&lateral("KNM"));
+        let medial_ankle = g.has(&lateral("MED"));
+        if !medial_knee && (g.body.knee_width[s].is_none() || !g.has(&lateral("THI"))) {
+            return Err(CentreError::MissingWidth(format!(
+                "{side}KneeWidth (or {side}THI)"
+            )));
+        }
+        if !medial_ankle && (g.body.ankle_width[s].is_none() || !g.has(&lateral("TIB"))) {
+            return Err(CentreError::MissingWidth(format!(
+                "{side}AnkleWidth (or {side}TIB)"
+            )));
+        }
+    }
+    for f in 0..n {
+        let back = match (g.at("LPSI", f), g.at("RPSI", f)) {
+            (Some(a), Some(b)) => Some((a + b) / 2.0),
+            _ => g.at("SACR", f),
+        };
+        let frame = match (g.at("LASI", f), g.at("RASI", f), back) {
+            (Some(l), Some(rr), Some(b)) => {
+                pelvis_frame(l, rr, b).map(|(o, m)| (o, m, (l - rr).norm(), (o - b).norm()))
+            }
+            _ => None,
+        };
+        out.pelvis[f] = frame.map(|(_, m, _, _)| m);
+        for (s, side) in ["L", "R"].iter().enumerate() {
+            let role = |x: &str| format!("{side}{x}");
+            let hjc = match hip {
+                HipMethod::Harrington => frame.map(|(o, m, pw, pd)| {
+                    let lat = if s == 0 { 1.0 } else { -1.0 };
+                    o + m * V3::new(-0.24 * pd - 9.9, lat * (0.33 * pw + 7.3), -0.30 * pw - 10.9)
+                }),
+                HipMethod::Markers => g.at(&role("HJC"), f),
+            };
+            out.hip[s][f] = hjc;
+            let kjc = match (g.at(&role("KNE"), f), g.at(&role("KNM"), f)) {
+                (Some(a), Some(b)) => Some((a + b) / 2.0),
+                (Some(kne), None) if !g.has(&role("KNM")) => {
+                    match (hjc, g.at(&role("THI"), f), g.body.knee_width[s]) {
+                        (Some(h), Some(thi), Some(w)) => chord(h, kne, thi, w / 2.0 + r),
+                        _ => None,
+                    }
+                }
+                _ => None,
+            };
+            out.knee[s][f] = kjc;
+            out.ankle[s][f] = match (g.at(&role("ANK"), f), g.at(&role("MED"), f)) {
+                (Some(a), Some(b)) => Some((a + b) / 2.0),
+                (Some(ank), None) if !g.has(&role("MED")) => {
+                    match (kjc, g.at(&role("TIB"), f), g.body.ankle_width[s]) {
+                        (Some(k), Some(tib), Some(w)) => chord(k, ank, tib, w / 2.0 + r),
+                        _ => None,
+                    }
+                }
+                _ => None,
+            };
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_chord_is_at_right_angles_and_at_its_distance() {
+        let hip = V3::new(0.0, 0.0, 0.0);
+        let knee = V3::new(10.0, -5.0, -420.0);
+        // Lateral marker 60 mm along the knee axis (here −y), the wand
+        // lateral of the femur.
+        let axis = V3::new(0.0, -1.0, 0.0);
+        let kne = knee + axis * 60.0;
+        let thi = hip + (knee - hip) * 0.5 + axis * 80.0;
+        let k = chord(hip, kne, thi, 60.0).unwrap();
+        assert!((k - knee).norm() < 1e-9, "{k}");
+    }
+}

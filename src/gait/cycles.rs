@@ -1,0 +1,250 @@
+//! Gait cycles, their poulaines, characteristic points and walk
+//! parameters.
+//!
+//! One cycle of one leg (foot strike to the next foot strike of that leg)
+//! gives one poulaine: the ankle joint centre in F over the cycle's frames.
+//! Characteristic points (DESIGN.md): P1 the highest z (swing apex), P2
+//! the largest x, P3 the stance frame with x closest to 0, P4 the smallest
+//! x; around the cycle from P1 they come as P1, P2, P3, P4.
+//!
+//! Walk parameters per cycle:
+//! - step length: the foot's travel on the ground over one cycle, along
+//!   the direction of travel: the distance between the ankle joint centre's
+//!   stillest stance frame (lowest speed) of this cycle's stance and of the
+//!   next one (or the previous one, for the last cycle);
+//! - step width: the mean distance, over the stance frames, of the ankle
+//!   joint centre from the line of travel (the straight line fitted to the
+//!   mid-hip point's horizontal path over the cycle);
+//! - posture: mid-hip to ankle joint centre distance at P3, and the hip
+//!   flexion (femur in the pelvis frame's sagittal plane) and knee flexion
+//!   (angle between femur and tibia) at P3;
+//! - femur and tibia: median joint-centre distances over the cycle;
+//! - speed (mid-hip travel over the cycle) and cadence (two steps per
+//!   cycle).
+
+use super::V3;
+use super::centres::JointCentres;
+use super::frame::{Vertical, poulaine_frame};
+use super::input::FootEvent;
+
+/// One gait cycle of one leg.
+#[derive(Clone, Debug)]
+pub struct Cycle {
+    /// 0 left, 1 right.
+    pub side: usize,
+    /// Index of the cycle among this side's cycles of the trial.
+    pub index: usize,
+    /// First frame (the foot strike).
+    pub first: usize,
+    /// Foot off frame.
+    pub foot_off: usize,
+    /// Next foot strike (first frame of the next cycle).
+    pub next: usize,
+    /// Ankle joint centre in F, one per frame of `first..next`.
+    pub poulaine: Vec<V3>,
+    /// Frames of P1..P4.
+    pub points: [usize; 4],
+    /// Step length, mm.
+    pub step_length: Option<f64>,
+    /// Step width, mm.
+    pub step_width: f64,
+    /// Mid-hip to ankle distance at P3, mm.
+    pub posture: f64,
+    /// Hip flexion at P3, degrees.
+    pub hip_p3_deg: Option<f64>,
+    /// Knee flexion at P3, degrees.
+    pub knee_p3_deg: f64,
+    /// Median hip-to-knee distance, mm.
+    pub femur: f64,
+    /// Median knee-to-ankle distance, mm.
+    pub tibia: f64,
+    /// Mid-hip speed, m/s.
+    pub speed_m_s: f64,
+    /// Steps per minute.
+    pub cadence: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+}
+
+/// A cycle left out, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skipped {
+    /// 0 left, 1 right.
+    pub side: usize,
+    /// First frame.
+    pub first: usize,
+    /// Next foot strike.
+    pub next: usize,
+    /// Why.
+    pub reason: String,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The stance frame (between `a` and `b`) where the ankle moves least.
+fn stillest(ankle: &[Option<V3>], a: usize, b: usize) -> Option<usize> {
+    (a.max(1)..b.min(ankle.len() - 1))
+        .filter_map(|f| Some(((ankle[f + 1]? - ankle[f - 1]?).norm(), f)))
+        .min_by(|x, y| x.0.total_cmp(&y.0))
+        .map(|(_, f)| f)
+}
+
+/// Cycles of both legs from `events`, with the joint centres `c`.
+pub fn extract_cycles(
+    c: &JointCentres,
+    events: &[FootEvent],
+    vertical: Vertical,
+    rate: f64,
+) -> (Vec<Cycle>, Vec<Skipped>) {
+    let up = vertical.up();
+    let mut cycles = Vec::new();
+    let mut skipped = Vec::new();
+    for side in 0..2 {
+        let strikes: Vec<usize> = events
+            .iter()
+            .filter(|e| e.side == side && e.strike)
+            .map(|e| e.frame)
+            .collect();
+        let offs: Vec<usize> = events
+            .iter()
+            .filter(|e| e.side == side && !e.strike)
+            .map(|e| e.frame)
+            .collect();
+        let mid_hip = |f: usize| -> Option<V3> { Some((c.hip[0][f]? + c.hip[1][f]?) / 2.0) };
+        let ankle = &c.ankle[side];
+        for (k, w) in strikes.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            let skip = |reason: String| Skipped {
+                side,
+                first: a,
+                next: b,
+                reason,
+            };
+            let Some(&off) = offs.iter().find(|&&o| o > a && o < b) else {
+                skipped.push(skip("no foot off between the two foot strikes".into()));
+                continue;
+            };
+            let missing: Vec<usize> = (a..b)
+                .filter(|&f| {
+                    mid_hip(f).is_none() || ankle[f].is_none() || c.knee[side][f].is_none()
+                })
+                .collect();
+            if let (Some(first), Some(last)) = (missing.first(), missing.last()) {
+                skipped.push(skip(format!(
+                    "joint centres missing on {} frames ({}..{}): fill the markers first (poulaine fill)",
+                    missing.len(),
+                    first,
+                    last
+                )));
+                continue;
+            }
+            let (Some(h0), Some(h1)) = (mid_hip(a), mid_hip(b)) else {
+                continue;
+            };
+            let Some(f_frame) = poulaine_frame(h1 - h0, vertical) else {
+                skipped.push(skip("the pelvis does not travel over the cycle".into()));
+                continue;
+            };
+            let poulaine: Vec<V3> = (a..b)
+                .filter_map(|f| Some(f_frame * (ankle[f]? - mid_hip(f)?)))
+                .collect();
+            let by = |key: &dyn Fn(&V3) -> f64| {
+                (0..poulaine.len())
+                    .max_by(|&i, &j| key(&poulaine[i]).total_cmp(&key(&poulaine[j])))
+                    .unwrap_or(0)
+                    + a
+            };
+            let p1 = by(&|v| v.z);
+            let p2 = by(&|v| v.x);
+            let p4 = by(&|v| -v.x);
+            let p3 = (a..off)
+                .min_by(|&i, &j| poulaine[i - a].x.abs().total_cmp(&poulaine[j - a].x.abs()))
+                .unwrap_or(a);
+            // Line of travel: the mid-hip's horizontal path over the cycle.
+            let hips: Vec<V3> = (a..b)
+                .filter_map(mid_hip)
+                .map(|p| p - up * p.dot(&up))
+                .collect();
+            let centroid = hips.iter().sum::<V3>() / hips.len() as f64;
+            let dir = f_frame.row(0).transpose();
+            let width = (a..off)
+                .filter_map(|f| ankle[f])
+                .map(|p| {
+                    let d = (p - up * p.dot(&up)) - centroid;
+                    (d - dir * d.dot(&dir)).norm()
+                })
+                .sum::<f64>()
+                / (off - a) as f64;
+            // Step length: from this stance's stillest ankle to the next
+            // stance's (or the previous one's).
+            let this = stillest(ankle, a, off);
+            let other = strikes
+                .get(k + 2)
+                .and_then(|&n2| offs.iter().find(|&&o| o > b && o < n2).map(|&o| (b, o)))
+                .or_else(|| {
+                    (k > 0)
+                        .then(|| {
+                            offs.iter()
+                                .rev()
+                                .find(|&&o| o > strikes[k - 1] && o < a)
+                                .map(|&o| (strikes[k - 1], o))
+                        })
+                        .flatten()
+                })
+                .and_then(|(s0, s1)| stillest(ankle, s0, s1));
+            let step_length = match (this.and_then(|i| ankle[i]), other.and_then(|j| ankle[j])) {
+                (Some(p), Some(q)) => Some((q - p).dot(&dir).abs()),
+                _ => None,
+            };
+            let femur = median(
+                (a..b)
+                    .filter_map(|f| Some((c.hip[side][f]? - c.knee[side][f]?).norm()))
+                    .collect(),
+            );
+            let tibia = median(
+                (a..b)
+                    .filter_map(|f| Some((c.knee[side][f]? - ankle[f]?).norm()))
+                    .collect(),
+            );
+            let (hip, knee, ank) = (c.hip[side][p3], c.knee[side][p3], ankle[p3]);
+            let knee_p3 = match (hip, knee, ank) {
+                (Some(h), Some(k), Some(an)) => 180.0 - (h - k).angle(&(an - k)).to_degrees(),
+                _ => f64::NAN,
+            };
+            let hip_p3 = match (c.pelvis[p3], hip, knee) {
+                (Some(m), Some(h), Some(k)) => {
+                    let w = m.transpose() * (k - h);
+                    Some(w.x.atan2(-w.z).to_degrees())
+                }
+                _ => None,
+            };
+            let duration_s = (b - a) as f64 / rate;
+            cycles.push(Cycle {
+                side,
+                index: k,
+                first: a,
+                foot_off: off,
+                next: b,
+                posture: poulaine[p3 - a].norm(),
+                poulaine,
+                points: [p1, p2, p3, p4],
+                step_length,
+                step_width: width,
+                hip_p3_deg: hip_p3,
+                knee_p3_deg: knee_p3,
+                femur,
+                tibia,
+                speed_m_s: (h1 - h0).dot(&dir) / duration_s / 1000.0,
+                cadence: 120.0 / duration_s,
+                duration_s,
+            });
+        }
+    }
+    (cycles, skipped)
+}
