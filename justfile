@@ -4,7 +4,7 @@ corpus := "../shared/data/c3d"
 
 # The main job on the embedded default data.
 default:
-    cargo run --release -- inspect fixtures/walks/S01_W1.c3d
+    cargo run -- inspect fixtures/walks/S01_W1.c3d
 
 # Summarise a capture (add --json for scripts).
 inspect FILE *ARGS:
@@ -21,6 +21,14 @@ fill IN OUT *ARGS:
 # Gap-filling accuracy and speed on the corpus's complete gait trials.
 bench-fill:
     cargo run --release -- bench fill "{{corpus}}/c3d-org/sample_00/pyCGM2 lower limb CGM24 Walking01.c3d" "{{corpus}}/c3d-org/sample_03/gait-pig-nz.c3d"
+
+# Captures as Parquet tables (trials, markers, events).
+ingest OUT +INPUTS:
+    cargo run -- ingest {{INPUTS}} -o "{{OUT}}"
+
+# Poulaines per cycle as Parquet tables (cycles, poulaines).
+extract OUT +INPUTS:
+    cargo run -- extract {{INPUTS}} -o "{{OUT}}"
 
 # Install the interop readers and run every test.
 test:

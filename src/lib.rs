@@ -12,5 +12,8 @@ pub mod c3d;
 pub mod fill;
 pub mod fixtures;
 pub mod gait;
+pub mod ingest;
 pub mod inspect;
 pub mod markerset;
+pub mod parallel;
+pub mod tables;

@@ -110,6 +110,43 @@ enum Command {
         #[arg(long)]
         markerset: Option<String>,
     },
+    /// Captures as tables: OUT_DIR/trials.parquet, markers.parquet (long format, mm) and
+    /// events.parquet, for polars, pandas or DuckDB. Folders are read recursively, in parallel.
+    Ingest {
+        /// C3D files or folders.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+        /// Marker set giving each label its role: plug-in-gait (built in),
+        /// qualisys-lower-body (built in) or a JSON file.
+        #[arg(long, default_value = "plug-in-gait")]
+        markerset: String,
+    },
+    /// Poulaines per gait cycle: OUT_DIR/cycles.parquet (P1..P4, walk parameters) and
+    /// OUT_DIR/poulaines.parquet (the ankle joint centre in the mid-hip frame F).
+    Extract {
+        /// C3D files or folders (filled captures: `poulaine fill` first).
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+        /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
+        #[arg(long, default_value = "plug-in-gait")]
+        markerset: String,
+        /// Hip joint centres: Harrington 2007 from the pelvis markers, or markers in the file.
+        #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
+        hip: HipArg,
+        /// Force the lab's vertical axis (default: found from the data).
+        #[arg(long, value_enum)]
+        vertical: Option<VerticalArg>,
+        /// Foot events: the file's, or detected from the kinematics (default: the file's when
+        /// it has them).
+        #[arg(long, value_enum)]
+        events: Option<EventsArg>,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -175,6 +212,18 @@ enum SkeletonArg {
 enum VerticalArg {
     Z,
     Y,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum HipArg {
+    Harrington,
+    Markers,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum EventsArg {
+    File,
+    Auto,
 }
 
 /// Writes to stdout; a closed pipe (`poulaine inspect F | head`) ends the
@@ -313,6 +362,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             self_test,
             markerset.as_deref(),
         )?,
+        Command::Ingest {
+            inputs,
+            output,
+            markerset,
+        } => run_ingest(&inputs, &output, &markerset)?,
+        Command::Extract {
+            inputs,
+            output,
+            markerset,
+            hip,
+            vertical,
+            events,
+        } => run_extract(&inputs, &output, &markerset, hip, vertical, events)?,
         Command::Bench {
             what:
                 BenchCommand::Fill {
@@ -461,5 +523,97 @@ fn run_fill(
         }
         emit!("{}", fill_report::render_text(&rep));
     }
+    Ok(())
+}
+
+fn load_markerset(name: &str) -> anyhow::Result<poulaine::markerset::MarkerSet> {
+    poulaine::markerset::MarkerSet::load(name).map_err(|e| anyhow::anyhow!("--markerset: {e}"))
+}
+
+fn c3d_inputs(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let files = poulaine::ingest::expand(inputs)
+        .map_err(|e| anyhow::anyhow!("cannot list the inputs: {e}"))?;
+    anyhow::ensure!(!files.is_empty(), "no .c3d file in the inputs");
+    Ok(files)
+}
+
+fn run_ingest(inputs: &[PathBuf], output: &std::path::Path, markerset: &str) -> anyhow::Result<()> {
+    let set = load_markerset(markerset)?;
+    let files = c3d_inputs(inputs)?;
+    let bar = indicatif::ProgressBar::new(files.len() as u64);
+    let tables =
+        poulaine::ingest::ingest_files(&files, &set, poulaine::parallel::threads(), &|| {
+            bar.inc(1)
+        })?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(output)
+        .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
+    for t in tables.tables() {
+        poulaine::tables::write_parquet(&t, &output.join(format!("{}.parquet", t.name)))?;
+    }
+    emitln!(
+        "{} captures ingested into {}",
+        files.len(),
+        output.display()
+    );
+    Ok(())
+}
+
+fn run_extract(
+    inputs: &[PathBuf],
+    output: &std::path::Path,
+    markerset: &str,
+    hip: HipArg,
+    vertical: Option<VerticalArg>,
+    events: Option<EventsArg>,
+) -> anyhow::Result<()> {
+    use poulaine::gait::extract::{EventSource, ExtractOptions, ExtractTables, extract_file};
+    use poulaine::gait::frame::Vertical;
+    let set = load_markerset(markerset)?;
+    let files = c3d_inputs(inputs)?;
+    let o = ExtractOptions {
+        hip: match hip {
+            HipArg::Harrington => poulaine::gait::centres::HipMethod::Harrington,
+            HipArg::Markers => poulaine::gait::centres::HipMethod::Markers,
+        },
+        vertical: vertical.map(|v| match v {
+            VerticalArg::Z => Vertical { axis: 2, sign: 1 },
+            VerticalArg::Y => Vertical { axis: 1, sign: 1 },
+        }),
+        events: match events {
+            None => EventSource::Default,
+            Some(EventsArg::File) => EventSource::File,
+            Some(EventsArg::Auto) => EventSource::Auto,
+        },
+    };
+    let bar = indicatif::ProgressBar::new(files.len() as u64);
+    let parts = poulaine::parallel::map(
+        &files,
+        poulaine::parallel::threads(),
+        &|path: &PathBuf| {
+            let mut t = ExtractTables::default();
+            extract_file(path, &set, &o, &mut t).map(|()| t)
+        },
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let mut all = ExtractTables::default();
+    for part in parts {
+        all.append(part?);
+    }
+    for w in &all.warnings {
+        eprintln!("warning: {w}");
+    }
+    std::fs::create_dir_all(output)
+        .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
+    let cycles = all.cycle_count();
+    for t in all.tables() {
+        poulaine::tables::write_parquet(&t, &output.join(format!("{}.parquet", t.name)))?;
+    }
+    emitln!(
+        "{} captures, {cycles} cycles extracted into {}",
+        files.len(),
+        output.display()
+    );
     Ok(())
 }

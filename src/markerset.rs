@@ -38,12 +38,17 @@ impl MarkerSet {
         })
     }
 
-    /// `plug-in-gait` (built in) or a JSON file of the same shape.
+    /// `plug-in-gait` or `qualisys-lower-body` (built in), or a JSON file of
+    /// the same shape.
     pub fn load(name_or_file: &str) -> Result<MarkerSet, String> {
         if name_or_file.eq_ignore_ascii_case("plug-in-gait")
             || name_or_file.eq_ignore_ascii_case("pig")
         {
             return Ok(MarkerSet::plug_in_gait());
+        }
+        if name_or_file.eq_ignore_ascii_case("qualisys-lower-body") {
+            return serde_json::from_str(QUALISYS)
+                .map_err(|e| format!("built-in qualisys-lower-body: {e}"));
         }
         let path = Path::new(name_or_file);
         let text = std::fs::read_to_string(path)
@@ -53,14 +58,16 @@ impl MarkerSet {
     }
 
     /// The index of the marker carrying `role` among `labels` (no prefix),
-    /// if any.
+    /// if any: the first of the set's labels for the role that is there, or
+    /// the role's own name when the set does not map it.
     pub fn find_role(&self, role: &str, labels: &[String]) -> Option<usize> {
-        let aliases = self.roles.get(role);
-        let by_alias = aliases
-            .into_iter()
-            .flatten()
-            .find_map(|a| labels.iter().position(|l| l.eq_ignore_ascii_case(a)));
-        by_alias.or_else(|| labels.iter().position(|l| l.eq_ignore_ascii_case(role)))
+        let find = |name: &str| labels.iter().position(|l| l.eq_ignore_ascii_case(name));
+        match self.roles.get(role) {
+            // The set names the role's labels: those only.
+            Some(aliases) => aliases.iter().find_map(|a| find(a)),
+            // A role the set does not map keeps its Plug-in Gait name.
+            None => find(role),
+        }
     }
 
     /// The segment of `label`, if the set has it.
@@ -82,5 +89,10 @@ mod tests {
         assert_eq!(s.segment_of("LASI"), Some("pelvis"));
         assert_eq!(s.segment_of("rtoe"), Some("right_foot"));
         assert_eq!(s.segment_of("PELO"), None);
+        let q = MarkerSet::load("qualisys-lower-body").unwrap();
+        let labels: Vec<String> = ["sacrum", "l_asis", "r_ankle"].map(String::from).to_vec();
+        assert_eq!(q.find_role("LASI", &labels), Some(1));
+        assert_eq!(q.find_role("SACR", &labels), Some(0));
+        assert_eq!(q.find_role("LANK", &labels), None);
     }
 }

@@ -81,33 +81,15 @@ pub fn fill_folder(
     threads: usize,
     progress: &(dyn Fn(&Path) + Sync),
 ) -> Vec<c3d::Result<FillReport>> {
-    use std::sync::Mutex;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<c3d::Result<FillReport>>>> =
-        Mutex::new((0..files.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(input) = files.get(i) else { break };
-                    let name = input.file_name().unwrap_or_default();
-                    let r = fill_file(input, &out_dir.join(name), o, with_self_test, set);
-                    if let Ok(mut all) = results.lock() {
-                        all[i] = Some(r);
-                    }
-                    progress(input);
-                }
-            });
-        }
-    });
-    results
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .map(|r| {
-            r.unwrap_or_else(|| Err(c3d::Error::in_section(c3d::Section::File, "not processed")))
-        })
-        .collect()
+    crate::parallel::map(
+        files,
+        threads,
+        &|input: &PathBuf| {
+            let name = input.file_name().unwrap_or_default();
+            let r = fill_file(input, &out_dir.join(name), o, with_self_test, set);
+            progress(input);
+            r
+        },
+        &|| {},
+    )
 }

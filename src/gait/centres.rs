@@ -190,8 +190,9 @@ mod tests {
     #[test]
     fn the_chord_is_at_right_angles_and_at_its_distance() {
         let hip = V3::new(0.0, 0.0, 0.0);
-        let knee = V3::new(10.0, -5.0, -420.0);
-        // Lateral marker 60 mm along the knee axis (here −y), the wand
+        let knee = V3::new(10.0, 0.0, -420.0);
+        // Lateral marker 60 mm along the knee axis (here −y, at right
+        // angles to the femur), the wand
         // lateral of the femur.
         let axis = V3::new(0.0, -1.0, 0.0);
         let kne = knee + axis * 60.0;

@@ -9,9 +9,10 @@
 //!
 //! Walk parameters per cycle:
 //! - step length: the foot's travel on the ground over one cycle, along
-//!   the direction of travel: the distance between the ankle joint centre's
-//!   stillest stance frame (lowest speed) of this cycle's stance and of the
-//!   next one (or the previous one, for the last cycle);
+//!   the direction of travel: the distance between the ankle joint centre
+//!   at P3 (mid-stance, the foot flat; the mean of the 5 frames around it)
+//!   in this cycle and in the next of the same side (or the previous one,
+//!   for the last cycle);
 //! - step width: the mean distance, over the stance frames, of the ankle
 //!   joint centre from the line of travel (the straight line fitted to the
 //!   mid-hip point's horizontal path over the cycle);
@@ -64,6 +65,8 @@ pub struct Cycle {
     pub cadence: f64,
     /// Duration, s.
     pub duration_s: f64,
+    /// Horizontal direction of travel over the cycle (F's x), lab frame.
+    pub direction: V3,
 }
 
 /// A cycle left out, and why.
@@ -85,14 +88,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
-}
-
-/// The stance frame (between `a` and `b`) where the ankle moves least.
-fn stillest(ankle: &[Option<V3>], a: usize, b: usize) -> Option<usize> {
-    (a.max(1)..b.min(ankle.len() - 1))
-        .filter_map(|f| Some(((ankle[f + 1]? - ankle[f - 1]?).norm(), f)))
-        .min_by(|x, y| x.0.total_cmp(&y.0))
-        .map(|(_, f)| f)
 }
 
 /// Cycles of both legs from `events`, with the joint centres `c`.
@@ -181,27 +176,8 @@ pub fn extract_cycles(
                 })
                 .sum::<f64>()
                 / (off - a) as f64;
-            // Step length: from this stance's stillest ankle to the next
-            // stance's (or the previous one's).
-            let this = stillest(ankle, a, off);
-            let other = strikes
-                .get(k + 2)
-                .and_then(|&n2| offs.iter().find(|&&o| o > b && o < n2).map(|&o| (b, o)))
-                .or_else(|| {
-                    (k > 0)
-                        .then(|| {
-                            offs.iter()
-                                .rev()
-                                .find(|&&o| o > strikes[k - 1] && o < a)
-                                .map(|&o| (strikes[k - 1], o))
-                        })
-                        .flatten()
-                })
-                .and_then(|(s0, s1)| stillest(ankle, s0, s1));
-            let step_length = match (this.and_then(|i| ankle[i]), other.and_then(|j| ankle[j])) {
-                (Some(p), Some(q)) => Some((q - p).dot(&dir).abs()),
-                _ => None,
-            };
+            // Step length: set below, from consecutive cycles' P3.
+            let step_length = None;
             let femur = median(
                 (a..b)
                     .filter_map(|f| Some((c.hip[side][f]? - c.knee[side][f]?).norm()))
@@ -243,8 +219,40 @@ pub fn extract_cycles(
                 speed_m_s: (h1 - h0).dot(&dir) / duration_s / 1000.0,
                 cadence: 120.0 / duration_s,
                 duration_s,
+                direction: dir,
             });
         }
+    }
+    // Step length: the travel, along this cycle's direction, of the ankle
+    // joint centre at P3 (mid-stance, the foot flat) from this cycle to the
+    // next of the same side (for the last, from the previous one), each the
+    // mean over the 5 frames around P3 to average the noise out.
+    let around_p3 = |cy: &Cycle| -> Option<V3> {
+        let p3 = cy.points[2];
+        let frames: Vec<V3> = (p3.saturating_sub(2)..=p3 + 2)
+            .filter(|&f| f < cy.foot_off.max(p3 + 1))
+            .filter_map(|f| c.ankle[cy.side][f])
+            .collect();
+        (!frames.is_empty()).then(|| frames.iter().sum::<V3>() / frames.len() as f64)
+    };
+    let with_p3: Vec<(usize, usize, Option<V3>, V3)> = cycles
+        .iter()
+        .map(|cy| (cy.side, cy.index, around_p3(cy), cy.direction))
+        .collect();
+    for (i, cy) in cycles.iter_mut().enumerate() {
+        let (side, index, here, dir) = with_p3[i];
+        let other = with_p3
+            .iter()
+            .find(|x| x.0 == side && x.1 == index + 1)
+            .or_else(|| {
+                with_p3
+                    .iter()
+                    .find(|x| x.0 == side && index > 0 && x.1 == index - 1)
+            });
+        cy.step_length = match (here, other.and_then(|x| x.2)) {
+            (Some(a), Some(b)) => Some((b - a).dot(&dir).abs()),
+            _ => None,
+        };
     }
     (cycles, skipped)
 }

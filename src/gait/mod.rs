@@ -10,6 +10,7 @@
 pub mod centres;
 pub mod cycles;
 pub mod events;
+pub mod extract;
 pub mod frame;
 pub mod input;
 

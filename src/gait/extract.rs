@@ -1,0 +1,290 @@
+//! `poulaine extract`: from captures to the `cycles` and `poulaines`
+//! tables (schemas in `schemas/tables/`).
+
+use std::path::Path;
+
+use super::centres::{HipMethod, joint_centres};
+use super::cycles::extract_cycles;
+use super::events::detect_events;
+use super::frame::{Vertical, find_vertical};
+use super::gait_input;
+use crate::markerset::MarkerSet;
+use crate::tables::{Table, Values};
+
+/// Where the foot events come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventSource {
+    /// The file's, or detected when it has none.
+    Default,
+    /// The file's only.
+    File,
+    /// Detected from the kinematics.
+    Auto,
+}
+
+/// How `extract` works.
+#[derive(Clone, Debug)]
+pub struct ExtractOptions {
+    /// Hip joint centres.
+    pub hip: HipMethod,
+    /// Forced vertical (None: found from the data).
+    pub vertical: Option<Vertical>,
+    /// Events.
+    pub events: EventSource,
+}
+
+/// Why a capture cannot be extracted.
+#[derive(Debug, thiserror::Error)]
+pub enum ExtractError {
+    /// The file cannot be read.
+    #[error(transparent)]
+    C3d(#[from] crate::c3d::Error),
+    /// Something the analysis needs is missing.
+    #[error("{path}: {message}")]
+    Capture {
+        /// The file.
+        path: String,
+        /// What is missing.
+        message: String,
+    },
+}
+
+/// Rows of `cycles` and `poulaines`, and the warnings (skipped cycles).
+#[derive(Clone, Debug, Default)]
+pub struct ExtractTables {
+    cycles: Vec<CycleRow>,
+    poulaines: Vec<PoulaineRow>,
+    /// Warnings, one line each.
+    pub warnings: Vec<String>,
+}
+
+/// One row of `cycles` (see its schema).
+#[derive(Clone, Debug)]
+struct CycleRow {
+    trial: String,
+    subject: Option<String>,
+    side: &'static str,
+    cycle: i64,
+    first: i64,
+    last: i64,
+    duration: f64,
+    point_frames: [i64; 4],
+    points: [[f64; 3]; 4],
+    step_length: Option<f64>,
+    step_width: f64,
+    posture: f64,
+    hip: Option<f64>,
+    knee: f64,
+    femur: f64,
+    tibia: f64,
+    speed: f64,
+    cadence: f64,
+    foot_off: i64,
+    events: &'static str,
+}
+
+/// One row of `poulaines`.
+#[derive(Clone, Debug)]
+struct PoulaineRow {
+    trial: String,
+    side: &'static str,
+    cycle: i64,
+    sample: i64,
+    t_norm: f64,
+    t_s: f64,
+    xyz: [f64; 3],
+    filled: bool,
+}
+
+/// Extracts the capture at `path` into `out`.
+pub fn extract_file(
+    path: &Path,
+    set: &MarkerSet,
+    o: &ExtractOptions,
+    out: &mut ExtractTables,
+) -> Result<(), ExtractError> {
+    let bytes = std::fs::read(path).map_err(|e| crate::c3d::Error::io(path, "cannot read", e))?;
+    let c = crate::c3d::read_bytes(&bytes).map_err(|e| e.with_path(path))?;
+    let id = crate::ingest::trial_id(&crate::ingest::sha256_hex(&bytes));
+    let subject = c
+        .parameters
+        .get("SUBJECTS", "NAMES")
+        .and_then(|p| p.as_strings().first().cloned())
+        .filter(|s| !s.is_empty());
+    let g = gait_input(&c, set);
+    let capture = |message: String| ExtractError::Capture {
+        path: path.display().to_string(),
+        message,
+    };
+    let jc = joint_centres(&g, o.hip).map_err(|e| capture(e.to_string()))?;
+    let vertical = o.vertical.or_else(|| find_vertical(&g)).ok_or_else(|| {
+        capture("cannot find the vertical (no ASIS and ankle markers measured together)".into())
+    })?;
+    let (events, source) = match (o.events, g.events.is_empty()) {
+        (EventSource::Auto, _) | (EventSource::Default, true) => {
+            (detect_events(&g, vertical.up()), "auto")
+        }
+        (EventSource::File, true) => {
+            return Err(capture(
+                "the file has no Foot Strike / Foot Off events (try --events auto)".into(),
+            ));
+        }
+        _ => (g.events.clone(), "file"),
+    };
+    let (cycles, skipped) = extract_cycles(&jc, &events, vertical, g.rate);
+    for s in skipped {
+        out.warnings.push(format!(
+            "{}: {} cycle at frames {}-{} skipped: {}",
+            path.display(),
+            super::SIDES[s.side],
+            s.first + c.first_frame as usize,
+            s.next + c.first_frame as usize - 1,
+            s.reason
+        ));
+    }
+    let ff = i64::from(c.first_frame);
+    let filled_at = |side: usize, f: usize| -> bool {
+        let sd = super::SIDES[side];
+        ["LASI", "RASI", "LPSI", "RPSI", "SACR"]
+            .iter()
+            .map(|r| r.to_string())
+            .chain(
+                ["KNE", "ANK", "THI", "TIB", "KNM", "MED"]
+                    .iter()
+                    .map(|r| format!("{sd}{r}")),
+            )
+            .any(|r| g.filled.get(r.as_str()).is_some_and(|v| v[f]))
+    };
+    for cy in cycles {
+        let side = super::SIDES[cy.side];
+        out.cycles.push(CycleRow {
+            trial: id.clone(),
+            subject: subject.clone(),
+            side,
+            cycle: cy.index as i64,
+            first: cy.first as i64 + ff,
+            last: cy.next as i64 - 1 + ff,
+            duration: cy.duration_s,
+            point_frames: cy.points.map(|p| p as i64 + ff),
+            points: cy.points.map(|p| {
+                let v = cy.poulaine[p - cy.first];
+                [v.x, v.y, v.z]
+            }),
+            step_length: cy.step_length,
+            step_width: cy.step_width,
+            posture: cy.posture,
+            hip: cy.hip_p3_deg,
+            knee: cy.knee_p3_deg,
+            femur: cy.femur,
+            tibia: cy.tibia,
+            speed: cy.speed_m_s,
+            cadence: cy.cadence,
+            foot_off: cy.foot_off as i64 + ff,
+            events: source,
+        });
+        let n = cy.poulaine.len();
+        for (i, v) in cy.poulaine.iter().enumerate() {
+            out.poulaines.push(PoulaineRow {
+                trial: id.clone(),
+                side,
+                cycle: cy.index as i64,
+                sample: i as i64,
+                t_norm: i as f64 / n as f64,
+                t_s: i as f64 / g.rate,
+                xyz: [v.x, v.y, v.z],
+                filled: filled_at(cy.side, cy.first + i),
+            });
+        }
+    }
+    Ok(())
+}
+
+impl ExtractTables {
+    /// Appends `o`'s rows.
+    pub fn append(&mut self, o: ExtractTables) {
+        self.cycles.extend(o.cycles);
+        self.poulaines.extend(o.poulaines);
+        self.warnings.extend(o.warnings);
+    }
+
+    /// Cycles found.
+    pub fn cycle_count(&self) -> usize {
+        self.cycles.len()
+    }
+
+    /// The `cycles` and `poulaines` tables.
+    pub fn tables(self) -> [Table; 2] {
+        let c = &self.cycles;
+        let s = |f: &dyn Fn(&CycleRow) -> String| Values::Str(c.iter().map(f).collect());
+        let i = |f: &dyn Fn(&CycleRow) -> i64| Values::I64(c.iter().map(f).collect());
+        let x = |f: &dyn Fn(&CycleRow) -> f64| Values::F64(c.iter().map(f).collect());
+        let ox = |f: &dyn Fn(&CycleRow) -> Option<f64>| Values::OptF64(c.iter().map(f).collect());
+        let mut cols: Vec<(&'static str, Values)> = vec![
+            ("trial", s(&|r| r.trial.clone())),
+            (
+                "subject",
+                Values::OptStr(c.iter().map(|r| r.subject.clone()).collect()),
+            ),
+            ("side", s(&|r| r.side.to_string())),
+            ("cycle", i(&|r| r.cycle)),
+            ("first_frame", i(&|r| r.first)),
+            ("last_frame", i(&|r| r.last)),
+            ("duration_s", x(&|r| r.duration)),
+        ];
+        const NAMES: [[&str; 4]; 4] = [
+            ["p1_frame", "p1_x_mm", "p1_y_mm", "p1_z_mm"],
+            ["p2_frame", "p2_x_mm", "p2_y_mm", "p2_z_mm"],
+            ["p3_frame", "p3_x_mm", "p3_y_mm", "p3_z_mm"],
+            ["p4_frame", "p4_x_mm", "p4_y_mm", "p4_z_mm"],
+        ];
+        for (k, names) in NAMES.iter().enumerate() {
+            cols.push((names[0], i(&|r| r.point_frames[k])));
+            for a in 0..3 {
+                cols.push((names[a + 1], x(&|r| r.points[k][a])));
+            }
+        }
+        cols.extend([
+            ("step_length_mm", ox(&|r| r.step_length)),
+            ("step_width_mm", x(&|r| r.step_width)),
+            ("posture_mm", x(&|r| r.posture)),
+            ("hip_angle_p3_deg", ox(&|r| r.hip)),
+            ("knee_angle_p3_deg", x(&|r| r.knee)),
+            ("femur_mm", x(&|r| r.femur)),
+            ("tibia_mm", x(&|r| r.tibia)),
+            ("speed_m_s", x(&|r| r.speed)),
+            ("cadence_steps_min", x(&|r| r.cadence)),
+            ("foot_off_frame", i(&|r| r.foot_off)),
+            ("events", s(&|r| r.events.to_string())),
+        ]);
+        let p = &self.poulaines;
+        let pf = |f: &dyn Fn(&PoulaineRow) -> f64| Values::F64(p.iter().map(f).collect());
+        let pi = |f: &dyn Fn(&PoulaineRow) -> i64| Values::I64(p.iter().map(f).collect());
+        [
+            Table {
+                name: "cycles",
+                columns: cols,
+            },
+            Table {
+                name: "poulaines",
+                columns: vec![
+                    (
+                        "trial",
+                        Values::Str(p.iter().map(|r| r.trial.clone()).collect()),
+                    ),
+                    (
+                        "side",
+                        Values::Str(p.iter().map(|r| r.side.to_string()).collect()),
+                    ),
+                    ("cycle", pi(&|r| r.cycle)),
+                    ("sample", pi(&|r| r.sample)),
+                    ("t_norm", pf(&|r| r.t_norm)),
+                    ("t_s", pf(&|r| r.t_s)),
+                    ("x_mm", pf(&|r| r.xyz[0])),
+                    ("y_mm", pf(&|r| r.xyz[1])),
+                    ("z_mm", pf(&|r| r.xyz[2])),
+                    ("filled", Values::Bool(p.iter().map(|r| r.filled).collect())),
+                ],
+            },
+        ]
+    }
+}

@@ -1,0 +1,321 @@
+//! `poulaine ingest`: captures as tables (`trials`, `markers` in long
+//! format, `events`) for labs that analyse markers in polars, pandas or
+//! DuckDB, and for the later stages. Coordinates are converted to mm.
+
+use std::path::{Path, PathBuf};
+
+use sha2::{Digest, Sha256};
+
+use crate::c3d;
+use crate::gait::frame::find_vertical;
+use crate::gait::gait_input;
+use crate::markerset::MarkerSet;
+use crate::tables::{Table, Values};
+
+/// The hex sha256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The trial id of a file: the first 16 hex digits of its sha256.
+pub fn trial_id(sha256: &str) -> String {
+    sha256[..16].to_string()
+}
+
+/// Columns of `markers`.
+#[derive(Clone, Debug, Default)]
+pub struct MarkerRows {
+    trial: Vec<String>,
+    frame: Vec<i64>,
+    time_s: Vec<f64>,
+    marker: Vec<String>,
+    role: Vec<Option<String>>,
+    x: Vec<Option<f64>>,
+    y: Vec<Option<f64>>,
+    z: Vec<Option<f64>>,
+    residual: Vec<f64>,
+    valid: Vec<bool>,
+}
+
+/// Columns of `events`.
+#[derive(Clone, Debug, Default)]
+pub struct EventRows {
+    trial: Vec<String>,
+    label: Vec<String>,
+    context: Vec<String>,
+    time_s: Vec<f64>,
+    frame: Vec<i64>,
+}
+
+/// Columns of `trials`.
+#[derive(Clone, Debug, Default)]
+pub struct TrialRows {
+    trial: Vec<String>,
+    path: Vec<String>,
+    sha256: Vec<String>,
+    subject: Vec<Option<String>>,
+    rate: Vec<f64>,
+    frames: Vec<i64>,
+    first_frame: Vec<i64>,
+    units: Vec<Option<String>>,
+    vertical: Vec<Option<String>>,
+    markers: Vec<i64>,
+    processing: [Vec<Option<f64>>; 10],
+}
+
+/// PROCESSING parameters of the trials table, in column order.
+const PROCESSING: [&str; 10] = [
+    "Bodymass",
+    "Height",
+    "LLegLength",
+    "RLegLength",
+    "LKneeWidth",
+    "RKneeWidth",
+    "LAnkleWidth",
+    "RAnkleWidth",
+    "InterAsisDistance",
+    "MarkerDiameter",
+];
+
+/// All rows of an ingest.
+#[derive(Clone, Debug, Default)]
+pub struct IngestTables {
+    /// `trials`.
+    pub trials: TrialRows,
+    /// `markers`.
+    pub markers: MarkerRows,
+    /// `events`.
+    pub events: EventRows,
+}
+
+/// Adds the capture at `path` to `out`.
+pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d::Result<()> {
+    let bytes = std::fs::read(path).map_err(|e| c3d::Error::io(path, "cannot read", e))?;
+    let c = c3d::read_bytes(&bytes).map_err(|e| e.with_path(path))?;
+    let sha = sha256_hex(&bytes);
+    let id = trial_id(&sha);
+    let traj = crate::fill::markers::trajectories(&c);
+    let scale = match c.units.as_deref().map(|u| u.trim().to_ascii_lowercase()) {
+        Some(u) if u == "m" => 1000.0,
+        Some(u) if u == "cm" => 10.0,
+        _ => 1.0,
+    };
+    let g = gait_input(&c, set);
+    let role_of: Vec<Option<String>> = traj
+        .labels
+        .iter()
+        .map(|l| {
+            g.roles
+                .iter()
+                .find(|(_, (label, _))| label == l)
+                .map(|(r, _)| r.to_string())
+        })
+        .collect();
+    let t = &mut out.trials;
+    t.trial.push(id.clone());
+    t.path.push(path.display().to_string());
+    t.sha256.push(sha);
+    t.subject.push(
+        c.parameters
+            .get("SUBJECTS", "NAMES")
+            .and_then(|p| p.as_strings().first().cloned())
+            .filter(|s| !s.is_empty()),
+    );
+    t.rate.push(c.rate);
+    t.frames.push(c.points.frames as i64);
+    t.first_frame.push(i64::from(c.first_frame));
+    t.units.push(c.units.clone());
+    t.vertical.push(find_vertical(&g).map(|v| v.name()));
+    t.markers.push(traj.labels.len() as i64);
+    for (col, name) in t.processing.iter_mut().zip(PROCESSING) {
+        col.push(
+            c.parameters
+                .get("PROCESSING", name)
+                .and_then(|p| p.as_f64()),
+        );
+    }
+    let m = &mut out.markers;
+    for f in 0..c.points.frames {
+        let frame = f as i64 + i64::from(c.first_frame);
+        for (k, &p) in traj.points.iter().enumerate() {
+            let s = c.points.sample(f, p);
+            let valid = traj.valid[f * traj.points.len() + k];
+            m.trial.push(id.clone());
+            m.frame.push(frame);
+            m.time_s.push((frame - 1) as f64 / c.rate);
+            m.marker.push(traj.labels[k].clone());
+            m.role.push(role_of[k].clone());
+            let v = |x: f32| valid.then(|| f64::from(x) * scale);
+            m.x.push(v(s[0]));
+            m.y.push(v(s[1]));
+            m.z.push(v(s[2]));
+            m.residual.push(if s[3] < 0.0 {
+                -1.0
+            } else {
+                f64::from(s[3]) * scale
+            });
+            m.valid.push(valid);
+        }
+    }
+    let e = &mut out.events;
+    for ev in &c.events {
+        e.trial.push(id.clone());
+        e.label.push(ev.label.clone());
+        e.context.push(ev.context.clone());
+        e.time_s.push(ev.time);
+        e.frame
+            .push(c.frame_of_time(ev.time) + i64::from(c.first_frame));
+    }
+    Ok(())
+}
+
+impl IngestTables {
+    /// The three tables, in their schemas' column order.
+    pub fn tables(self) -> [Table; 3] {
+        let t = self.trials;
+        let [bm, h, ll, rl, lk, rk, la, ra, asis, md] = t.processing;
+        let m = self.markers;
+        let e = self.events;
+        [
+            Table {
+                name: "trials",
+                columns: vec![
+                    ("trial", Values::Str(t.trial)),
+                    ("path", Values::Str(t.path)),
+                    ("sha256", Values::Str(t.sha256)),
+                    ("subject", Values::OptStr(t.subject)),
+                    ("rate_hz", Values::F64(t.rate)),
+                    ("frames", Values::I64(t.frames)),
+                    ("first_frame", Values::I64(t.first_frame)),
+                    ("units", Values::OptStr(t.units)),
+                    ("vertical", Values::OptStr(t.vertical)),
+                    ("markers", Values::I64(t.markers)),
+                    ("bodymass_kg", Values::OptF64(bm)),
+                    ("height_mm", Values::OptF64(h)),
+                    ("leg_length_l_mm", Values::OptF64(ll)),
+                    ("leg_length_r_mm", Values::OptF64(rl)),
+                    ("knee_width_l_mm", Values::OptF64(lk)),
+                    ("knee_width_r_mm", Values::OptF64(rk)),
+                    ("ankle_width_l_mm", Values::OptF64(la)),
+                    ("ankle_width_r_mm", Values::OptF64(ra)),
+                    ("inter_asis_mm", Values::OptF64(asis)),
+                    ("marker_diameter_mm", Values::OptF64(md)),
+                ],
+            },
+            Table {
+                name: "markers",
+                columns: vec![
+                    ("trial", Values::Str(m.trial)),
+                    ("frame", Values::I64(m.frame)),
+                    ("time_s", Values::F64(m.time_s)),
+                    ("marker", Values::Str(m.marker)),
+                    ("role", Values::OptStr(m.role)),
+                    ("x_mm", Values::OptF64(m.x)),
+                    ("y_mm", Values::OptF64(m.y)),
+                    ("z_mm", Values::OptF64(m.z)),
+                    ("residual", Values::F64(m.residual)),
+                    ("valid", Values::Bool(m.valid)),
+                ],
+            },
+            Table {
+                name: "events",
+                columns: vec![
+                    ("trial", Values::Str(e.trial)),
+                    ("label", Values::Str(e.label)),
+                    ("context", Values::Str(e.context)),
+                    ("time_s", Values::F64(e.time_s)),
+                    ("frame", Values::I64(e.frame)),
+                ],
+            },
+        ]
+    }
+}
+
+/// The C3D files of `paths`: files as given, folders' `.c3d` files
+/// (sorted), recursively.
+pub fn expand(paths: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut entries: Vec<PathBuf> = std::fs::read_dir(p)?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .collect();
+            entries.sort();
+            for e in entries {
+                if e.is_dir() {
+                    out.extend(expand(&[e])?);
+                } else if e.extension().is_some_and(|x| x.eq_ignore_ascii_case("c3d")) {
+                    out.push(e);
+                }
+            }
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
+/// Ingests every file of `files` on `threads` threads (calling `progress`
+/// after each), in the files' order; the first file that cannot be read
+/// is the error, and nothing is returned for the others.
+pub fn ingest_files(
+    files: &[PathBuf],
+    set: &MarkerSet,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> c3d::Result<IngestTables> {
+    let parts = crate::parallel::map(
+        files,
+        threads,
+        &|path: &PathBuf| {
+            let mut t = IngestTables::default();
+            ingest_file(path, set, &mut t).map(|()| t)
+        },
+        progress,
+    );
+    let mut out = IngestTables::default();
+    for part in parts {
+        out.append(part?);
+    }
+    Ok(out)
+}
+
+impl IngestTables {
+    /// Appends the rows of `o`.
+    fn append(&mut self, o: IngestTables) {
+        let (t, u) = (&mut self.trials, o.trials);
+        t.trial.extend(u.trial);
+        t.path.extend(u.path);
+        t.sha256.extend(u.sha256);
+        t.subject.extend(u.subject);
+        t.rate.extend(u.rate);
+        t.frames.extend(u.frames);
+        t.first_frame.extend(u.first_frame);
+        t.units.extend(u.units);
+        t.vertical.extend(u.vertical);
+        t.markers.extend(u.markers);
+        for (a, b) in t.processing.iter_mut().zip(u.processing) {
+            a.extend(b);
+        }
+        let (m, n) = (&mut self.markers, o.markers);
+        m.trial.extend(n.trial);
+        m.frame.extend(n.frame);
+        m.time_s.extend(n.time_s);
+        m.marker.extend(n.marker);
+        m.role.extend(n.role);
+        m.x.extend(n.x);
+        m.y.extend(n.y);
+        m.z.extend(n.z);
+        m.residual.extend(n.residual);
+        m.valid.extend(n.valid);
+        let (e, f) = (&mut self.events, o.events);
+        e.trial.extend(f.trial);
+        e.label.extend(f.label);
+        e.context.extend(f.context);
+        e.time_s.extend(f.time_s);
+        e.frame.extend(f.frame);
+    }
+}

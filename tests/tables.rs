@@ -1,0 +1,315 @@
+//! `poulaine ingest` and `poulaine extract` as a lab runs them: the binary
+//! on the walk fixtures, the Parquet files read back by pyarrow (not the
+//! writer's library), the values against the walkers' truth.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn poulaine(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_poulaine"))
+        .args(args)
+        .output()
+        .expect("run poulaine")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("poulaine-tables-{}-{name}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+/// pyarrow's view of a Parquet file, with the values of `columns`.
+fn pyarrow(path: &Path, columns: &[&str]) -> Value {
+    let python = std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".to_string());
+    let o = Command::new(python)
+        .arg(root().join("tests/interop/read_parquet.py"))
+        .arg(path)
+        .args(columns)
+        .output()
+        .expect("python3 (pip install -r tests/python-requirements.txt)");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Columns and types of table `name` from its schema, as pyarrow names them.
+fn schema_columns(name: &str) -> Vec<(String, String)> {
+    let s: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join(format!("schemas/tables/{name}.json"))).unwrap(),
+    )
+    .unwrap();
+    s["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let t = match c["type"].as_str().unwrap() {
+                "string" => "large_string",
+                "float64" => "double",
+                "int64" => "int64",
+                "bool" => "bool",
+                other => panic!("{other}"),
+            };
+            (c["name"].as_str().unwrap().to_string(), t.to_string())
+        })
+        .collect()
+}
+
+fn check_schema(v: &Value, name: &str) {
+    let want = schema_columns(name);
+    let names: Vec<String> = v["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        names,
+        want.iter().map(|w| w.0.clone()).collect::<Vec<_>>(),
+        "{name}"
+    );
+    for (n, t) in want {
+        let got = v["types"][&n].as_str().unwrap();
+        // Arrow has three string types; pyarrow picks by the file's metadata.
+        let string = ["string", "large_string", "string_view"];
+        assert!(
+            got == t || (t == "large_string" && string.contains(&got)),
+            "{name}.{n}: {got} vs {t}"
+        );
+    }
+}
+
+#[test]
+fn ingest_writes_three_tables_read_back_by_pyarrow() {
+    let out = tmp("ingest");
+    let walks = root().join("fixtures/walks");
+    let o = poulaine(&[
+        "ingest",
+        walks.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trials = pyarrow(
+        &out.join("trials.parquet"),
+        &[
+            "trial",
+            "subject",
+            "frames",
+            "vertical",
+            "knee_width_l_mm",
+            "sha256",
+        ],
+    );
+    check_schema(&trials, "trials");
+    assert_eq!(trials["rows"], 20);
+    let vertical: Vec<&str> = trials["values"]["vertical"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(vertical.iter().all(|v| *v == "z"));
+    let markers = pyarrow(&out.join("markers.parquet"), &[]);
+    check_schema(&markers, "markers");
+    let frames: u64 = trials["values"]["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(markers["rows"].as_u64().unwrap(), frames * 16);
+    assert_eq!(markers["nulls"]["x_mm"], 0, "the clean walks have no gap");
+    let events = pyarrow(&out.join("events.parquet"), &["label"]);
+    check_schema(&events, "events");
+    assert!(events["rows"].as_u64().unwrap() > 150);
+    // The sha256 against an independent computation (sha256sum).
+    let first = &trials["values"]["sha256"][0];
+    let path = walks.join("S01_W1.c3d");
+    let sum = Command::new("sha256sum").arg(&path).output().unwrap();
+    assert!(String::from_utf8_lossy(&sum.stdout).starts_with(first.as_str().unwrap()));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn extract_gives_the_truths_cycles_and_poulaines() {
+    let out = tmp("extract");
+    let walks = root().join("fixtures/walks");
+    let o = poulaine(&[
+        "extract",
+        walks.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut cols = vec![
+        "trial",
+        "subject",
+        "side",
+        "first_frame",
+        "step_length_mm",
+        "step_width_mm",
+        "posture_mm",
+        "femur_mm",
+    ];
+    for k in 1..=4 {
+        for c in ["frame", "x_mm", "y_mm", "z_mm"] {
+            cols.push(Box::leak(format!("p{k}_{c}").into_boxed_str()));
+        }
+    }
+    let c = pyarrow(&out.join("cycles.parquet"), &cols);
+    check_schema(&c, "cycles");
+    assert_eq!(c["rows"], 80);
+    let p = pyarrow(&out.join("poulaines.parquet"), &[]);
+    check_schema(&p, "poulaines");
+    // Against the truth, with 0.5 mm of noise: frames within 2, lengths
+    // within what the noise explains (a few mm on a stride, 1 mm on
+    // width and posture averaged over frames).
+    let v = &c["values"];
+    let mut samples = 0u64;
+    for i in 0..80 {
+        let subject = v["subject"][i].as_str().unwrap();
+        let side = if v["side"][i] == "L" { "Left" } else { "Right" };
+        let first = v["first_frame"][i].as_u64().unwrap() - 1;
+        // Find the truth file whose cycle starts there.
+        let mut found = false;
+        for walk in ["W1", "W2"] {
+            let t: Value = serde_json::from_str(
+                &std::fs::read_to_string(walks.join(format!("truth/{subject}_{walk}.json")))
+                    .unwrap(),
+            )
+            .unwrap();
+            let Some(tc) = t["cycles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|x| x["side"] == side && x["foot_strike_frame"].as_u64() == Some(first))
+            else {
+                continue;
+            };
+            if (tc["step_width_mm"].as_f64().unwrap() - v["step_width_mm"][i].as_f64().unwrap())
+                .abs()
+                > 2.0
+            {
+                continue;
+            }
+            found = true;
+            // Under noise a flat extremum moves its frame (P2 and P4 sit
+            // where x barely changes, P1 where z does).
+            for k in 1..=4 {
+                let ours = v[format!("p{k}_frame")][i].as_i64().unwrap() - 1;
+                let theirs = tc[format!("p{k}_frame")].as_i64().unwrap();
+                assert!(
+                    (ours - theirs).abs() <= 5,
+                    "{subject}_{walk} {side} P{k}: {ours} vs {theirs}"
+                );
+                // The coordinate that defines the point (z for P1, x for
+                // the others) is what noise cannot move much; the others
+                // follow the frame, and the swing foot moves 20 mm a frame.
+                let truth = &t["frames"]["poulaine"][side.to_lowercase()][theirs as usize];
+                let (a, axis) = if k == 1 { (2, "z") } else { (0, "x") };
+                let got = v[format!("p{k}_{axis}_mm")][i].as_f64().unwrap();
+                let want = truth[a].as_f64().unwrap();
+                if k == 3 {
+                    // x closest to 0: within a frame's travel of the ankle.
+                    assert!(got.abs() < 10.0, "{subject}_{walk} {side} P3 x: {got}");
+                } else {
+                    // The extreme of a noisy curve leans toward the noise.
+                    assert!(
+                        (got - want).abs() < 4.0,
+                        "{subject}_{walk} {side} P{k} {axis}: {got} vs {want}"
+                    );
+                }
+            }
+            let close = |ours: &str, theirs: &str, tol: f64| {
+                let (a, b) = (v[ours][i].as_f64().unwrap(), tc[theirs].as_f64().unwrap());
+                assert!(
+                    (a - b).abs() <= tol,
+                    "{subject}_{walk} {side} {ours}: {a} vs {b}"
+                );
+            };
+            close("step_length_mm", "step_length_mm", 4.0);
+            close("step_width_mm", "step_width_mm", 1.0);
+            close("posture_mm", "posture_distance_mm", 2.0);
+            assert!(
+                (v["femur_mm"][i].as_f64().unwrap() - t["subject"]["femur_mm"].as_f64().unwrap())
+                    .abs()
+                    < 1.5
+            );
+            samples += tc["next_foot_strike_frame"].as_u64().unwrap() - first;
+        }
+        assert!(
+            found,
+            "cycle {i} of {subject} ({side} at {first}) not in the truth"
+        );
+    }
+    assert_eq!(p["rows"].as_u64().unwrap(), samples);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn extract_after_fill_marks_filled_samples_and_bad_input_fails_cleanly() {
+    let out = tmp("filled");
+    let filled = out.join("filled");
+    let o = poulaine(&[
+        "fill",
+        root().join("fixtures/walks-gapped").to_str().unwrap(),
+        "-o",
+        filled.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let o = poulaine(&[
+        "extract",
+        filled.to_str().unwrap(),
+        "-o",
+        out.join("x").to_str().unwrap(),
+        "--events",
+        "auto",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p = pyarrow(&out.join("x/poulaines.parquet"), &["filled"]);
+    let flags = p["values"]["filled"].as_array().unwrap();
+    assert!(flags.iter().any(|f| f == true) && flags.iter().any(|f| f == false));
+    // The gapped captures unfilled: cycles with gaps are skipped with a
+    // warning that names the frames and suggests poulaine fill.
+    let o = poulaine(&[
+        "extract",
+        root()
+            .join("fixtures/walks-gapped/S01_W1.c3d")
+            .to_str()
+            .unwrap(),
+        "-o",
+        out.join("y").to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("skipped") && err.contains("poulaine fill"),
+        "{err}"
+    );
+    // A capture without the needed markers: an error naming the roles.
+    let static_trial = root().join("fixtures/static_trial.c3d");
+    let o = poulaine(&[
+        "extract",
+        static_trial.to_str().unwrap(),
+        "-o",
+        out.join("z").to_str().unwrap(),
+        "--markerset",
+        "qualisys-lower-body",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("static_trial.c3d") && err.contains("LASI"),
+        "{err}"
+    );
+    assert!(!out.join("z/cycles.parquet").exists());
+    std::fs::remove_dir_all(&out).ok();
+}
