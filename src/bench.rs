@@ -206,3 +206,62 @@ pub fn render_fill(r: &FillBench) -> String {
     }
     s
 }
+
+/// Extraction time of one capture.
+#[derive(Debug, serde::Serialize)]
+pub struct ExtractBenchFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Frames.
+    pub frames: usize,
+    /// Cycles found.
+    pub cycles: usize,
+    /// Mean time of one extraction (decoded capture to cycles), ms.
+    pub ms: f64,
+    /// Extractions timed.
+    pub iterations: u64,
+}
+
+/// Times the extraction of each of `files` (already read and decoded:
+/// roles, joint centres, events, cycles, poulaines and walk parameters),
+/// repeated for at least `seconds` each.
+pub fn bench_extract(
+    files: &[PathBuf],
+    set: &crate::markerset::MarkerSet,
+    seconds: f64,
+) -> crate::c3d::Result<Vec<ExtractBenchFile>> {
+    use crate::gait::centres::{HipMethod, joint_centres};
+    use crate::gait::{events::detect_events, extract_cycles, frame::find_vertical, gait_input};
+    let mut out = Vec::new();
+    for path in files {
+        let c = crate::c3d::read_file(path)?;
+        let run = || -> usize {
+            let g = gait_input(&c, set);
+            let Ok(jc) = joint_centres(&g, HipMethod::Harrington) else {
+                return 0;
+            };
+            let Some(v) = find_vertical(&g) else { return 0 };
+            let events = if g.events.is_empty() {
+                detect_events(&g, v.up())
+            } else {
+                g.events.clone()
+            };
+            extract_cycles(&jc, &events, v, g.rate).0.len()
+        };
+        let cycles = run();
+        let start = Instant::now();
+        let mut iterations = 0u64;
+        while start.elapsed() < Duration::from_secs_f64(seconds) || iterations < 3 {
+            std::hint::black_box(run());
+            iterations += 1;
+        }
+        out.push(ExtractBenchFile {
+            path: path.clone(),
+            frames: c.points.frames,
+            cycles,
+            ms: start.elapsed().as_secs_f64() * 1000.0 / iterations as f64,
+            iterations,
+        });
+    }
+    Ok(out)
+}

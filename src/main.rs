@@ -168,6 +168,21 @@ enum BenchCommand {
         #[arg(long, default_value_t = 0.5)]
         seconds: f64,
     },
+    /// Extraction time per capture (decoded capture to cycles and walk parameters).
+    Extract {
+        /// C3D files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
+        #[arg(long, default_value = "plug-in-gait")]
+        markerset: String,
+        /// Minimum time spent on each file, in seconds.
+        #[arg(long, default_value_t = 0.5)]
+        seconds: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Gap-filling accuracy and speed on complete trials: markers hidden over random windows
     /// (0.1-2 s, one marker or three of different segments), filled, compared with what was measured.
     Fill {
@@ -375,6 +390,31 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             vertical,
             events,
         } => run_extract(&inputs, &output, &markerset, hip, vertical, events)?,
+        Command::Bench {
+            what:
+                BenchCommand::Extract {
+                    files,
+                    markerset,
+                    seconds,
+                    json,
+                },
+        } => {
+            let set = load_markerset(&markerset)?;
+            let r = poulaine::bench::bench_extract(&files, &set, seconds)?;
+            if json {
+                emitln!("{}", serde_json::to_string(&r)?);
+            } else {
+                for f in &r {
+                    emitln!(
+                        "{:>8.3} ms  {:>6} frames  {:>3} cycles  {}",
+                        f.ms,
+                        f.frames,
+                        f.cycles,
+                        f.path.display()
+                    );
+                }
+            }
+        }
         Command::Bench {
             what:
                 BenchCommand::Fill {
