@@ -136,7 +136,8 @@ enum Command {
         /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
         #[arg(long, default_value = "plug-in-gait")]
         markerset: String,
-        /// Hip joint centres: Harrington 2007 from the pelvis markers, or markers in the file.
+        /// Hip joint centres: Harrington 2007 from the pelvis markers, Davis 1991 from leg
+        /// length, or markers in the file.
         #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
         hip: HipArg,
         /// Force the lab's vertical axis (default: found from the data).
@@ -232,6 +233,7 @@ enum VerticalArg {
 #[derive(Clone, Copy, ValueEnum)]
 enum HipArg {
     Harrington,
+    Davis,
     Markers,
 }
 
@@ -614,6 +616,7 @@ fn run_extract(
     let o = ExtractOptions {
         hip: match hip {
             HipArg::Harrington => poulaine::gait::centres::HipMethod::Harrington,
+            HipArg::Davis => poulaine::gait::centres::HipMethod::Davis,
             HipArg::Markers => poulaine::gait::centres::HipMethod::Markers,
         },
         vertical: vertical.map(|v| match v {

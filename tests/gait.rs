@@ -276,3 +276,35 @@ fn joint_centres_against_the_conventional_gait_model_on_a_real_capture() {
         );
     }
 }
+
+#[test]
+fn davis_hips_are_near_harringtons_and_need_leg_length() {
+    // Two regressions of the same landmarks: on adult walkers placed by
+    // Harrington's, Davis's lands within about 3 cm (Harrington et al.
+    // 2007 report Davis errors of that order against MRI).
+    let set = MarkerSet::plug_in_gait();
+    let mut worst: f64 = 0.0;
+    for (c, t) in walks(CaptureVertical::Z, None).into_iter().take(6) {
+        let g = gait_input(&c, &set);
+        let jc = joint_centres(&g, HipMethod::Davis).unwrap();
+        for (s, side) in ["left", "right"].iter().enumerate() {
+            let d =
+                (jc.hip[s][100].unwrap() - xyz(&t["frames"]["hip_joint_centre"][side][100])).norm();
+            worst = worst.max(d);
+            assert!(
+                d < 35.0,
+                "{}: Davis {side} hip {d} mm from Harrington's",
+                t["trial"]["name"]
+            );
+        }
+        let mut g = g;
+        g.body.leg_length = [None, None];
+        eprintln!("Davis against Harrington so far: up to {worst:.1} mm");
+        assert!(
+            joint_centres(&g, HipMethod::Davis)
+                .unwrap_err()
+                .to_string()
+                .contains("LegLength")
+        );
+    }
+}

@@ -6,8 +6,13 @@
 //!   the ASIS and the PSIS midpoint, z up): x = −0.24 PD − 9.9,
 //!   z = −0.30 PW − 10.9, y = ±(0.33 PW + 7.3) mm, with PW the inter-ASIS
 //!   distance and PD the ASIS-to-PSIS midpoint distance, both measured on
-//!   the markers in each frame; or the hip joint centres already in the
-//!   file (`LHJC`, `RHJC` roles).
+//!   the markers in each frame; or Davis et al. 1991 (Hum Mov Sci 10:575),
+//!   the original Plug-in Gait hip, from the leg length L (PROCESSING):
+//!   C = 0.115 L − 15.3, ASIS-to-trochanter distance 0.1288 L − 48.56,
+//!   θ = 28.4°, β = 18°, x = C cos θ sin β − (distance + marker radius)
+//!   cos β, y = ±(inter-ASIS / 2 − C sin θ), z = −C cos θ cos β −
+//!   (distance + marker radius) sin β; or the hip joint centres already in
+//!   the file (`LHJC`, `RHJC` roles).
 //! - Knee and ankle: the midpoint of the lateral and medial markers when
 //!   both are there; otherwise the Plug-in Gait chord: the joint centre
 //!   lies half the joint width plus the marker radius medial of the
@@ -22,6 +27,8 @@ use super::input::GaitInput;
 pub enum HipMethod {
     /// Harrington et al. 2007 regression.
     Harrington,
+    /// Davis et al. 1991 (the original Plug-in Gait hip), from leg length.
+    Davis,
     /// Hip joint centres already in the file.
     Markers,
 }
@@ -47,6 +54,9 @@ pub enum CentreError {
     /// Markers of these roles are missing from the file.
     #[error("the capture lacks markers for the roles {0:?} (give a --markerset that names them)")]
     MissingRoles(Vec<String>),
+    /// A leg length is missing (Davis).
+    #[error("PROCESSING has no {0}: the Davis hip joint centre needs it")]
+    MissingLegLength(String),
     /// A width is missing.
     #[error(
         "PROCESSING has no {0} and there is no medial marker: the joint centre needs one or the other"
@@ -99,9 +109,23 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
                 missing.push("LPSI+RPSI or SACR".into());
             }
         }
+        HipMethod::Davis => {
+            need("LASI", &mut missing);
+            need("RASI", &mut missing);
+            if !(g.has("SACR") || (g.has("LPSI") && g.has("RPSI"))) {
+                missing.push("LPSI+RPSI or SACR".into());
+            }
+        }
         HipMethod::Markers => {
             need("LHJC", &mut missing);
             need("RHJC", &mut missing);
+        }
+    }
+    if hip == HipMethod::Davis {
+        for (s, side) in ["L", "R"].iter().enumerate() {
+            if g.body.leg_length[s].is_none() {
+                return Err(CentreError::MissingLegLength(format!("{side}LegLength")));
+            }
         }
     }
     for side in ["L", "R"] {
@@ -153,6 +177,20 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
                 HipMethod::Harrington => frame.map(|(o, m, pw, pd)| {
                     let lat = if s == 0 { 1.0 } else { -1.0 };
                     o + m * V3::new(-0.24 * pd - 9.9, lat * (0.33 * pw + 7.3), -0.30 * pw - 10.9)
+                }),
+                HipMethod::Davis => frame.and_then(|(o, m, pw, _)| {
+                    let leg = g.body.leg_length[s]?;
+                    let (theta, beta) = (28.4f64.to_radians(), 18f64.to_radians());
+                    let c = 0.115 * leg - 15.3;
+                    let x_dis = 0.1288 * leg - 48.56 + r;
+                    let lat = if s == 0 { 1.0 } else { -1.0 };
+                    Some(
+                        o + m * V3::new(
+                            c * theta.cos() * beta.sin() - x_dis * beta.cos(),
+                            lat * (pw / 2.0 - c * theta.sin()),
+                            -c * theta.cos() * beta.cos() - x_dis * beta.sin(),
+                        ),
+                    )
                 }),
                 HipMethod::Markers => g.at(&role("HJC"), f),
             };
