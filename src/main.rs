@@ -147,6 +147,10 @@ enum Command {
         /// it has them).
         #[arg(long, value_enum)]
         events: Option<EventsArg>,
+        /// Subject sheet (CSV: subject, knee_width_l_mm, ..., marker_diameter_mm) overriding
+        /// the captures' PROCESSING values.
+        #[arg(long)]
+        subjects: Option<PathBuf>,
     },
     /// Benchmarks.
     Bench {
@@ -391,7 +395,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             hip,
             vertical,
             events,
-        } => run_extract(&inputs, &output, &markerset, hip, vertical, events)?,
+            subjects,
+        } => run_extract(
+            &inputs,
+            &output,
+            &markerset,
+            hip,
+            vertical,
+            events,
+            subjects.as_deref(),
+        )?,
         Command::Bench {
             what:
                 BenchCommand::Extract {
@@ -608,7 +621,17 @@ fn run_extract(
     hip: HipArg,
     vertical: Option<VerticalArg>,
     events: Option<EventsArg>,
+    subjects: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
+    let subjects = subjects
+        .map(|p| {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                anyhow::anyhow!("{}: cannot read the subject sheet: {e}", p.display())
+            })?;
+            poulaine::gait::subjects::SubjectSheet::parse(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
+        })
+        .transpose()?;
     use poulaine::gait::extract::{EventSource, ExtractOptions, ExtractTables, extract_file};
     use poulaine::gait::frame::Vertical;
     let set = load_markerset(markerset)?;
@@ -628,6 +651,7 @@ fn run_extract(
             Some(EventsArg::File) => EventSource::File,
             Some(EventsArg::Auto) => EventSource::Auto,
         },
+        subjects,
     };
     let bar = indicatif::ProgressBar::new(files.len() as u64);
     let parts = poulaine::parallel::map(

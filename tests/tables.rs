@@ -313,3 +313,65 @@ fn extract_after_fill_marks_filled_samples_and_bad_input_fails_cleanly() {
     assert!(!out.join("z/cycles.parquet").exists());
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_subject_sheet_overrides_processing() {
+    let out = tmp("subjects");
+    std::fs::create_dir_all(&out).unwrap();
+    let walks = root().join("fixtures/walks");
+    let files = [walks.join("S01_W1.c3d"), walks.join("S02_W1.c3d")];
+    let run = |sheet: Option<&str>, dir: &str| -> (std::process::Output, PathBuf) {
+        let mut args: Vec<String> = vec!["extract".into()];
+        args.extend(files.iter().map(|f| f.display().to_string()));
+        args.extend(["-o".into(), out.join(dir).display().to_string()]);
+        if let Some(text) = sheet {
+            let p = out.join(format!("{dir}.csv"));
+            std::fs::write(&p, text).unwrap();
+            args.extend(["--subjects".into(), p.display().to_string()]);
+        }
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        (poulaine(&a), out.join(dir).join("cycles.parquet"))
+    };
+    let femur = |p: &Path| -> Vec<f64> {
+        pyarrow(p, &["femur_mm"])["values"]["femur_mm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (o, plain) = run(None, "plain");
+    assert!(o.status.success());
+    // S01's true knee widths (its PROCESSING) change nothing...
+    let truth: Value =
+        serde_json::from_str(&std::fs::read_to_string(walks.join("truth/S01_W1.json")).unwrap())
+            .unwrap();
+    let kw = truth["subject"]["knee_width_mm"].as_f64().unwrap();
+    let (o, same) = run(
+        Some(&format!(
+            "subject,knee_width_l_mm,knee_width_r_mm\nS01,{kw},{kw}\n"
+        )),
+        "same",
+    );
+    assert!(o.status.success());
+    assert_eq!(femur(&plain), femur(&same));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("\"S02\" is not in the subject sheet"));
+    // ...wider knees move S01's knee centres medially (S02 untouched).
+    let (o, wide) = run(
+        Some("subject,knee_width_l_mm,knee_width_r_mm\nS01,150,150\n"),
+        "wide",
+    );
+    assert!(o.status.success());
+    let (a, b) = (femur(&plain), femur(&wide));
+    assert!(
+        a[..4].iter().zip(&b[..4]).all(|(x, y)| (x - y).abs() > 1.0),
+        "{a:?} {b:?}"
+    );
+    assert_eq!(a[4..], b[4..]);
+    // A broken sheet: exit 2 naming the file and the line.
+    let (o, _) = run(Some("subject,knee_width_l_mm\nS01,wide\n"), "bad");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.csv") && err.contains("line 2"), "{err}");
+    std::fs::remove_dir_all(&out).ok();
+}

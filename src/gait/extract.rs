@@ -31,6 +31,8 @@ pub struct ExtractOptions {
     pub vertical: Option<Vertical>,
     /// Events.
     pub events: EventSource,
+    /// Anthropometry measured by the lab, per subject.
+    pub subjects: Option<super::subjects::SubjectSheet>,
 }
 
 /// Why a capture cannot be extracted.
@@ -111,7 +113,16 @@ pub fn extract_file(
         .get("SUBJECTS", "NAMES")
         .and_then(|p| p.as_strings().first().cloned())
         .filter(|s| !s.is_empty());
-    let g = gait_input(&c, set);
+    let mut g = gait_input(&c, set);
+    if let Some(sheet) = &o.subjects {
+        let name = subject.clone().unwrap_or_default();
+        if !sheet.apply(&name, &mut g.body) {
+            out.warnings.push(format!(
+                "{}: subject {name:?} is not in the subject sheet; PROCESSING values used",
+                path.display()
+            ));
+        }
+    }
     let capture = |message: String| ExtractError::Capture {
         path: path.display().to_string(),
         message,

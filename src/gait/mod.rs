@@ -13,6 +13,7 @@ pub mod events;
 pub mod extract;
 pub mod frame;
 pub mod input;
+pub mod subjects;
 
 pub use cycles::{Cycle, extract_cycles};
 pub use input::{GaitInput, gait_input};
