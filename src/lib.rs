@@ -16,4 +16,5 @@ pub mod ingest;
 pub mod inspect;
 pub mod markerset;
 pub mod parallel;
+pub mod plot;
 pub mod tables;

@@ -152,10 +152,31 @@ enum Command {
         #[arg(long)]
         subjects: Option<PathBuf>,
     },
+    /// Figures.
+    Plot {
+        #[command(subcommand)]
+        what: PlotCommand,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum PlotCommand {
+    /// The poulaines of a trial in the x-z and x-y planes of F, with P1..P4 marked (the
+    /// paper's Figures 3, 4 and 7), from an extract folder.
+    Poulaine {
+        /// A folder written by `poulaine extract`.
+        dir: PathBuf,
+        /// The trial id (default: the first in cycles.parquet).
+        #[arg(long)]
+        trial: Option<String>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
     },
 }
 
@@ -405,6 +426,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             events,
             subjects.as_deref(),
         )?,
+        Command::Plot {
+            what: PlotCommand::Poulaine { dir, trial, output },
+        } => {
+            let (trial, cycles) = poulaine::plot::poulaine::load(&dir, trial.as_deref())?;
+            poulaine::plot::poulaine::draw(
+                &cycles,
+                &format!("Poulaines of trial {trial}"),
+                &output,
+            )?;
+            emitln!(
+                "{} cycles of trial {trial} drawn in {}",
+                cycles.len(),
+                output.display()
+            );
+        }
         Command::Bench {
             what:
                 BenchCommand::Extract {

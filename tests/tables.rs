@@ -375,3 +375,84 @@ fn a_subject_sheet_overrides_processing() {
     assert!(err.contains("bad.csv") && err.contains("line 2"), "{err}");
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn plot_poulaine_draws_svg_and_png() {
+    let out = tmp("plot");
+    let o = poulaine(&[
+        "extract",
+        root().join("fixtures/walks/S01_W1.c3d").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let svg = out.join("p.svg");
+    let o = poulaine(&[
+        "plot",
+        "poulaine",
+        out.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg"));
+    for label in [
+        "P1",
+        "P2",
+        "P3",
+        "P4",
+        "L cycle 0",
+        "R cycle 0",
+        "direction of travel",
+        "sagittal plane",
+    ] {
+        assert!(text.contains(label), "the SVG lacks {label}");
+    }
+    assert!(
+        text.matches("<polyline").count() >= 8,
+        "two panels of at least four cycles"
+    );
+    let png = out.join("p.png");
+    let o = poulaine(&[
+        "plot",
+        "poulaine",
+        out.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    // An unknown trial, a wrong extension, a folder without tables: exit 2, nothing written.
+    for (args, needle) in [
+        (
+            vec!["--trial", "nope", "-o", out.join("a.svg").to_str().unwrap()],
+            "nope",
+        ),
+        (
+            vec!["-o", out.join("b.pdf").to_str().unwrap()],
+            ".svg or .png",
+        ),
+    ] {
+        let mut a = vec!["plot", "poulaine", out.to_str().unwrap()];
+        a.extend(args);
+        let o = poulaine(&a);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(needle),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert!(!out.join("a.svg").exists() && !out.join("b.pdf").exists());
+    let o = poulaine(&[
+        "plot",
+        "poulaine",
+        root().join("fixtures").to_str().unwrap(),
+        "-o",
+        out.join("c.svg").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cycles.parquet"));
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -1,0 +1,260 @@
+//! `poulaine plot poulaine`: the poulaines of a trial in the sagittal
+//! (x–z) and horizontal (x–y) planes of F, with P1..P4 marked, as in the
+//! paper's Figures 3, 4 and 7.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use plotters::prelude::*;
+use polars::prelude::{DataFrame, ParquetReader, SerReader};
+
+/// One cycle's poulaine and its characteristic points.
+#[derive(Clone, Debug)]
+pub struct PlotCycle {
+    /// "L" or "R".
+    pub side: String,
+    /// Cycle index.
+    pub cycle: i64,
+    /// Samples (x, y, z) in F, mm.
+    pub samples: Vec<[f64; 3]>,
+    /// P1..P4 (x, y, z), mm.
+    pub points: [[f64; 3]; 4],
+}
+
+/// Why a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// A table could not be read.
+    #[error("{path}: {message}")]
+    Read {
+        /// The file.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+    /// Nothing to draw.
+    #[error("{0}")]
+    Empty(String),
+    /// Drawing or writing failed.
+    #[error("{path}: {message}")]
+    Draw {
+        /// The figure.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+}
+
+fn read(path: &Path) -> Result<DataFrame, PlotError> {
+    let err = |m: String| PlotError::Read {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    ParquetReader::new(f)
+        .finish()
+        .map_err(|e| err(e.to_string()))
+}
+
+/// The cycles of `trial` (default: the first trial) from an extract
+/// folder's `cycles.parquet` and `poulaines.parquet`; the trial drawn.
+pub fn load(dir: &Path, trial: Option<&str>) -> Result<(String, Vec<PlotCycle>), PlotError> {
+    let cycles_path = dir.join("cycles.parquet");
+    let poulaines_path = dir.join("poulaines.parquet");
+    let c = read(&cycles_path)?;
+    let p = read(&poulaines_path)?;
+    let col_err = |path: &Path, e: polars::prelude::PolarsError| PlotError::Read {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let strs = |df: &DataFrame, name: &str, path: &Path| -> Result<Vec<String>, PlotError> {
+        df.column(name)
+            .and_then(|c| {
+                c.str()
+                    .map(|s| s.iter().map(|v| v.unwrap_or("").to_string()).collect())
+            })
+            .map_err(|e| col_err(path, e))
+    };
+    let ints = |df: &DataFrame, name: &str, path: &Path| -> Result<Vec<i64>, PlotError> {
+        df.column(name)
+            .and_then(|c| c.i64().map(|s| s.iter().map(|v| v.unwrap_or(0)).collect()))
+            .map_err(|e| col_err(path, e))
+    };
+    let floats = |df: &DataFrame, name: &str, path: &Path| -> Result<Vec<f64>, PlotError> {
+        df.column(name)
+            .and_then(|c| {
+                c.f64()
+                    .map(|s| s.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+            })
+            .map_err(|e| col_err(path, e))
+    };
+    let trials = strs(&c, "trial", &cycles_path)?;
+    let Some(chosen) = trial
+        .map(str::to_string)
+        .or_else(|| trials.first().cloned())
+    else {
+        return Err(PlotError::Empty(format!(
+            "{}: no cycle to draw",
+            cycles_path.display()
+        )));
+    };
+    let sides = strs(&c, "side", &cycles_path)?;
+    let indices = ints(&c, "cycle", &cycles_path)?;
+    let mut pts: Vec<Vec<f64>> = Vec::new();
+    for k in 1..=4 {
+        for a in ["x", "y", "z"] {
+            pts.push(floats(&c, &format!("p{k}_{a}_mm"), &cycles_path)?);
+        }
+    }
+    let mut out: BTreeMap<(String, i64), PlotCycle> = BTreeMap::new();
+    for i in 0..trials.len() {
+        if trials[i] != chosen {
+            continue;
+        }
+        let points = std::array::from_fn(|k| [pts[3 * k][i], pts[3 * k + 1][i], pts[3 * k + 2][i]]);
+        out.insert(
+            (sides[i].clone(), indices[i]),
+            PlotCycle {
+                side: sides[i].clone(),
+                cycle: indices[i],
+                samples: Vec::new(),
+                points,
+            },
+        );
+    }
+    if out.is_empty() {
+        return Err(PlotError::Empty(format!(
+            "{}: no cycle of trial {chosen}",
+            cycles_path.display()
+        )));
+    }
+    let pt = strs(&p, "trial", &poulaines_path)?;
+    let ps = strs(&p, "side", &poulaines_path)?;
+    let pc = ints(&p, "cycle", &poulaines_path)?;
+    let (x, y, z) = (
+        floats(&p, "x_mm", &poulaines_path)?,
+        floats(&p, "y_mm", &poulaines_path)?,
+        floats(&p, "z_mm", &poulaines_path)?,
+    );
+    for i in 0..pt.len() {
+        if pt[i] == chosen
+            && let Some(cy) = out.get_mut(&(ps[i].clone(), pc[i]))
+        {
+            cy.samples.push([x[i], y[i], z[i]]);
+        }
+    }
+    Ok((chosen, out.into_values().collect()))
+}
+
+/// Draws `cycles` into `path` (.svg or .png, by extension), written to a
+/// temporary file and renamed into place.
+pub fn draw(cycles: &[PlotCycle], title: &str, path: &Path) -> Result<(), PlotError> {
+    super::register_fonts();
+    let err = |m: String| PlotError::Draw {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    // The temporary file keeps the extension: the PNG encoder reads it.
+    let tmp = crate::atomic::temporary_path(path)
+        .with_extension(format!("tmp.{}", ext.as_deref().unwrap_or("")));
+    let size = (1200, 560);
+    let result = match ext.as_deref() {
+        Some("svg") => {
+            let root = SVGBackend::new(&tmp, size).into_drawing_area();
+            render(&root, cycles, title).and_then(|()| root.present().map_err(|e| e.to_string()))
+        }
+        Some("png") => {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            render(&root, cycles, title).and_then(|()| root.present().map_err(|e| e.to_string()))
+        }
+        _ => return Err(err("the figure's name must end in .svg or .png".into())),
+    };
+    match result.and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string())) {
+        Ok(()) => Ok(()),
+        Err(m) => {
+            std::fs::remove_file(&tmp).ok();
+            Err(err(m))
+        }
+    }
+}
+
+fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    cycles: &[PlotCycle],
+    title: &str,
+) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(|x| e(&x))?;
+    let panels = root.split_evenly((1, 2));
+    let all: Vec<[f64; 3]> = cycles
+        .iter()
+        .flat_map(|c| c.samples.iter().copied())
+        .collect();
+    let range = |k: usize| {
+        let lo = all.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = all.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+        let pad = (hi - lo).max(1.0) * 0.08;
+        (lo - pad)..(hi + pad)
+    };
+    for (panel, (axis, name)) in panels.iter().zip([
+        (2usize, "z (mm), sagittal plane"),
+        (1usize, "y (mm), horizontal plane"),
+    ]) {
+        let mut chart = ChartBuilder::on(panel)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(range(0), range(axis))
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc("x (mm), direction of travel")
+            .y_desc(name)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|x| e(&x))?;
+        for cy in cycles {
+            let colour = if cy.side == "L" {
+                RGBColor(31, 119, 180)
+            } else {
+                RGBColor(214, 39, 40)
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    cy.samples.iter().map(|p| (p[0], p[axis])),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?
+                .label(format!("{} cycle {}", cy.side, cy.cycle))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            for (k, p) in cy.points.iter().enumerate() {
+                let at = (p[0], p[axis]);
+                chart
+                    .draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))
+                    .map_err(|x| e(&x))?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("P{}", k + 1),
+                        at,
+                        ("sans-serif", 14),
+                    )))
+                    .map_err(|x| e(&x))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    Ok(())
+}
