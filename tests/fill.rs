@@ -3,29 +3,14 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use common::{poulaine, root, tmp};
+
+use std::path::Path;
 use std::process::Command;
 
 use common::corpus_dir;
 use poulaine::c3d;
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn poulaine(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_poulaine"))
-        .args(args)
-        .output()
-        .expect("run poulaine")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("poulaine-fill-{}-{name}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    d
-}
 
 fn json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()

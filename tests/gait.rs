@@ -6,39 +6,13 @@ mod common;
 
 use common::corpus_dir;
 use poulaine::c3d;
-use poulaine::fixtures::capture::{CaptureOptions, Vertical as CaptureVertical};
-use poulaine::fixtures::database::{self, DatabaseOptions};
+use poulaine::fixtures::capture::Vertical as CaptureVertical;
 use poulaine::gait::centres::{HipMethod, joint_centres};
 use poulaine::gait::events::detect_events;
 use poulaine::gait::frame::find_vertical;
 use poulaine::gait::{extract_cycles, gait_input};
 use poulaine::markerset::MarkerSet;
 use serde_json::Value;
-
-/// The noise-free database (optionally with y vertical and other
-/// headings), written and read back: (capture, truth).
-fn walks(vertical: CaptureVertical, heading: Option<f64>) -> Vec<(c3d::C3d, Value)> {
-    let o = DatabaseOptions {
-        heading_deg: heading,
-        capture: CaptureOptions {
-            noise_mm: 0.0,
-            vertical,
-            ..CaptureOptions::default()
-        },
-        ..DatabaseOptions::default()
-    };
-    database::generate(&o)
-        .unwrap()
-        .into_iter()
-        .map(|t| {
-            let bytes = c3d::write_bytes(&t.c3d, t.c3d.storage).unwrap();
-            (
-                c3d::read_bytes(&bytes).unwrap(),
-                serde_json::to_value(&t.truth).unwrap(),
-            )
-        })
-        .collect()
-}
 
 fn xyz(v: &Value) -> nalgebra::Vector3<f64> {
     nalgebra::Vector3::new(
@@ -52,7 +26,7 @@ fn xyz(v: &Value) -> nalgebra::Vector3<f64> {
 fn joint_centres_match_the_truth() {
     let set = MarkerSet::plug_in_gait();
     let mut worst: f64 = 0.0;
-    for (c, t) in walks(CaptureVertical::Z, None) {
+    for (c, t) in common::noise_free_walks(CaptureVertical::Z, None) {
         let g = gait_input(&c, &set);
         let jc = joint_centres(&g, HipMethod::Harrington).unwrap();
         for (s, side) in ["left", "right"].iter().enumerate() {
@@ -81,7 +55,10 @@ fn joint_centres_match_the_truth() {
 fn the_vertical_is_found_whichever_axis_it_is() {
     let set = MarkerSet::plug_in_gait();
     for (vertical, axis) in [(CaptureVertical::Z, 2), (CaptureVertical::Y, 1)] {
-        for (c, _) in walks(vertical, Some(37.0)).into_iter().take(4) {
+        for (c, _) in common::noise_free_walks(vertical, Some(37.0))
+            .into_iter()
+            .take(4)
+        {
             let v = find_vertical(&gait_input(&c, &set)).unwrap();
             assert_eq!((v.axis, v.sign), (axis, 1));
         }
@@ -92,7 +69,7 @@ fn the_vertical_is_found_whichever_axis_it_is() {
 fn automatic_events_are_within_a_frame_of_the_truth() {
     let set = MarkerSet::plug_in_gait();
     let mut worst = 0i64;
-    for (c, t) in walks(CaptureVertical::Z, None) {
+    for (c, t) in common::noise_free_walks(CaptureVertical::Z, None) {
         let g = gait_input(&c, &set);
         let up = find_vertical(&g).unwrap().up();
         let found = detect_events(&g, up);
@@ -135,7 +112,7 @@ fn automatic_events_are_within_a_frame_of_the_truth() {
 fn cycles_points_and_walk_parameters_match_the_truth() {
     let set = MarkerSet::plug_in_gait();
     let mut n = 0;
-    for (c, t) in walks(CaptureVertical::Z, None) {
+    for (c, t) in common::noise_free_walks(CaptureVertical::Z, None) {
         let name = t["trial"]["name"].as_str().unwrap().to_string();
         let g = gait_input(&c, &set);
         let jc = joint_centres(&g, HipMethod::Harrington).unwrap();
@@ -284,7 +261,10 @@ fn davis_hips_are_near_harringtons_and_need_leg_length() {
     // 2007 report Davis errors of that order against MRI).
     let set = MarkerSet::plug_in_gait();
     let mut worst: f64 = 0.0;
-    for (c, t) in walks(CaptureVertical::Z, None).into_iter().take(6) {
+    for (c, t) in common::noise_free_walks(CaptureVertical::Z, None)
+        .into_iter()
+        .take(6)
+    {
         let g = gait_input(&c, &set);
         let jc = joint_centres(&g, HipMethod::Davis).unwrap();
         for (s, side) in ["left", "right"].iter().enumerate() {

@@ -4,27 +4,12 @@
 
 mod common;
 
+use common::{poulaine, root, tmp};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn poulaine(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_poulaine"))
-        .args(args)
-        .output()
-        .expect("run poulaine")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("poulaine-tables-{}-{name}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    d
-}
 
 /// pyarrow's view of a Parquet file, with the values of `columns`.
 fn pyarrow(path: &Path, columns: &[&str]) -> Value {

@@ -5,34 +5,17 @@
 
 mod common;
 
+use common::{poulaine, root, tmp};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{close, read_with};
 use poulaine::c3d::{self, C3d};
-use poulaine::fixtures::capture::CaptureOptions;
-use poulaine::fixtures::database::{self, DatabaseOptions};
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The two committed folders and the extra arguments that make them.
 const FOLDERS: [(&str, &[&str]); 2] = [("walks", &[]), ("walks-gapped", &["--gaps"])];
-
-fn poulaine(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_poulaine"))
-        .args(args)
-        .output()
-        .expect("run poulaine")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("poulaine-walker-{}-{name}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    d
-}
 
 /// Every file below `dir`, relative, sorted.
 fn files(dir: &Path) -> Vec<PathBuf> {
@@ -97,27 +80,6 @@ fn marker(c: &C3d, label: &str, frame: usize) -> Option<[f64; 3]> {
         .unwrap_or_else(|| panic!("no marker {label}"));
     let s = c.points.sample(frame, m);
     (s[3] >= 0.0).then(|| [f64::from(s[0]), f64::from(s[1]), f64::from(s[2])])
-}
-
-/// The noise-free database, written and read back through our C3D
-/// writer and reader: (capture, truth).
-fn noise_free() -> Vec<(C3d, Value)> {
-    let o = DatabaseOptions {
-        capture: CaptureOptions {
-            noise_mm: 0.0,
-            ..CaptureOptions::default()
-        },
-        ..DatabaseOptions::default()
-    };
-    database::generate(&o)
-        .unwrap()
-        .into_iter()
-        .map(|t| {
-            let bytes = c3d::write_bytes(&t.c3d, t.c3d.storage).unwrap();
-            let c = c3d::read_bytes(&bytes).unwrap();
-            (c, serde_json::to_value(&t.truth).unwrap())
-        })
-        .collect()
 }
 
 #[test]
@@ -233,7 +195,7 @@ fn the_database_spans_the_papers_ranges() {
 
 #[test]
 fn stance_foot_does_not_slide() {
-    for (c, t) in noise_free() {
+    for (c, t) in common::noise_free_walks(poulaine::fixtures::capture::Vertical::Z, None) {
         let name = t["trial"]["name"].as_str().unwrap().to_string();
         let heel_off = f(&t["walk"]["foot_roll"]["heel_off"]);
         let rate = c.rate;
@@ -302,7 +264,7 @@ fn segment_distances_are_constant_up_to_the_noise() {
         let mean = d.iter().sum::<f64>() / d.len() as f64;
         (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
     };
-    for (c, t) in noise_free() {
+    for (c, t) in common::noise_free_walks(poulaine::fixtures::capture::Vertical::Z, None) {
         for (a, b) in pairs {
             let s = sd(&c, a, b);
             assert!(
@@ -374,7 +336,7 @@ fn harrington(lasi: [f64; 3], rasi: [f64; 3], lpsi: [f64; 3], rpsi: [f64; 3]) ->
 
 #[test]
 fn markers_follow_harrington_and_plug_in_gait() {
-    for (c, t) in noise_free() {
+    for (c, t) in common::noise_free_walks(poulaine::fixtures::capture::Vertical::Z, None) {
         let name = t["trial"]["name"].as_str().unwrap().to_string();
         let s = &t["subject"];
         let r = f(&s["marker_diameter_mm"]) / 2.0;

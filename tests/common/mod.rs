@@ -58,3 +58,55 @@ pub fn read_with(reader: &str, files: &[PathBuf]) -> Vec<serde_json::Value> {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect()
 }
+
+/// The project's root folder.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the `poulaine` binary with `args`.
+pub fn poulaine(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_poulaine"))
+        .args(args)
+        .output()
+        .expect("run poulaine")
+}
+
+/// A fresh temporary folder path (not created) for `tag`, unique to
+/// this test process.
+pub fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("poulaine-test-{}-{tag}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    d
+}
+
+/// The default walk database without noise (optionally another vertical
+/// and one heading for all), written and read back through our C3D writer
+/// and reader: (capture, truth as JSON).
+pub fn noise_free_walks(
+    vertical: poulaine::fixtures::capture::Vertical,
+    heading: Option<f64>,
+) -> Vec<(poulaine::c3d::C3d, serde_json::Value)> {
+    use poulaine::fixtures::capture::CaptureOptions;
+    use poulaine::fixtures::database::{self, DatabaseOptions};
+    let o = DatabaseOptions {
+        heading_deg: heading,
+        capture: CaptureOptions {
+            noise_mm: 0.0,
+            vertical,
+            ..CaptureOptions::default()
+        },
+        ..DatabaseOptions::default()
+    };
+    database::generate(&o)
+        .expect("the default database")
+        .into_iter()
+        .map(|t| {
+            let bytes = poulaine::c3d::write_bytes(&t.c3d, t.c3d.storage).expect("write");
+            (
+                poulaine::c3d::read_bytes(&bytes).expect("read back"),
+                serde_json::to_value(&t.truth).expect("truth"),
+            )
+        })
+        .collect()
+}
