@@ -106,6 +106,28 @@ pub enum Refusal {
     NoMethod(String),
 }
 
+/// `base(f)` over the gap's frames plus an offset interpolated linearly
+/// from `e0` at frame `a` to `e1` at frame `b`: how the donor methods meet
+/// the measured samples at both ends of a gap.
+pub fn blend_to_ends(
+    gap: &Gap,
+    (a, e0): (usize, [f64; 3]),
+    (b, e1): (usize, [f64; 3]),
+    base: impl Fn(usize) -> [f64; 3],
+) -> Vec<[f64; 3]> {
+    gap.range()
+        .map(|f| {
+            let w = if b > a {
+                (f as f64 - a as f64) / (b - a) as f64
+            } else {
+                0.0
+            };
+            let p = base(f);
+            [0, 1, 2].map(|k| p[k] + e0[k] * (1.0 - w) + e1[k] * w)
+        })
+        .collect()
+}
+
 /// Writes the filled samples of `fills` into `c3d` (coordinates, residual
 /// 0, no camera); measured and unfilled samples are left as they are.
 pub fn apply(c3d: &mut C3d, t: &Trajectories, fills: &[GapFill]) {

@@ -66,17 +66,6 @@ pub fn fill_pattern(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>
         (None, None) => return Err(Refusal::NoValidSample),
     };
     let (a, b) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
-    let out = gap
-        .range()
-        .map(|f| {
-            let w = if b > a {
-                (f - a) as f64 / (b - a) as f64
-            } else {
-                0.0
-            };
-            let q = m.at(f, donor);
-            [0, 1, 2].map(|k| q[k] + o0[k] * (1.0 - w) + o1[k] * w)
-        })
-        .collect();
+    let out = super::blend_to_ends(gap, (a, o0), (b, o1), |f| m.at(f, donor));
     Ok((out, vec![donor]))
 }

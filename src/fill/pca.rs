@@ -259,17 +259,6 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         (None, None) => ([0.0; 3], [0.0; 3]),
     };
     let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
-    let out = gap
-        .range()
-        .map(|f| {
-            let w = if bb > a {
-                (f - a) as f64 / (bb - a) as f64
-            } else {
-                0.0
-            };
-            let p = predict(f);
-            [0, 1, 2].map(|k| p[k] + e0[k] * (1.0 - w) + e1[k] * w)
-        })
-        .collect();
+    let out = super::blend_to_ends(gap, (a, e0), (bb, e1), predict);
     Ok((out, donors))
 }
