@@ -154,6 +154,13 @@ pub fn draw(cycles: &[PlotCycle], title: &str, path: &Path) -> Result<(), PlotEr
         path: path.display().to_string(),
         message: m,
     };
+    let finite = |c: &PlotCycle| c.samples.iter().any(|p| p.iter().all(|x| x.is_finite()));
+    if !cycles.iter().any(finite) {
+        return Err(PlotError::Empty(format!(
+            "{}: the poulaines have no samples to draw",
+            path.display()
+        )));
+    }
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -194,6 +201,7 @@ fn render<DB: DrawingBackend>(
     let all: Vec<[f64; 3]> = cycles
         .iter()
         .flat_map(|c| c.samples.iter().copied())
+        .filter(|p| p.iter().all(|x| x.is_finite()))
         .collect();
     let range = |k: usize| {
         let lo = all.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
