@@ -279,6 +279,10 @@ fn extract_after_fill_marks_filled_samples_and_bad_input_fails_cleanly() {
         err.contains("skipped") && err.contains("poulaine fill"),
         "{err}"
     );
+    // ... naming the markers with their gaps (the truth has RASI hidden
+    // over data frames 0-18, 69-84 and 138-176: C3D frames 1-19, 70-85
+    // and 139-177).
+    assert!(err.contains("RASI (") && err.contains("-177)"), "{err}");
     // A capture without the needed markers: an error naming the roles.
     let static_trial = root().join("fixtures/static_trial.c3d");
     let o = poulaine(&[

@@ -80,6 +80,9 @@ pub struct Skipped {
     pub next: usize,
     /// Why.
     pub reason: String,
+    /// First and last data frames where joint centres are missing, when
+    /// that is why.
+    pub missing: Option<(usize, usize)>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -120,6 +123,7 @@ pub fn extract_cycles(
                 first: a,
                 next: b,
                 reason,
+                missing: None,
             };
             let Some(&off) = offs.iter().find(|&&o| o > a && o < b) else {
                 skipped.push(skip("no foot off between the two foot strikes".into()));
@@ -130,13 +134,10 @@ pub fn extract_cycles(
                     mid_hip(f).is_none() || ankle[f].is_none() || c.knee[side][f].is_none()
                 })
                 .collect();
-            if let (Some(first), Some(last)) = (missing.first(), missing.last()) {
-                skipped.push(skip(format!(
-                    "joint centres missing on {} frames ({}..{}): fill the markers first (poulaine fill)",
-                    missing.len(),
-                    first,
-                    last
-                )));
+            if let (Some(&first), Some(&last)) = (missing.first(), missing.last()) {
+                let mut s = skip(format!("joint centres missing on {} frames", missing.len()));
+                s.missing = Some((first, last));
+                skipped.push(s);
                 continue;
             }
             let (Some(h0), Some(h1)) = (mid_hip(a), mid_hip(b)) else {

@@ -143,17 +143,48 @@ pub fn extract_file(
         _ => (g.events.clone(), "file"),
     };
     let (cycles, skipped) = extract_cycles(&jc, &events, vertical, g.rate);
+    let ff = c.first_frame as usize;
     for s in skipped {
+        let mut reason = s.reason.clone();
+        if let Some((first, last)) = s.missing {
+            // Name the markers with gaps there, and their frames.
+            let side = super::SIDES[s.side];
+            let mut gaps = Vec::new();
+            for role in g.roles.keys() {
+                // The markers the joint centres are made from.
+                let pelvis = ["LASI", "RASI", "LPSI", "RPSI", "SACR"].contains(role);
+                let limb = role.starts_with(side)
+                    && ["THI", "KNE", "KNM", "TIB", "ANK", "MED", "HJC"]
+                        .iter()
+                        .any(|r| role.ends_with(r));
+                if !(pelvis || limb) {
+                    continue;
+                }
+                let (label, series) = &g.roles[role];
+                let hidden: Vec<usize> = (first..=last).filter(|&f| series[f].is_none()).collect();
+                if let (Some(a), Some(b)) = (hidden.first(), hidden.last()) {
+                    gaps.push(format!(
+                        "{label} ({} frames in {}-{})",
+                        hidden.len(),
+                        a + ff,
+                        b + ff
+                    ));
+                }
+            }
+            reason = format!(
+                "{reason}: {}; fill the gaps first (poulaine fill)",
+                gaps.join(", ")
+            );
+        }
         out.warnings.push(format!(
-            "{}: {} cycle at frames {}-{} skipped: {}",
+            "{}: {} cycle at frames {}-{} skipped: {reason}",
             path.display(),
             super::SIDES[s.side],
-            s.first + c.first_frame as usize,
-            s.next + c.first_frame as usize - 1,
-            s.reason
+            s.first + ff,
+            s.next + ff - 1,
         ));
     }
-    let ff = i64::from(c.first_frame);
+    let ff = ff as i64;
     let filled_at = |side: usize, f: usize| -> bool {
         let sd = super::SIDES[side];
         ["LASI", "RASI", "LPSI", "RPSI", "SACR"]
