@@ -151,6 +151,10 @@ enum Command {
         /// the captures' PROCESSING values.
         #[arg(long)]
         subjects: Option<PathBuf>,
+        /// Force the direction of travel (F's x) to a lab axis: +x, -x, +y, -y, +z or -z
+        /// (default: each cycle's own travel, so back-and-forth trials come out alike).
+        #[arg(long, allow_hyphen_values = true)]
+        direction: Option<String>,
     },
     /// Figures.
     Plot {
@@ -417,14 +421,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             vertical,
             events,
             subjects,
+            direction,
         } => run_extract(
             &inputs,
             &output,
             &markerset,
-            hip,
-            vertical,
-            events,
-            subjects.as_deref(),
+            extract_options(
+                hip,
+                vertical,
+                events,
+                subjects.as_deref(),
+                direction.as_deref(),
+            )?,
         )?,
         Command::Plot {
             what: PlotCommand::Poulaine { dir, trial, output },
@@ -650,15 +658,32 @@ fn run_ingest(inputs: &[PathBuf], output: &std::path::Path, markerset: &str) -> 
     Ok(())
 }
 
-fn run_extract(
-    inputs: &[PathBuf],
-    output: &std::path::Path,
-    markerset: &str,
+/// The `extract` options from its arguments.
+fn extract_options(
     hip: HipArg,
     vertical: Option<VerticalArg>,
     events: Option<EventsArg>,
     subjects: Option<&std::path::Path>,
-) -> anyhow::Result<()> {
+    direction: Option<&str>,
+) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
+    let direction = direction
+        .map(|d| {
+            let (sign, axis) = match d.trim().to_ascii_lowercase().as_str() {
+                "+x" | "x" => (1.0, 0),
+                "-x" => (-1.0, 0),
+                "+y" | "y" => (1.0, 1),
+                "-y" => (-1.0, 1),
+                "+z" | "z" => (1.0, 2),
+                "-z" => (-1.0, 2),
+                other => {
+                    anyhow::bail!("--direction: {other:?} is not one of +x, -x, +y, -y, +z, -z")
+                }
+            };
+            let mut v = nalgebra::Vector3::zeros();
+            v[axis] = sign;
+            Ok(v)
+        })
+        .transpose()?;
     let subjects = subjects
         .map(|p| {
             let text = std::fs::read_to_string(p).map_err(|e| {
@@ -668,11 +693,9 @@ fn run_extract(
                 .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
         })
         .transpose()?;
-    use poulaine::gait::extract::{EventSource, ExtractOptions, ExtractTables, extract_file};
+    use poulaine::gait::extract::{EventSource, ExtractOptions};
     use poulaine::gait::frame::Vertical;
-    let set = load_markerset(markerset)?;
-    let files = c3d_inputs(inputs)?;
-    let o = ExtractOptions {
+    Ok(ExtractOptions {
         hip: match hip {
             HipArg::Harrington => poulaine::gait::centres::HipMethod::Harrington,
             HipArg::Davis => poulaine::gait::centres::HipMethod::Davis,
@@ -688,7 +711,19 @@ fn run_extract(
             Some(EventsArg::Auto) => EventSource::Auto,
         },
         subjects,
-    };
+        direction,
+    })
+}
+
+fn run_extract(
+    inputs: &[PathBuf],
+    output: &std::path::Path,
+    markerset: &str,
+    o: poulaine::gait::extract::ExtractOptions,
+) -> anyhow::Result<()> {
+    use poulaine::gait::extract::{ExtractTables, extract_file};
+    let set = load_markerset(markerset)?;
+    let files = c3d_inputs(inputs)?;
     let bar = indicatif::ProgressBar::new(files.len() as u64);
     let parts = poulaine::parallel::map(
         &files,

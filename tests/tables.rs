@@ -445,3 +445,51 @@ fn plot_poulaine_draws_svg_and_png() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("cycles.parquet"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn the_direction_of_travel_is_found_or_forced() {
+    // S01_W2 walks along −x: F's x follows the walk unless forced.
+    let out = tmp("direction");
+    let file = root().join("fixtures/walks/S01_W2.c3d");
+    let run = |extra: &[&str], dir: &str, column: &str| -> Vec<f64> {
+        let mut a = vec!["extract", file.to_str().unwrap()];
+        let o_dir = out.join(dir);
+        a.extend(["-o", o_dir.to_str().unwrap()]);
+        a.extend(extra);
+        let o = poulaine(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        pyarrow(&o_dir.join("cycles.parquet"), &[column])["values"][column]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let found_p2 = run(&[], "found", "p2_x_mm");
+    let found_p4 = run(&[], "found4", "p4_x_mm");
+    assert!(found_p2.iter().all(|x| *x > 100.0) && found_p4.iter().all(|x| *x < -100.0));
+    // Forced to the walk's own direction: nearly the same (each cycle's
+    // travel also carries a little of the pelvis's sway).
+    for (a, b) in run(&["--direction", "-x"], "minus", "p2_x_mm")
+        .iter()
+        .zip(&found_p2)
+    {
+        assert!((a - b).abs() < 2.0, "{a} vs {b}");
+    }
+    // Forced the wrong way, F's x flips: the largest x is the old smallest.
+    let plus_p2 = run(&["--direction", "+x"], "plus", "p2_x_mm");
+    for (a, b) in plus_p2.iter().zip(&found_p4) {
+        assert!((a + b).abs() < 5.0, "{a} vs {b}");
+    }
+    let o = poulaine(&[
+        "extract",
+        file.to_str().unwrap(),
+        "-o",
+        out.join("bad").to_str().unwrap(),
+        "--direction",
+        "up",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--direction"));
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -100,6 +100,18 @@ pub fn extract_cycles(
     vertical: Vertical,
     rate: f64,
 ) -> (Vec<Cycle>, Vec<Skipped>) {
+    extract_cycles_towards(c, events, vertical, rate, None)
+}
+
+/// [`extract_cycles`] with F's x forced to the horizontal part of
+/// `direction` (a lab direction) instead of each cycle's own travel.
+pub fn extract_cycles_towards(
+    c: &JointCentres,
+    events: &[FootEvent],
+    vertical: Vertical,
+    rate: f64,
+    direction: Option<V3>,
+) -> (Vec<Cycle>, Vec<Skipped>) {
     let up = vertical.up();
     let mut cycles = Vec::new();
     let mut skipped = Vec::new();
@@ -143,7 +155,7 @@ pub fn extract_cycles(
             let (Some(h0), Some(h1)) = (mid_hip(a), mid_hip(b)) else {
                 continue;
             };
-            let Some(f_frame) = poulaine_frame(h1 - h0, vertical) else {
+            let Some(f_frame) = poulaine_frame(direction.unwrap_or(h1 - h0), vertical) else {
                 skipped.push(skip("the pelvis does not travel over the cycle".into()));
                 continue;
             };

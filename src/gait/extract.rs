@@ -4,7 +4,6 @@
 use std::path::Path;
 
 use super::centres::{HipMethod, joint_centres};
-use super::cycles::extract_cycles;
 use super::events::detect_events;
 use super::frame::{Vertical, find_vertical};
 use super::gait_input;
@@ -33,6 +32,8 @@ pub struct ExtractOptions {
     pub events: EventSource,
     /// Anthropometry measured by the lab, per subject.
     pub subjects: Option<super::subjects::SubjectSheet>,
+    /// Forced direction of travel (a lab direction; None: each cycle's own).
+    pub direction: Option<super::V3>,
 }
 
 /// Why a capture cannot be extracted.
@@ -142,7 +143,8 @@ pub fn extract_file(
         }
         _ => (g.events.clone(), "file"),
     };
-    let (cycles, skipped) = extract_cycles(&jc, &events, vertical, g.rate);
+    let (cycles, skipped) =
+        super::cycles::extract_cycles_towards(&jc, &events, vertical, g.rate, o.direction);
     let ff = c.first_frame as usize;
     for s in skipped {
         let mut reason = s.reason.clone();
