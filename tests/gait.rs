@@ -288,3 +288,54 @@ fn davis_hips_are_near_harringtons_and_need_leg_length() {
         );
     }
 }
+
+#[test]
+fn automatic_events_under_noise() {
+    // The committed walks carry 0.5 mm of noise: the heel and toe minima
+    // move by what the noise explains near a flat bottom.
+    let set = MarkerSet::plug_in_gait();
+    let mut worst = 0i64;
+    let dir = common::root().join("fixtures/walks");
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("c3d") {
+            continue;
+        }
+        let c = c3d::read_file(&path).unwrap();
+        let truth: Value = serde_json::from_str(
+            &std::fs::read_to_string(
+                dir.join("truth")
+                    .join(path.with_extension("json").file_name().unwrap()),
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        let g = gait_input(&c, &set);
+        let found = detect_events(&g, find_vertical(&g).unwrap().up());
+        for e in truth["events"].as_array().unwrap() {
+            let frame = e["frame"].as_i64().unwrap();
+            if frame < 12 || frame + 12 >= c.points.frames as i64 {
+                continue;
+            }
+            let (side, strike) = (
+                usize::from(e["context"] == "Right"),
+                e["label"] == "Foot Strike",
+            );
+            let d = found
+                .iter()
+                .filter(|x| x.side == side && x.strike == strike)
+                .map(|x| x.frame as i64 - frame)
+                .min_by_key(|d| d.abs())
+                .unwrap();
+            worst = worst.max(d.abs());
+            assert!(
+                d.abs() <= 3,
+                "{}: {} {} at {frame}: {d:+}",
+                path.display(),
+                e["label"],
+                e["context"]
+            );
+        }
+    }
+    eprintln!("largest automatic event error under 0.5 mm noise: {worst} frames");
+}
