@@ -493,3 +493,30 @@ fn the_direction_of_travel_is_found_or_forced() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--direction"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn ingest_converts_metres_to_millimetres() {
+    // c3d.org's "Gait with EMG.c3d" is in metres (POINT:UNITS "m").
+    let out = tmp("metres");
+    let file = common::corpus_dir().join("c3d-org/sample_00/Gait with EMG.c3d");
+    let o = poulaine(&[
+        "ingest",
+        file.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = pyarrow(&out.join("trials.parquet"), &["units"]);
+    assert_eq!(t["values"]["units"][0], "m");
+    let m = pyarrow(&out.join("markers.parquet"), &["x_mm", "z_mm"]);
+    let z: Vec<f64> = m["values"]["z_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|v| v.as_f64())
+        .collect();
+    let top = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // A walking subject's highest marker (the pelvis) is near a metre up.
+    assert!(top > 500.0 && top < 2500.0, "highest marker {top} mm");
+    std::fs::remove_dir_all(&out).ok();
+}
