@@ -113,29 +113,14 @@ enum Command {
     /// Captures as tables: OUT_DIR/trials.parquet, markers.parquet (long format, mm) and
     /// events.parquet, for polars, pandas or DuckDB. Folders are read recursively, in parallel.
     Ingest {
-        /// C3D files or folders.
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Output folder.
-        #[arg(short = 'o', long = "out")]
-        output: PathBuf,
-        /// Marker set giving each label its role: plug-in-gait (built in),
-        /// qualisys-lower-body (built in) or a JSON file.
-        #[arg(long, default_value = "plug-in-gait")]
-        markerset: String,
+        #[command(flatten)]
+        io: TableIo,
     },
     /// Poulaines per gait cycle: OUT_DIR/cycles.parquet (P1..P4, walk parameters) and
     /// OUT_DIR/poulaines.parquet (the ankle joint centre in the mid-hip frame F).
     Extract {
-        /// C3D files or folders (filled captures: `poulaine fill` first).
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Output folder.
-        #[arg(short = 'o', long = "out")]
-        output: PathBuf,
-        /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
-        #[arg(long, default_value = "plug-in-gait")]
-        markerset: String,
+        #[command(flatten)]
+        io: TableIo,
         /// Hip joint centres: Harrington 2007 from the pelvis markers, Davis 1991 from leg
         /// length, or markers in the file.
         #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
@@ -166,6 +151,21 @@ enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
+}
+
+/// Inputs, output folder and marker set of the commands that write tables.
+#[derive(clap::Args)]
+struct TableIo {
+    /// C3D files or folders (for extract: filled captures, `poulaine fill` first).
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(short = 'o', long = "out")]
+    output: PathBuf,
+    /// Marker set giving each label its role: plug-in-gait (built in),
+    /// qualisys-lower-body (built in) or a JSON file.
+    #[arg(long, default_value = "plug-in-gait")]
+    markerset: String,
 }
 
 #[derive(Subcommand)]
@@ -408,24 +408,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             self_test,
             markerset.as_deref(),
         )?,
-        Command::Ingest {
-            inputs,
-            output,
-            markerset,
-        } => run_ingest(&inputs, &output, &markerset)?,
+        Command::Ingest { io } => run_ingest(&io.inputs, &io.output, &io.markerset)?,
         Command::Extract {
-            inputs,
-            output,
-            markerset,
+            io,
             hip,
             vertical,
             events,
             subjects,
             direction,
         } => run_extract(
-            &inputs,
-            &output,
-            &markerset,
+            &io.inputs,
+            &io.output,
+            &io.markerset,
             extract_options(
                 hip,
                 vertical,
