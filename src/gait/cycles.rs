@@ -141,9 +141,11 @@ pub fn extract_cycles_towards(
                 skipped.push(skip("no foot off between the two foot strikes".into()));
                 continue;
             };
-            let missing: Vec<usize> = (a..b)
+            // The cycle's frames, and the next strike's mid-hip (its travel).
+            let missing: Vec<usize> = (a..=b)
                 .filter(|&f| {
-                    mid_hip(f).is_none() || ankle[f].is_none() || c.knee[side][f].is_none()
+                    mid_hip(f).is_none()
+                        || (f < b && (ankle[f].is_none() || c.knee[side][f].is_none()))
                 })
                 .collect();
             if let (Some(&first), Some(&last)) = (missing.first(), missing.last()) {
