@@ -111,9 +111,9 @@ pub fn probe_error(
 /// markers, as the self-test does.
 pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>; 4] {
     // Long gaps cost the most to try and vary the least between stretches:
-    // two thirds as many beyond half a second.
+    // half as many beyond half a second (measured: the same errors).
     let probes = if len as f64 > 0.5 * m.rate {
-        (2 * o.probes).div_ceil(3)
+        o.probes.div_ceil(2)
     } else {
         o.probes
     };
