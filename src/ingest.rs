@@ -20,6 +20,13 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// Reads the capture at `path` and the sha256 of its bytes (read once).
+pub fn read_capture(path: &Path) -> c3d::Result<(c3d::C3d, String)> {
+    let bytes = std::fs::read(path).map_err(|e| c3d::Error::io(path, "cannot read", e))?;
+    let c = c3d::read_bytes(&bytes).map_err(|e| e.with_path(path))?;
+    Ok((c, sha256_hex(&bytes)))
+}
+
 /// The trial id of a file: the first 16 hex digits of its sha256.
 pub fn trial_id(sha256: &str) -> String {
     sha256[..16].to_string()
@@ -93,16 +100,10 @@ pub struct IngestTables {
 
 /// Adds the capture at `path` to `out`.
 pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d::Result<()> {
-    let bytes = std::fs::read(path).map_err(|e| c3d::Error::io(path, "cannot read", e))?;
-    let c = c3d::read_bytes(&bytes).map_err(|e| e.with_path(path))?;
-    let sha = sha256_hex(&bytes);
+    let (c, sha) = read_capture(path)?;
     let id = trial_id(&sha);
     let traj = crate::fill::markers::trajectories(&c);
-    let scale = match c.units.as_deref().map(|u| u.trim().to_ascii_lowercase()) {
-        Some(u) if u == "m" => 1000.0,
-        Some(u) if u == "cm" => 10.0,
-        _ => 1.0,
-    };
+    let scale = c.mm_per_unit();
     let g = gait_input(&c, set);
     let role_of: Vec<Option<String>> = traj
         .labels
@@ -118,12 +119,7 @@ pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d:
     t.trial.push(id.clone());
     t.path.push(path.display().to_string());
     t.sha256.push(sha);
-    t.subject.push(
-        c.parameters
-            .get("SUBJECTS", "NAMES")
-            .and_then(|p| p.as_strings().first().cloned())
-            .filter(|s| !s.is_empty()),
-    );
+    t.subject.push(c.subject());
     t.rate.push(c.rate);
     t.frames.push(c.points.frames as i64);
     t.first_frame.push(i64::from(c.first_frame));

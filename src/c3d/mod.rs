@@ -70,6 +70,23 @@ impl C3d {
         self.labels.get(i).map_or("", String::as_str)
     }
 
+    /// The first subject of SUBJECTS:NAMES, if it names one.
+    pub fn subject(&self) -> Option<String> {
+        self.parameters
+            .get("SUBJECTS", "NAMES")
+            .and_then(|p| p.as_strings().first().cloned())
+            .filter(|s| !s.is_empty())
+    }
+
+    /// Millimetres per unit of POINT:UNITS ("m" 1000, "cm" 10, else 1).
+    pub fn mm_per_unit(&self) -> f64 {
+        match self.units.as_deref().map(|u| u.trim().to_ascii_lowercase()) {
+            Some(u) if u == "m" => 1000.0,
+            Some(u) if u == "cm" => 10.0,
+            _ => 1.0,
+        }
+    }
+
     /// The label of point `i` without a Vicon subject prefix
     /// (`Subject:LASI` → `LASI`) and surrounding blanks.
     pub fn normalised_label(&self, i: usize) -> &str {

@@ -106,14 +106,9 @@ pub fn extract_file(
     o: &ExtractOptions,
     out: &mut ExtractTables,
 ) -> Result<(), ExtractError> {
-    let bytes = std::fs::read(path).map_err(|e| crate::c3d::Error::io(path, "cannot read", e))?;
-    let c = crate::c3d::read_bytes(&bytes).map_err(|e| e.with_path(path))?;
-    let id = crate::ingest::trial_id(&crate::ingest::sha256_hex(&bytes));
-    let subject = c
-        .parameters
-        .get("SUBJECTS", "NAMES")
-        .and_then(|p| p.as_strings().first().cloned())
-        .filter(|s| !s.is_empty());
+    let (c, sha) = crate::ingest::read_capture(path)?;
+    let id = crate::ingest::trial_id(&sha);
+    let subject = c.subject();
     let mut g = gait_input(&c, set);
     if let Some(sheet) = &o.subjects {
         let name = subject.clone().unwrap_or_default();

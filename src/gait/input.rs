@@ -70,21 +70,12 @@ impl GaitInput {
     }
 }
 
-/// Scale to mm of the file's POINT:UNITS.
-fn to_mm(units: Option<&str>) -> f64 {
-    match units.map(|u| u.trim().to_ascii_lowercase()) {
-        Some(u) if u == "m" => 1000.0,
-        Some(u) if u == "cm" => 10.0,
-        _ => 1.0,
-    }
-}
-
 /// Decodes what gait analysis needs from `c3d`, with roles from `set`.
 pub fn gait_input(c3d: &C3d, set: &MarkerSet) -> GaitInput {
     let labels: Vec<String> = (0..c3d.points.count)
         .map(|i| c3d.normalised_label(i).to_string())
         .collect();
-    let scale = to_mm(c3d.units.as_deref());
+    let scale = c3d.mm_per_unit();
     let frames = c3d.points.frames;
     let mut roles = BTreeMap::new();
     let mut filled = BTreeMap::new();
