@@ -14,7 +14,7 @@ use super::input::{FootEvent, GaitInput};
 
 /// The pelvis centre (ASIS and PSIS or SACR, whichever are there).
 fn pelvis_centre(g: &GaitInput, f: usize) -> Option<V3> {
-    let pts: Vec<V3> = ["LASI", "RASI", "LPSI", "RPSI", "SACR"]
+    let pts: Vec<V3> = super::input::PELVIS_ROLES
         .iter()
         .filter_map(|r| g.at(r, f))
         .collect();

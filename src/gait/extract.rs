@@ -7,6 +7,7 @@ use super::centres::{HipMethod, joint_centres};
 use super::events::detect_events;
 use super::frame::{Vertical, find_vertical};
 use super::gait_input;
+use super::input::{LIMB_ROLES, PELVIS_ROLES};
 use crate::markerset::MarkerSet;
 use crate::tables::{Table, Values};
 
@@ -149,11 +150,9 @@ pub fn extract_file(
             let mut gaps = Vec::new();
             for role in g.roles.keys() {
                 // The markers the joint centres are made from.
-                let pelvis = ["LASI", "RASI", "LPSI", "RPSI", "SACR"].contains(role);
+                let pelvis = PELVIS_ROLES.contains(role);
                 let limb = role.starts_with(side)
-                    && ["THI", "KNE", "KNM", "TIB", "ANK", "MED", "HJC"]
-                        .iter()
-                        .any(|r| role.ends_with(r));
+                    && LIMB_ROLES.iter().chain(&["HJC"]).any(|r| role.ends_with(r));
                 if !(pelvis || limb) {
                     continue;
                 }
@@ -182,18 +181,21 @@ pub fn extract_file(
         ));
     }
     let ff = ff as i64;
-    let filled_at = |side: usize, f: usize| -> bool {
+    // Per side and frame: was a marker its joint centres are made from
+    // filled? Computed once, not per poulaine sample.
+    let filled: [Vec<bool>; 2] = std::array::from_fn(|side| {
         let sd = super::SIDES[side];
-        ["LASI", "RASI", "LPSI", "RPSI", "SACR"]
+        let roles: Vec<String> = PELVIS_ROLES
             .iter()
             .map(|r| r.to_string())
-            .chain(
-                ["KNE", "ANK", "THI", "TIB", "KNM", "MED"]
-                    .iter()
-                    .map(|r| format!("{sd}{r}")),
-            )
-            .any(|r| g.filled.get(r.as_str()).is_some_and(|v| v[f]))
-    };
+            .chain(LIMB_ROLES.iter().map(|r| format!("{sd}{r}")))
+            .collect();
+        let series: Vec<&Vec<bool>> = roles
+            .iter()
+            .filter_map(|r| g.filled.get(r.as_str()))
+            .collect();
+        (0..g.frames).map(|f| series.iter().any(|v| v[f])).collect()
+    });
     for cy in cycles {
         let side = super::SIDES[cy.side];
         out.cycles.push(CycleRow {
@@ -231,7 +233,7 @@ pub fn extract_file(
                 t_norm: i as f64 / n as f64,
                 t_s: i as f64 / g.rate,
                 xyz: [v.x, v.y, v.z],
-                filled: filled_at(cy.side, cy.first + i),
+                filled: filled[cy.side][cy.first + i],
             });
         }
     }

@@ -14,6 +14,13 @@ pub const ROLES: [&str; 23] = [
     "RTIB", "LANK", "RANK", "LMED", "RMED", "LHEE", "RHEE", "LTOE", "RTOE", "LHJC", "RHJC",
 ];
 
+/// The pelvis roles the hip joint centres are made from.
+pub const PELVIS_ROLES: [&str; 5] = ["LASI", "RASI", "LPSI", "RPSI", "SACR"];
+
+/// The roles (after the side letter) the knee and ankle joint centres are
+/// made from.
+pub const LIMB_ROLES: [&str; 6] = ["THI", "KNE", "KNM", "TIB", "ANK", "MED"];
+
 /// Anthropometry of the subject (mm), from PROCESSING.
 #[derive(Clone, Debug, Default)]
 pub struct Anthropometry {
