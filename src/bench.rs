@@ -230,23 +230,14 @@ pub fn bench_extract(
     set: &crate::markerset::MarkerSet,
     seconds: f64,
 ) -> crate::c3d::Result<Vec<ExtractBenchFile>> {
-    use crate::gait::centres::{HipMethod, joint_centres};
-    use crate::gait::{events::detect_events, extract_cycles, frame::find_vertical, gait_input};
+    use crate::gait::gait_input;
     let mut out = Vec::new();
     for path in files {
         let c = crate::c3d::read_file(path)?;
+        let o = crate::gait::extract::ExtractOptions::default();
         let run = || -> usize {
             let g = gait_input(&c, set);
-            let Ok(jc) = joint_centres(&g, HipMethod::Harrington) else {
-                return 0;
-            };
-            let Some(v) = find_vertical(&g) else { return 0 };
-            let events = if g.events.is_empty() {
-                detect_events(&g, v.up())
-            } else {
-                g.events.clone()
-            };
-            extract_cycles(&jc, &events, v, g.rate).0.len()
+            crate::gait::extract::analyse(&g, &o).map_or(0, |(cycles, _, _)| cycles.len())
         };
         let cycles = run();
         let start = Instant::now();

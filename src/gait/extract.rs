@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use super::centres::{HipMethod, joint_centres};
+use super::cycles::{Cycle, Skipped};
 use super::events::detect_events;
 use super::frame::{Vertical, find_vertical};
 use super::gait_input;
@@ -22,7 +23,9 @@ pub enum EventSource {
     Auto,
 }
 
-/// How `extract` works.
+/// How `extract` works. The default: Harrington hips, the vertical found,
+/// the file's events (detected when it has none), no subject sheet, each
+/// cycle's own direction of travel.
 #[derive(Clone, Debug)]
 pub struct ExtractOptions {
     /// Hip joint centres.
@@ -35,6 +38,18 @@ pub struct ExtractOptions {
     pub subjects: Option<super::subjects::SubjectSheet>,
     /// Forced direction of travel (a lab direction; None: each cycle's own).
     pub direction: Option<super::V3>,
+}
+
+impl Default for ExtractOptions {
+    fn default() -> ExtractOptions {
+        ExtractOptions {
+            hip: HipMethod::Harrington,
+            vertical: None,
+            events: EventSource::Default,
+            subjects: None,
+            direction: None,
+        }
+    }
 }
 
 /// Why a capture cannot be extracted.
@@ -100,6 +115,32 @@ struct PoulaineRow {
     filled: bool,
 }
 
+/// The cycles of a decoded capture `g` (joint centres, vertical, events,
+/// cycles), those skipped, and where the events came from ("file" or
+/// "auto"); the error says what the capture lacks.
+pub fn analyse(
+    g: &super::GaitInput,
+    o: &ExtractOptions,
+) -> Result<(Vec<Cycle>, Vec<Skipped>, &'static str), String> {
+    let jc = joint_centres(g, o.hip).map_err(|e| e.to_string())?;
+    let vertical = o
+        .vertical
+        .or_else(|| find_vertical(g))
+        .ok_or("cannot find the vertical (no ASIS and ankle markers measured together)")?;
+    let (events, source) = match (o.events, g.events.is_empty()) {
+        (EventSource::Auto, _) | (EventSource::Default, true) => {
+            (detect_events(g, vertical.up()), "auto")
+        }
+        (EventSource::File, true) => {
+            return Err("the file has no Foot Strike / Foot Off events (try --events auto)".into());
+        }
+        _ => (g.events.clone(), "file"),
+    };
+    let (cycles, skipped) =
+        super::cycles::extract_cycles_towards(&jc, &events, vertical, g.rate, o.direction);
+    Ok((cycles, skipped, source))
+}
+
 /// Extracts the capture at `path` into `out`.
 pub fn extract_file(
     path: &Path,
@@ -120,27 +161,10 @@ pub fn extract_file(
             ));
         }
     }
-    let capture = |message: String| ExtractError::Capture {
+    let (cycles, skipped, source) = analyse(&g, o).map_err(|message| ExtractError::Capture {
         path: path.display().to_string(),
         message,
-    };
-    let jc = joint_centres(&g, o.hip).map_err(|e| capture(e.to_string()))?;
-    let vertical = o.vertical.or_else(|| find_vertical(&g)).ok_or_else(|| {
-        capture("cannot find the vertical (no ASIS and ankle markers measured together)".into())
     })?;
-    let (events, source) = match (o.events, g.events.is_empty()) {
-        (EventSource::Auto, _) | (EventSource::Default, true) => {
-            (detect_events(&g, vertical.up()), "auto")
-        }
-        (EventSource::File, true) => {
-            return Err(capture(
-                "the file has no Foot Strike / Foot Off events (try --events auto)".into(),
-            ));
-        }
-        _ => (g.events.clone(), "file"),
-    };
-    let (cycles, skipped) =
-        super::cycles::extract_cycles_towards(&jc, &events, vertical, g.rate, o.direction);
     let ff = c.first_frame as usize;
     for s in skipped {
         let mut reason = s.reason.clone();
