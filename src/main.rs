@@ -639,11 +639,7 @@ fn run_ingest(inputs: &[PathBuf], output: &std::path::Path, markerset: &str) -> 
             bar.inc(1)
         })?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(output)
-        .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
-    for t in tables.tables() {
-        poulaine::tables::write_parquet(&t, &output.join(format!("{}.parquet", t.name)))?;
-    }
+    poulaine::tables::write_all(output, &tables.tables())?;
     emitln!(
         "{} captures ingested into {}",
         files.len(),
@@ -736,12 +732,8 @@ fn run_extract(
     for w in &all.warnings {
         eprintln!("warning: {w}");
     }
-    std::fs::create_dir_all(output)
-        .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
     let cycles = all.cycle_count();
-    for t in all.tables() {
-        poulaine::tables::write_parquet(&t, &output.join(format!("{}.parquet", t.name)))?;
-    }
+    poulaine::tables::write_all(output, &all.tables())?;
     emitln!(
         "{} captures, {cycles} cycles extracted into {}",
         files.len(),

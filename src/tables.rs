@@ -195,6 +195,18 @@ pub fn write_parquet(t: &Table, path: &Path) -> Result<(), TableError> {
     result.map_err(err)
 }
 
+/// Writes each of `tables` as `dir/<name>.parquet`, creating `dir`.
+pub fn write_all(dir: &Path, tables: &[Table]) -> Result<(), TableError> {
+    std::fs::create_dir_all(dir).map_err(|e| TableError::Write {
+        path: dir.display().to_string(),
+        message: format!("cannot create the folder: {e}"),
+    })?;
+    for t in tables {
+        write_parquet(t, &dir.join(format!("{}.parquet", t.name)))?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
