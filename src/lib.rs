@@ -9,6 +9,7 @@
 pub mod atomic;
 pub mod bench;
 pub mod c3d;
+pub mod curve;
 pub mod fill;
 pub mod fixtures;
 pub mod gait;
@@ -17,4 +18,5 @@ pub mod inspect;
 pub mod markerset;
 pub mod parallel;
 pub mod plot;
+pub mod profile;
 pub mod tables;

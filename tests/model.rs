@@ -1,0 +1,152 @@
+//! The poulaine model (Coons fit) and the speed profile on real and
+//! synthetic poulaines.
+
+mod common;
+
+use common::{corpus_dir, root};
+use poulaine::curve::{fit_coons, fit_coons_by_search};
+use poulaine::gait::extract::{ExtractOptions, analyse};
+use poulaine::markerset::MarkerSet;
+use poulaine::profile::{CycleProfile, cycle_profile, speed_profiles};
+
+/// A cycle: its samples in F (closed), the indices of P1..P4, the rate.
+type Sampled = (Vec<[f64; 3]>, [usize; 4], f64);
+
+/// The cycles of the capture at `path`: (samples in F, indices of P1..P4,
+/// rate).
+fn cycles_of(path: &std::path::Path) -> Vec<Sampled> {
+    let c = poulaine::c3d::read_file(path).expect("capture");
+    let set = MarkerSet::load("plug-in-gait").unwrap();
+    let g = poulaine::gait::gait_input(&c, &set);
+    let (cycles, _, _) = analyse(&g, &ExtractOptions::default()).expect("analysis");
+    cycles
+        .into_iter()
+        .map(|cy| {
+            let s: Vec<[f64; 3]> = cy.poulaine.iter().map(|v| [v.x, v.y, v.z]).collect();
+            let s = poulaine::curve::close_cycle(&s).samples;
+            (s, cy.points.map(|p| p - cy.first), g.rate)
+        })
+        .collect()
+}
+
+fn real() -> Vec<Sampled> {
+    cycles_of(&corpus_dir().join("c3d-org/sample_00/pyCGM2 lower limb CGM24 Walking01.c3d"))
+}
+
+fn fixtures() -> Vec<Sampled> {
+    let mut files: Vec<_> = std::fs::read_dir(root().join("fixtures/walks"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "c3d"))
+        .collect();
+    files.sort();
+    files.iter().flat_map(|p| cycles_of(p)).collect()
+}
+
+#[test]
+fn the_fit_matches_or_beats_the_papers_search_on_real_poulaines() {
+    let cycles = real();
+    assert!(cycles.len() >= 6, "{} cycles", cycles.len());
+    for (i, (s, idx, _)) in cycles.iter().enumerate() {
+        let f = fit_coons(s, *idx).unwrap();
+        let b = fit_coons_by_search(s, *idx, 20_000).unwrap();
+        eprintln!(
+            "cycle {i}: {} samples, least squares {:.3} mm RMS ({:.3} max) in {} iterations; search {:.3} mm RMS in {} evaluations",
+            s.len(),
+            f.rms_mm,
+            f.max_mm,
+            f.iterations,
+            b.rms_mm,
+            b.iterations
+        );
+        // The goal is 1 mm; four cubic segments reach 3.6-7.6 mm
+        // on these cycles (the search lands on the same minima), the
+        // residuals at the hairpins around P2 and P4.
+        assert!(f.rms_mm < 10.0, "cycle {i}: {} mm", f.rms_mm);
+        assert!(
+            f.rms_mm <= b.rms_mm * 1.001,
+            "cycle {i}: {} vs {}",
+            f.rms_mm,
+            b.rms_mm
+        );
+        // The curve goes through P1..P4 and every sample's distance is
+        // what the fit says: recomputed from its parameter.
+        for (j, &(seg, u)) in f.params.iter().enumerate() {
+            let p = f.model.point(seg, u);
+            let d = (0..3).map(|a| (p[a] - s[j][a]).powi(2)).sum::<f64>().sqrt();
+            assert!(d <= f.max_mm + 1e-9);
+        }
+        for k in 0..4 {
+            assert_eq!(f.model.point(k, 0.0), s[idx[k]]);
+        }
+    }
+}
+
+/// The profiles of `cycles`, and (mean RMS, worst RMS, worst max) of the
+/// paper's profile and of the per-segment one against them.
+fn profile_errors(cycles: &[Sampled]) -> ([f64; 3], [f64; 3], f64) {
+    let profiles: Vec<CycleProfile> = cycles
+        .iter()
+        .map(|(s, idx, rate)| cycle_profile(s, *rate, *idx).unwrap())
+        .collect();
+    let refs: Vec<&CycleProfile> = profiles.iter().collect();
+    let p = speed_profiles(&refs, 8).unwrap();
+    let stats = |e: &[poulaine::profile::ProfileError]| {
+        [
+            e.iter().map(|e| e.rms).sum::<f64>() / e.len() as f64,
+            e.iter().map(|e| e.rms).fold(0.0, f64::max),
+            e.iter().map(|e| e.max).fold(0.0, f64::max),
+        ]
+    };
+    // How well the polynomial represents the mean itself.
+    let fit = poulaine::profile::relative_error(&p.cycle.polynomial, &p.cycle.mean);
+    (stats(&p.cycle.errors), stats(&p.composite_errors), fit.rms)
+}
+
+#[test]
+fn the_speed_profile_represents_the_source_cycles() {
+    let real = real();
+    let (one, seg, fit) = profile_errors(&real);
+    eprintln!(
+        "real, {} cycles: one profile mean RMS {:.3}, worst {:.3}, worst max {:.3}; per segment mean RMS {:.3}, worst {:.3}; polynomial vs mean {:.4}",
+        real.len(),
+        one[0],
+        one[1],
+        one[2],
+        seg[0],
+        seg[1],
+        fit
+    );
+    // The paper's floor, on every cycle of one real subject.
+    assert!(one[1] < 0.10, "{one:?}");
+    assert!(fit < 0.05, "{fit}");
+    let synthetic = fixtures();
+    let (one, seg, fit) = profile_errors(&synthetic);
+    eprintln!(
+        "fixtures, {} cycles: one profile mean RMS {:.3}, worst {:.3}, worst max {:.3}; per segment mean RMS {:.3}, worst {:.3}; polynomial vs mean {:.4}",
+        synthetic.len(),
+        one[0],
+        one[1],
+        one[2],
+        seg[0],
+        seg[1],
+        fit
+    );
+    assert!(fit < 0.05, "{fit}");
+}
+
+#[test]
+fn the_fit_on_synthetic_poulaines() {
+    let cycles = fixtures();
+    let rms: Vec<f64> = cycles
+        .iter()
+        .map(|(s, idx, _)| fit_coons(s, *idx).unwrap().rms_mm)
+        .collect();
+    let mean = rms.iter().sum::<f64>() / rms.len() as f64;
+    let worst = rms.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "fixtures: {} cycles, fit RMS mean {mean:.2} mm, worst {worst:.2} mm",
+        rms.len()
+    );
+    assert!(worst < 10.0, "{worst}");
+}
