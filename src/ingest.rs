@@ -73,6 +73,87 @@ pub struct TrialRows {
     processing: [Vec<Option<f64>>; 10],
 }
 
+impl TrialRows {
+    /// Adds the trial of capture `c` read from `path` (its `sha256`, its
+    /// decoded gait input `g`, its `markers` trajectories).
+    pub fn push(
+        &mut self,
+        path: &Path,
+        c: &c3d::C3d,
+        sha: String,
+        g: &crate::gait::GaitInput,
+        markers: usize,
+    ) {
+        let t = self;
+        t.trial.push(trial_id(&sha));
+        t.path.push(path.display().to_string());
+        t.sha256.push(sha);
+        t.subject.push(c.subject());
+        t.rate.push(c.rate);
+        t.frames.push(c.points.frames as i64);
+        t.first_frame.push(i64::from(c.first_frame));
+        t.units.push(c.units.clone());
+        t.vertical.push(find_vertical(g).map(|v| v.name()));
+        t.markers.push(markers as i64);
+        for (col, name) in t.processing.iter_mut().zip(PROCESSING) {
+            col.push(
+                c.parameters
+                    .get("PROCESSING", name)
+                    .and_then(|p| p.as_f64()),
+            );
+        }
+    }
+
+    /// Appends the rows of `u`.
+    pub fn append(&mut self, u: TrialRows) {
+        let t = self;
+        t.trial.extend(u.trial);
+        t.path.extend(u.path);
+        t.sha256.extend(u.sha256);
+        t.subject.extend(u.subject);
+        t.rate.extend(u.rate);
+        t.frames.extend(u.frames);
+        t.first_frame.extend(u.first_frame);
+        t.units.extend(u.units);
+        t.vertical.extend(u.vertical);
+        t.markers.extend(u.markers);
+        for (a, b) in t.processing.iter_mut().zip(u.processing) {
+            a.extend(b);
+        }
+    }
+
+    /// The `trials` table.
+    pub fn table(self) -> Table {
+        let t = self;
+        let [bm, h, ll, rl, lk, rk, la, ra, asis, md] = t.processing;
+        Table {
+            name: "trials",
+            columns: vec![
+                ("trial", Values::Str(t.trial)),
+                ("path", Values::Str(t.path)),
+                ("sha256", Values::Str(t.sha256)),
+                ("subject", Values::OptStr(t.subject)),
+                ("rate_hz", Values::F64(t.rate)),
+                ("frames", Values::I64(t.frames)),
+                ("first_frame", Values::I64(t.first_frame)),
+                ("units", Values::OptStr(t.units)),
+                ("vertical", Values::OptStr(t.vertical)),
+                ("markers", Values::I64(t.markers)),
+                ("bodymass_kg", Values::OptF64(bm)),
+                ("height_mm", Values::OptF64(h)),
+                ("leg_length_l_mm", Values::OptF64(ll)),
+                ("leg_length_r_mm", Values::OptF64(rl)),
+                ("knee_width_l_mm", Values::OptF64(lk)),
+                ("knee_width_r_mm", Values::OptF64(rk)),
+                ("ankle_width_l_mm", Values::OptF64(la)),
+                ("ankle_width_r_mm", Values::OptF64(ra)),
+                ("inter_asis_mm", Values::OptF64(asis)),
+                ("marker_diameter_mm", Values::OptF64(md)),
+            ],
+        }
+    }
+}
+
 /// PROCESSING parameters of the trials table, in column order.
 const PROCESSING: [&str; 10] = [
     "Bodymass",
@@ -115,24 +196,7 @@ pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d:
                 .map(|(r, _)| r.to_string())
         })
         .collect();
-    let t = &mut out.trials;
-    t.trial.push(id.clone());
-    t.path.push(path.display().to_string());
-    t.sha256.push(sha);
-    t.subject.push(c.subject());
-    t.rate.push(c.rate);
-    t.frames.push(c.points.frames as i64);
-    t.first_frame.push(i64::from(c.first_frame));
-    t.units.push(c.units.clone());
-    t.vertical.push(find_vertical(&g).map(|v| v.name()));
-    t.markers.push(traj.labels.len() as i64);
-    for (col, name) in t.processing.iter_mut().zip(PROCESSING) {
-        col.push(
-            c.parameters
-                .get("PROCESSING", name)
-                .and_then(|p| p.as_f64()),
-        );
-    }
+    out.trials.push(path, &c, sha, &g, traj.labels.len());
     let m = &mut out.markers;
     for f in 0..c.points.frames {
         let frame = f as i64 + i64::from(c.first_frame);
@@ -172,35 +236,10 @@ impl IngestTables {
     /// The three tables, in their schemas' column order.
     pub fn tables(self) -> [Table; 3] {
         let t = self.trials;
-        let [bm, h, ll, rl, lk, rk, la, ra, asis, md] = t.processing;
         let m = self.markers;
         let e = self.events;
         [
-            Table {
-                name: "trials",
-                columns: vec![
-                    ("trial", Values::Str(t.trial)),
-                    ("path", Values::Str(t.path)),
-                    ("sha256", Values::Str(t.sha256)),
-                    ("subject", Values::OptStr(t.subject)),
-                    ("rate_hz", Values::F64(t.rate)),
-                    ("frames", Values::I64(t.frames)),
-                    ("first_frame", Values::I64(t.first_frame)),
-                    ("units", Values::OptStr(t.units)),
-                    ("vertical", Values::OptStr(t.vertical)),
-                    ("markers", Values::I64(t.markers)),
-                    ("bodymass_kg", Values::OptF64(bm)),
-                    ("height_mm", Values::OptF64(h)),
-                    ("leg_length_l_mm", Values::OptF64(ll)),
-                    ("leg_length_r_mm", Values::OptF64(rl)),
-                    ("knee_width_l_mm", Values::OptF64(lk)),
-                    ("knee_width_r_mm", Values::OptF64(rk)),
-                    ("ankle_width_l_mm", Values::OptF64(la)),
-                    ("ankle_width_r_mm", Values::OptF64(ra)),
-                    ("inter_asis_mm", Values::OptF64(asis)),
-                    ("marker_diameter_mm", Values::OptF64(md)),
-                ],
-            },
+            t.table(),
             Table {
                 name: "markers",
                 columns: vec![
@@ -282,20 +321,7 @@ pub fn ingest_files(
 impl IngestTables {
     /// Appends the rows of `o`.
     fn append(&mut self, o: IngestTables) {
-        let (t, u) = (&mut self.trials, o.trials);
-        t.trial.extend(u.trial);
-        t.path.extend(u.path);
-        t.sha256.extend(u.sha256);
-        t.subject.extend(u.subject);
-        t.rate.extend(u.rate);
-        t.frames.extend(u.frames);
-        t.first_frame.extend(u.first_frame);
-        t.units.extend(u.units);
-        t.vertical.extend(u.vertical);
-        t.markers.extend(u.markers);
-        for (a, b) in t.processing.iter_mut().zip(u.processing) {
-            a.extend(b);
-        }
+        self.trials.append(o.trials);
         let (m, n) = (&mut self.markers, o.markers);
         m.trial.extend(n.trial);
         m.frame.extend(n.frame);

@@ -10,6 +10,7 @@ pub mod atomic;
 pub mod bench;
 pub mod c3d;
 pub mod curve;
+pub mod db;
 pub mod fill;
 pub mod fixtures;
 pub mod gait;

@@ -116,30 +116,18 @@ enum Command {
         #[command(flatten)]
         io: TableIo,
     },
-    /// Poulaines per gait cycle: OUT_DIR/cycles.parquet (P1..P4, walk parameters) and
-    /// OUT_DIR/poulaines.parquet (the ankle joint centre in the mid-hip frame F).
+    /// Poulaines per gait cycle: OUT_DIR/trials.parquet (provenance), cycles.parquet (P1..P4,
+    /// walk parameters) and poulaines.parquet (the ankle joint centre in the mid-hip frame F).
     Extract {
         #[command(flatten)]
         io: TableIo,
-        /// Hip joint centres: Harrington 2007 from the pelvis markers, Davis 1991 from leg
-        /// length, or markers in the file.
-        #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
-        hip: HipArg,
-        /// Force the lab's vertical axis (default: found from the data).
-        #[arg(long, value_enum)]
-        vertical: Option<VerticalArg>,
-        /// Foot events: the file's, or detected from the kinematics (default: the file's when
-        /// it has them).
-        #[arg(long, value_enum)]
-        events: Option<EventsArg>,
-        /// Subject sheet (CSV: subject, knee_width_l_mm, ..., marker_diameter_mm) overriding
-        /// the captures' PROCESSING values.
-        #[arg(long)]
-        subjects: Option<PathBuf>,
-        /// Force the direction of travel (F's x) to a lab axis: +x, -x, +y, -y, +z or -z
-        /// (default: each cycle's own travel, so back-and-forth trials come out alike).
-        #[arg(long, allow_hyphen_values = true)]
-        direction: Option<String>,
+        #[command(flatten)]
+        x: ExtractArgs,
+    },
+    /// The versioned walk database.
+    Db {
+        #[command(subcommand)]
+        what: DbCommand,
     },
     /// Figures.
     Plot {
@@ -150,6 +138,130 @@ enum Command {
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
+    },
+}
+
+/// How poulaines are extracted (extract, db build).
+#[derive(clap::Args)]
+struct ExtractArgs {
+    /// Hip joint centres: Harrington 2007 from the pelvis markers, Davis 1991 from leg
+    /// length, or markers in the file.
+    #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
+    hip: HipArg,
+    /// Force the lab's vertical axis (default: found from the data).
+    #[arg(long, value_enum)]
+    vertical: Option<VerticalArg>,
+    /// Foot events: the file's, or detected from the kinematics (default: the file's when
+    /// it has them).
+    #[arg(long, value_enum)]
+    events: Option<EventsArg>,
+    /// Subject sheet (CSV: subject, knee_width_l_mm, ..., marker_diameter_mm) overriding
+    /// the captures' PROCESSING values.
+    #[arg(long)]
+    subjects: Option<PathBuf>,
+    /// Force the direction of travel (F's x) to a lab axis: +x, -x, +y, -y, +z or -z
+    /// (default: each cycle's own travel, so back-and-forth trials come out alike).
+    #[arg(long, allow_hyphen_values = true)]
+    direction: Option<String>,
+}
+
+impl ExtractArgs {
+    fn options(&self) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
+        extract_options(
+            self.hip,
+            self.vertical,
+            self.events,
+            self.subjects.as_deref(),
+            self.direction.as_deref(),
+        )
+    }
+
+    /// The settings recorded in a database manifest.
+    fn settings(&self) -> serde_json::Value {
+        serde_json::json!({
+            "hip": format!("{:?}", self.hip).to_lowercase(),
+            "vertical": self.vertical.map(|v| format!("{:?}", v).to_lowercase()),
+            "events": self.events.map_or("default".to_string(), |e| format!("{:?}", e).to_lowercase()),
+            "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
+            "direction": self.direction,
+        })
+    }
+}
+
+#[derive(Subcommand)]
+enum DbCommand {
+    /// Create an empty database (version 0).
+    Init {
+        /// The database folder.
+        db: PathBuf,
+    },
+    /// Fit the Coons models and the speed profile of extracted walks and commit them as
+    /// version N+1. Captures already in the database (same sha256) are skipped.
+    Commit {
+        /// The database folder.
+        db: PathBuf,
+        /// Folders written by `poulaine extract`.
+        #[arg(long = "from", required = true, num_args = 1..)]
+        from: Vec<PathBuf>,
+        /// What this version is.
+        #[arg(long, short = 'm')]
+        message: Option<String>,
+    },
+    /// Captures to a new version in one go: read, fill, extract, fit, commit, in parallel.
+    /// Creates the database when it does not exist; captures already in it are skipped, and a
+    /// build that adds nothing makes no version.
+    Build {
+        /// The database folder.
+        db: PathBuf,
+        /// C3D files or folders (searched recursively).
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// What this version is.
+        #[arg(long, short = 'm')]
+        message: Option<String>,
+        /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
+        #[arg(long, default_value = "plug-in-gait")]
+        markerset: String,
+        /// Longest gap filled, s.
+        #[arg(long, default_value_t = 2.0)]
+        max_gap: f64,
+        /// Fill methods allowed, comma-separated, from spline,rigid,pattern,pca.
+        #[arg(long, value_delimiter = ',')]
+        methods: Option<Vec<String>>,
+        #[command(flatten)]
+        x: ExtractArgs,
+    },
+    /// One line per version, newest first.
+    Log {
+        /// The database folder.
+        db: PathBuf,
+    },
+    /// What a version holds: tables, fit and speed-profile errors, settings.
+    Show {
+        /// The database folder.
+        db: PathBuf,
+        /// The version (default: current).
+        #[arg(long)]
+        version: Option<u32>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check every version, every object's sha256 and every table's schema.
+    Verify {
+        /// The database folder.
+        db: PathBuf,
+    },
+    /// Write a version's tables as plain Parquet files, OUT/<table>.parquet.
+    Export {
+        /// The database folder.
+        db: PathBuf,
+        /// The version (default: current).
+        #[arg(long)]
+        version: Option<u32>,
+        /// Output folder.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
     },
 }
 
@@ -170,6 +282,32 @@ struct TableIo {
 
 #[derive(Subcommand)]
 enum PlotCommand {
+    /// The mean dimensionless speed profile and its polynomial (the paper's Figure 5), with
+    /// the per-segment profiles, from a database.
+    Profile {
+        /// The database folder.
+        db: PathBuf,
+        /// The version (default: current).
+        #[arg(long)]
+        version: Option<u32>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
+    /// A captured poulaine against its Coons model (the paper's Figure 7), from a database.
+    Fit {
+        /// The database folder.
+        db: PathBuf,
+        /// The walk id (walks.walk, e.g. 3fa2b1c0d9e8f7a6-L0).
+        #[arg(long)]
+        walk: String,
+        /// The version (default: current).
+        #[arg(long)]
+        version: Option<u32>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
     /// The poulaines of a trial in the x-z and x-y planes of F, with P1..P4 marked (the
     /// paper's Figures 3, 4 and 7), from an extract folder.
     Poulaine {
@@ -253,20 +391,20 @@ enum SkeletonArg {
     Australopithecus,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, Debug, ValueEnum)]
 enum VerticalArg {
     Z,
     Y,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, Debug, ValueEnum)]
 enum HipArg {
     Harrington,
     Davis,
     Markers,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, Debug, ValueEnum)]
 enum EventsArg {
     File,
     Auto,
@@ -409,25 +547,41 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             markerset.as_deref(),
         )?,
         Command::Ingest { io } => run_ingest(&io.inputs, &io.output, &io.markerset)?,
-        Command::Extract {
-            io,
-            hip,
-            vertical,
-            events,
-            subjects,
-            direction,
-        } => run_extract(
-            &io.inputs,
-            &io.output,
-            &io.markerset,
-            extract_options(
-                hip,
-                vertical,
-                events,
-                subjects.as_deref(),
-                direction.as_deref(),
-            )?,
-        )?,
+        Command::Extract { io, x } => {
+            run_extract(&io.inputs, &io.output, &io.markerset, x.options()?)?
+        }
+        Command::Db { what } => run_db(what)?,
+        Command::Plot {
+            what:
+                PlotCommand::Profile {
+                    db,
+                    version,
+                    output,
+                },
+        } => {
+            let db = poulaine::db::Db::at(&db);
+            let n = poulaine::plot::profile::draw_profile(&db, version, &output)?;
+            emitln!(
+                "the speed profile over {n} walks drawn in {}",
+                output.display()
+            );
+        }
+        Command::Plot {
+            what:
+                PlotCommand::Fit {
+                    db,
+                    walk,
+                    version,
+                    output,
+                },
+        } => {
+            let db = poulaine::db::Db::at(&db);
+            let rms = poulaine::plot::fit::draw_fit(&db, version, &walk, &output)?;
+            emitln!(
+                "walk {walk} and its model ({rms:.2} mm RMS) drawn in {}",
+                output.display()
+            );
+        }
         Command::Plot {
             what: PlotCommand::Poulaine { dir, trial, output },
         } => {
@@ -527,7 +681,7 @@ fn run_fill(
     self_test: bool,
     markerset: Option<&str>,
 ) -> anyhow::Result<()> {
-    use poulaine::fill::{FillOptions, Method, file, markerset::MarkerSet, report as fill_report};
+    use poulaine::fill::{FillOptions, file, markerset::MarkerSet, report as fill_report};
     let set = markerset
         .map(MarkerSet::load)
         .transpose()
@@ -536,17 +690,7 @@ fn run_fill(
         max_gap.is_finite() && max_gap >= 0.0,
         "--max-gap must be a non-negative number of seconds"
     );
-    let methods = match methods {
-        None => Method::ALL.to_vec(),
-        Some(names) => names
-            .iter()
-            .map(|n| {
-                Method::parse(n).ok_or_else(|| {
-                    anyhow::anyhow!("--methods: unknown method {n:?} (spline, rigid, pattern, pca)")
-                })
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?,
-    };
+    let methods = parse_methods(methods)?;
     let o = FillOptions {
         max_gap_s: max_gap,
         methods,
@@ -645,6 +789,173 @@ fn run_ingest(inputs: &[PathBuf], output: &std::path::Path, markerset: &str) -> 
         files.len(),
         output.display()
     );
+    Ok(())
+}
+
+fn parse_methods(methods: Option<Vec<String>>) -> anyhow::Result<Vec<poulaine::fill::Method>> {
+    match methods {
+        None => Ok(poulaine::fill::Method::ALL.to_vec()),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                poulaine::fill::Method::parse(n).ok_or_else(|| {
+                    anyhow::anyhow!("--methods: unknown method {n:?} (spline, rigid, pattern, pca)")
+                })
+            })
+            .collect(),
+    }
+}
+
+fn commit_summary(o: &poulaine::db::CommitOutcome) -> String {
+    let mut s = String::new();
+    for n in &o.notes {
+        s.push_str(&format!("note: {n}\n"));
+    }
+    match o.version {
+        None => s.push_str("nothing new: no version made\n"),
+        Some(v) => {
+            let mean = o.fit_rms_mm.iter().sum::<f64>() / o.fit_rms_mm.len().max(1) as f64;
+            s.push_str(&format!(
+                "v{v:04}: +{} trials, {} subjects, {} walks (Coons fit RMS mean {mean:.2} mm); {} objects written, {} shared\n",
+                o.trials_added,
+                o.subjects.len(),
+                o.walks_added,
+                o.objects_written,
+                o.objects_reused
+            ));
+        }
+    }
+    s
+}
+
+fn run_db(what: DbCommand) -> anyhow::Result<()> {
+    use poulaine::db::{self, Db};
+    match what {
+        DbCommand::Init { db } => {
+            db::init(&db)?;
+            emitln!("{}: empty database, v0000", db.display());
+        }
+        DbCommand::Commit { db, from, message } => {
+            let store = Db::at(&db);
+            anyhow::ensure!(
+                store.exists(),
+                "{}: not a poulaine database (make one with `poulaine db init`)",
+                db.display()
+            );
+            let mut input = db::Extracted::empty();
+            for dir in &from {
+                input.append(db::Extracted::read_dir(dir)?)?;
+            }
+            let settings = serde_json::json!({
+                "from": from.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            });
+            let o = db::commit(
+                &store,
+                input,
+                message.as_deref().unwrap_or(""),
+                settings,
+                poulaine::parallel::threads(),
+            )?;
+            emit!("{}", commit_summary(&o));
+        }
+        DbCommand::Build {
+            db,
+            paths,
+            message,
+            markerset,
+            max_gap,
+            methods,
+            x,
+        } => {
+            let set = load_markerset(&markerset)?;
+            let methods = parse_methods(methods)?;
+            anyhow::ensure!(
+                max_gap.is_finite() && max_gap >= 0.0,
+                "--max-gap must be a non-negative number of seconds"
+            );
+            let fill = poulaine::fill::cascade::FillOptions {
+                max_gap_s: max_gap,
+                methods: methods.clone(),
+                ..Default::default()
+            };
+            let settings = serde_json::json!({
+                "markerset": set.name,
+                "fill": {
+                    "max_gap_s": max_gap,
+                    "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+                },
+                "extract": x.settings(),
+            });
+            let files = c3d_inputs(&paths)?;
+            let bar = indicatif::ProgressBar::new(files.len() as u64);
+            let o = db::build::build(
+                &db,
+                &files,
+                &set,
+                &fill,
+                &x.options()?,
+                message.as_deref().unwrap_or(""),
+                settings,
+                poulaine::parallel::threads(),
+                &|| bar.inc(1),
+            )?;
+            bar.finish_and_clear();
+            if o.created {
+                emitln!("{}: new database", db.display());
+            }
+            emit!("{}", commit_summary(&o.commit));
+            emitln!(
+                "{} captures read, {} gaps filled, {} left; read {:.2} s, fill {:.2} s, extract {:.2} s (summed over threads), fit and commit {:.2} s",
+                o.captures,
+                o.gaps_filled,
+                o.gaps_left,
+                o.seconds[0],
+                o.seconds[1],
+                o.seconds[2],
+                o.seconds[3]
+            );
+        }
+        DbCommand::Log { db } => {
+            for line in db::log(&Db::at(&db))? {
+                emitln!("{line}");
+            }
+        }
+        DbCommand::Show { db, version, json } => {
+            let s = db::show(&Db::at(&db), version)?;
+            if json {
+                emitln!("{}", serde_json::to_string_pretty(&s)?);
+            } else {
+                emit!("{}", db::render_show(&s));
+            }
+        }
+        DbCommand::Verify { db } => {
+            let r = db::verify(&Db::at(&db))?;
+            for n in &r.notes {
+                emitln!("note: {n}");
+            }
+            for p in &r.problems {
+                eprintln!("problem: {p}");
+            }
+            anyhow::ensure!(
+                r.problems.is_empty(),
+                "{}: {} problems in {} versions",
+                db.display(),
+                r.problems.len(),
+                r.versions
+            );
+            emitln!(
+                "{}: {} versions and {} objects verified, no problem",
+                db.display(),
+                r.versions,
+                r.objects
+            );
+        }
+        DbCommand::Export { db, version, out } => {
+            for line in db::export(&Db::at(&db), version, &out)? {
+                emitln!("{line}");
+            }
+        }
+    }
     Ok(())
 }
 

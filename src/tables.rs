@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use polars::prelude::{Column, DataFrame, ParquetWriter};
+use polars::prelude::{
+    Column, DataFrame, DataType, NamedFrom, ParquetReader, ParquetWriter, SerReader, Series,
+};
 use serde::Deserialize;
 
 /// One column of a table schema.
@@ -30,17 +32,49 @@ pub struct TableSchema {
     pub columns: Vec<ColumnSchema>,
 }
 
+/// Every table schema's name.
+pub const SCHEMAS: [&str; 9] = [
+    "trials",
+    "markers",
+    "events",
+    "cycles",
+    "poulaines",
+    "subjects",
+    "walks",
+    "models",
+    "speed_profile",
+];
+
 /// The schema of table `name`, embedded from `schemas/tables/`.
 pub fn schema(name: &str) -> Option<TableSchema> {
-    let text = match name {
+    serde_json::from_str(schema_text(name)?).ok()
+}
+
+/// The identity of table `name`'s schema: `name@` and the first 12 hex
+/// digits of the schema file's sha256. A database manifest records it
+/// for each table, so that a reader knows which schema a file was
+/// written under.
+pub fn schema_id(name: &str) -> Option<String> {
+    let text = schema_text(name)?;
+    Some(format!(
+        "{name}@{}",
+        &crate::ingest::sha256_hex(text.as_bytes())[..12]
+    ))
+}
+
+fn schema_text(name: &str) -> Option<&'static str> {
+    Some(match name {
         "trials" => include_str!("../schemas/tables/trials.json"),
         "markers" => include_str!("../schemas/tables/markers.json"),
         "events" => include_str!("../schemas/tables/events.json"),
         "cycles" => include_str!("../schemas/tables/cycles.json"),
         "poulaines" => include_str!("../schemas/tables/poulaines.json"),
+        "subjects" => include_str!("../schemas/tables/subjects.json"),
+        "walks" => include_str!("../schemas/tables/walks.json"),
+        "models" => include_str!("../schemas/tables/models.json"),
+        "speed_profile" => include_str!("../schemas/tables/speed_profile.json"),
         _ => return None,
-    };
-    serde_json::from_str(text).ok()
+    })
 }
 
 /// The values of one column.
@@ -58,10 +92,15 @@ pub enum Values {
     I64(Vec<i64>),
     /// Booleans.
     Bool(Vec<bool>),
+    /// Lists of floats.
+    ListF64(Vec<Vec<f64>>),
+    /// Lists of strings.
+    ListStr(Vec<Vec<String>>),
 }
 
 impl Values {
-    fn len(&self) -> usize {
+    /// The number of rows.
+    pub fn len(&self) -> usize {
         match self {
             Values::Str(v) => v.len(),
             Values::OptStr(v) => v.len(),
@@ -69,6 +108,47 @@ impl Values {
             Values::OptF64(v) => v.len(),
             Values::I64(v) => v.len(),
             Values::Bool(v) => v.len(),
+            Values::ListF64(v) => v.len(),
+            Values::ListStr(v) => v.len(),
+        }
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Appends `o`'s rows; false (and nothing appended) if the types
+    /// differ.
+    pub fn extend(&mut self, o: Values) -> bool {
+        match (self, o) {
+            (Values::Str(a), Values::Str(b)) => a.extend(b),
+            (Values::OptStr(a), Values::OptStr(b)) => a.extend(b),
+            (Values::F64(a), Values::F64(b)) => a.extend(b),
+            (Values::OptF64(a), Values::OptF64(b)) => a.extend(b),
+            (Values::I64(a), Values::I64(b)) => a.extend(b),
+            (Values::Bool(a), Values::Bool(b)) => a.extend(b),
+            (Values::ListF64(a), Values::ListF64(b)) => a.extend(b),
+            (Values::ListStr(a), Values::ListStr(b)) => a.extend(b),
+            _ => return false,
+        }
+        true
+    }
+
+    /// The rows at `rows`, in that order.
+    pub fn take(&self, rows: &[usize]) -> Values {
+        fn pick<T: Clone>(v: &[T], rows: &[usize]) -> Vec<T> {
+            rows.iter().map(|&i| v[i].clone()).collect()
+        }
+        match self {
+            Values::Str(v) => Values::Str(pick(v, rows)),
+            Values::OptStr(v) => Values::OptStr(pick(v, rows)),
+            Values::F64(v) => Values::F64(pick(v, rows)),
+            Values::OptF64(v) => Values::OptF64(pick(v, rows)),
+            Values::I64(v) => Values::I64(pick(v, rows)),
+            Values::Bool(v) => Values::Bool(pick(v, rows)),
+            Values::ListF64(v) => Values::ListF64(pick(v, rows)),
+            Values::ListStr(v) => Values::ListStr(pick(v, rows)),
         }
     }
 
@@ -80,6 +160,8 @@ impl Values {
             Values::OptF64(_) => ("float64", true),
             Values::I64(_) => ("int64", false),
             Values::Bool(_) => ("bool", false),
+            Values::ListF64(_) => ("list<float64>", false),
+            Values::ListStr(_) => ("list<string>", false),
         }
     }
 
@@ -92,6 +174,14 @@ impl Values {
             Values::OptF64(v) => Column::new(n, v),
             Values::I64(v) => Column::new(n, v),
             Values::Bool(v) => Column::new(n, v),
+            Values::ListF64(v) => {
+                let items: Vec<Series> = v.iter().map(|l| Series::new("".into(), l)).collect();
+                Series::new(n, items).into()
+            }
+            Values::ListStr(v) => {
+                let items: Vec<Series> = v.iter().map(|l| Series::new("".into(), l)).collect();
+                Series::new(n, items).into()
+            }
         }
     }
 }
@@ -129,18 +219,26 @@ pub enum TableError {
 /// Checks `t` against its schema: the same columns in the same order,
 /// of the same types; a column that may not hold nulls has no null.
 pub fn check(t: &Table) -> Result<(), TableError> {
+    check_columns(t.name, &refs(t))
+}
+
+fn refs(t: &Table) -> Vec<(&str, &Values)> {
+    t.columns.iter().map(|(n, v)| (*n, v)).collect()
+}
+
+fn check_columns(table: &str, columns: &[(&str, &Values)]) -> Result<(), TableError> {
     let fail = |message: String| TableError::Schema {
-        table: t.name.to_string(),
+        table: table.to_string(),
         message,
     };
-    let s = schema(t.name).ok_or_else(|| fail("no such schema".into()))?;
-    let names: Vec<&str> = t.columns.iter().map(|(n, _)| *n).collect();
+    let s = schema(table).ok_or_else(|| fail("no such schema".into()))?;
+    let names: Vec<&str> = columns.iter().map(|(n, _)| *n).collect();
     let want: Vec<&str> = s.columns.iter().map(|c| c.name.as_str()).collect();
     if names != want {
         return Err(fail(format!("columns {names:?}, schema {want:?}")));
     }
-    let rows = t.columns.first().map_or(0, |(_, v)| v.len());
-    for ((name, values), c) in t.columns.iter().zip(&s.columns) {
+    let rows = columns.first().map_or(0, |(_, v)| v.len());
+    for ((name, values), c) in columns.iter().zip(&s.columns) {
         let (dtype, nullable) = values.dtype();
         if dtype != c.dtype {
             return Err(fail(format!("{name} is {dtype}, schema says {}", c.dtype)));
@@ -167,32 +265,307 @@ pub fn check(t: &Table) -> Result<(), TableError> {
     Ok(())
 }
 
+/// `t` as Parquet bytes (zstd), after [`check`]. The same table always
+/// gives the same bytes, so a content-addressed store shares it.
+pub fn encode_parquet(t: &Table) -> Result<Vec<u8>, TableError> {
+    encode_columns(t.name, &refs(t))
+}
+
+fn encode_columns(table: &str, columns: &[(&str, &Values)]) -> Result<Vec<u8>, TableError> {
+    check_columns(table, columns)?;
+    let err = |message: String| TableError::Write {
+        path: format!("table {table}"),
+        message,
+    };
+    let rows = columns.first().map_or(0, |(_, v)| v.len());
+    let cols: Vec<Column> = columns.iter().map(|(n, v)| v.column(n)).collect();
+    let mut df = DataFrame::new(rows, cols).map_err(|e| err(e.to_string()))?;
+    let mut bytes = Vec::new();
+    ParquetWriter::new(&mut bytes)
+        .finish(&mut df)
+        .map_err(|e| err(e.to_string()))?;
+    Ok(bytes)
+}
+
 /// Writes `t` to `path` as Parquet (zstd), after [`check`], through a
 /// temporary file renamed into place.
 pub fn write_parquet(t: &Table, path: &Path) -> Result<(), TableError> {
-    check(t)?;
-    let err = |message: String| TableError::Write {
+    let bytes = encode_parquet(t)?;
+    crate::atomic::write_atomic(path, &bytes).map_err(|e| TableError::Write {
         path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// A table read back: named columns in the schema's order.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Schema name.
+    pub name: String,
+    /// Columns.
+    pub columns: Vec<(String, Values)>,
+}
+
+/// Why a table could not be read.
+#[derive(Debug, thiserror::Error)]
+#[error("{source_name}: {message}")]
+pub struct ReadError {
+    /// The file or object read.
+    pub source_name: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl From<Table> for Frame {
+    fn from(t: Table) -> Frame {
+        Frame {
+            name: t.name.to_string(),
+            columns: t
+                .columns
+                .into_iter()
+                .map(|(n, v)| (n.to_string(), v))
+                .collect(),
+        }
+    }
+}
+
+impl Frame {
+    /// An empty table of schema `name`.
+    pub fn empty(name: &str) -> Option<Frame> {
+        let s = schema(name)?;
+        let columns = s
+            .columns
+            .iter()
+            .map(|c| {
+                let v = match (c.dtype.as_str(), c.nullable) {
+                    ("string", false) => Values::Str(Vec::new()),
+                    ("string", true) => Values::OptStr(Vec::new()),
+                    ("float64", false) => Values::F64(Vec::new()),
+                    ("float64", true) => Values::OptF64(Vec::new()),
+                    ("int64", _) => Values::I64(Vec::new()),
+                    ("bool", _) => Values::Bool(Vec::new()),
+                    ("list<float64>", _) => Values::ListF64(Vec::new()),
+                    _ => Values::ListStr(Vec::new()),
+                };
+                (c.name.clone(), v)
+            })
+            .collect();
+        Some(Frame {
+            name: name.to_string(),
+            columns,
+        })
+    }
+
+    /// The number of rows.
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, |(_, v)| v.len())
+    }
+
+    /// Column `name`.
+    pub fn get(&self, name: &str) -> Option<&Values> {
+        self.columns.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    fn missing(&self, name: &str, kind: &str) -> ReadError {
+        ReadError {
+            source_name: format!("table {}", self.name),
+            message: format!("no {kind} column {name}"),
+        }
+    }
+
+    /// String column `name` (nulls as None).
+    pub fn strs(&self, name: &str) -> Result<Vec<Option<&str>>, ReadError> {
+        match self.get(name) {
+            Some(Values::Str(v)) => Ok(v.iter().map(|s| Some(s.as_str())).collect()),
+            Some(Values::OptStr(v)) => Ok(v.iter().map(|s| s.as_deref()).collect()),
+            _ => Err(self.missing(name, "string")),
+        }
+    }
+
+    /// Non-null string column `name`.
+    pub fn str(&self, name: &str) -> Result<&[String], ReadError> {
+        match self.get(name) {
+            Some(Values::Str(v)) => Ok(v),
+            _ => Err(self.missing(name, "non-null string")),
+        }
+    }
+
+    /// Float column `name` (nulls as NaN).
+    pub fn f64s(&self, name: &str) -> Result<Vec<f64>, ReadError> {
+        match self.get(name) {
+            Some(Values::F64(v)) => Ok(v.clone()),
+            Some(Values::OptF64(v)) => Ok(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
+            _ => Err(self.missing(name, "float")),
+        }
+    }
+
+    /// Nullable float column `name`.
+    pub fn opt_f64s(&self, name: &str) -> Result<Vec<Option<f64>>, ReadError> {
+        match self.get(name) {
+            Some(Values::F64(v)) => Ok(v.iter().map(|&x| Some(x)).collect()),
+            Some(Values::OptF64(v)) => Ok(v.clone()),
+            _ => Err(self.missing(name, "float")),
+        }
+    }
+
+    /// Integer column `name`.
+    pub fn i64s(&self, name: &str) -> Result<&[i64], ReadError> {
+        match self.get(name) {
+            Some(Values::I64(v)) => Ok(v),
+            _ => Err(self.missing(name, "integer")),
+        }
+    }
+
+    /// List-of-floats column `name`.
+    pub fn lists(&self, name: &str) -> Result<&[Vec<f64>], ReadError> {
+        match self.get(name) {
+            Some(Values::ListF64(v)) => Ok(v),
+            _ => Err(self.missing(name, "list<float64>")),
+        }
+    }
+
+    /// Appends `o`'s rows (same schema).
+    pub fn append(&mut self, o: Frame) -> Result<(), ReadError> {
+        let fail = || ReadError {
+            source_name: format!("table {}", self.name),
+            message: format!("cannot append rows of table {}: the columns differ", o.name),
+        };
+        if o.columns.len() != self.columns.len() {
+            return Err(fail());
+        }
+        for ((n, a), (m, b)) in self.columns.iter_mut().zip(o.columns) {
+            if *n != m || !a.extend(b) {
+                return Err(fail());
+            }
+        }
+        Ok(())
+    }
+
+    /// The rows at `rows`, in that order.
+    pub fn take(&self, rows: &[usize]) -> Frame {
+        Frame {
+            name: self.name.clone(),
+            columns: self
+                .columns
+                .iter()
+                .map(|(n, v)| (n.clone(), v.take(rows)))
+                .collect(),
+        }
+    }
+
+    /// The table as Parquet bytes, after checking it against its schema
+    /// ([`encode_parquet`]).
+    pub fn encode(&self) -> Result<Vec<u8>, TableError> {
+        let cols: Vec<(&str, &Values)> =
+            self.columns.iter().map(|(n, v)| (n.as_str(), v)).collect();
+        encode_columns(&self.name, &cols)
+    }
+}
+
+/// Reads Parquet `bytes` as table `name`, checking it against its schema:
+/// the same columns in the same order, of the same types, no null where
+/// the schema allows none. `source` names the file in errors.
+pub fn decode_parquet(bytes: &[u8], name: &str, source: &str) -> Result<Frame, ReadError> {
+    let fail = |message: String| ReadError {
+        source_name: source.to_string(),
         message,
     };
-    let rows = t.columns.first().map_or(0, |(_, v)| v.len());
-    let columns: Vec<Column> = t.columns.iter().map(|(n, v)| v.column(n)).collect();
-    let mut df = DataFrame::new(rows, columns).map_err(|e| err(e.to_string()))?;
-    let tmp = crate::atomic::temporary_path(path);
-    let result = (|| -> Result<(), String> {
-        let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
-        let mut w = std::io::BufWriter::new(file);
-        ParquetWriter::new(&mut w)
-            .finish(&mut df)
-            .map_err(|e| e.to_string())?;
-        let file = w.into_inner().map_err(|e| e.to_string())?;
-        file.sync_all().map_err(|e| e.to_string())?;
-        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
-    })();
-    if result.is_err() {
-        std::fs::remove_file(&tmp).ok();
+    let s = schema(name).ok_or_else(|| fail(format!("no schema named {name}")))?;
+    let df = ParquetReader::new(std::io::Cursor::new(bytes))
+        .finish()
+        .map_err(|e| fail(format!("not a readable Parquet file: {e}")))?;
+    let names: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    let want: Vec<&str> = s.columns.iter().map(|c| c.name.as_str()).collect();
+    if names != want {
+        return Err(fail(format!(
+            "columns {names:?} do not match schemas/tables/{name}.json {want:?}"
+        )));
     }
-    result.map_err(err)
+    let mut columns = Vec::with_capacity(s.columns.len());
+    for c in &s.columns {
+        let col = df
+            .column(&c.name)
+            .map_err(|e| fail(format!("column {}: {e}", c.name)))?;
+        let bad = |what: &str| {
+            fail(format!(
+                "column {} is {what}, schema says {}",
+                c.name, c.dtype
+            ))
+        };
+        let nulls = col.null_count();
+        if nulls > 0 && !c.nullable {
+            return Err(fail(format!(
+                "column {} holds {nulls} nulls, the schema allows none",
+                c.name
+            )));
+        }
+        let dtype = col.dtype().clone();
+        let v = match (c.dtype.as_str(), &dtype) {
+            ("string", DataType::String) => {
+                let a = col.str().map_err(|e| fail(e.to_string()))?;
+                if c.nullable {
+                    Values::OptStr(a.iter().map(|x| x.map(str::to_string)).collect())
+                } else {
+                    Values::Str(a.iter().map(|x| x.unwrap_or("").to_string()).collect())
+                }
+            }
+            ("float64", DataType::Float64) => {
+                let a = col.f64().map_err(|e| fail(e.to_string()))?;
+                if c.nullable {
+                    Values::OptF64(a.iter().collect())
+                } else {
+                    Values::F64(a.iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+                }
+            }
+            ("int64", DataType::Int64) => {
+                let a = col.i64().map_err(|e| fail(e.to_string()))?;
+                Values::I64(a.iter().map(|x| x.unwrap_or(0)).collect())
+            }
+            ("bool", DataType::Boolean) => {
+                let a = col.bool().map_err(|e| fail(e.to_string()))?;
+                Values::Bool(a.iter().map(|x| x.unwrap_or(false)).collect())
+            }
+            ("list<float64>", DataType::List(inner)) if **inner == DataType::Float64 => {
+                let a = col.list().map_err(|e| fail(e.to_string()))?;
+                let mut out = Vec::with_capacity(a.len());
+                for item in (0..a.len()).map(|i| a.get_as_series(i)) {
+                    let item = item.ok_or_else(|| bad("a list with a null"))?;
+                    let f = item.f64().map_err(|e| fail(e.to_string()))?;
+                    out.push(f.iter().map(|x| x.unwrap_or(f64::NAN)).collect());
+                }
+                Values::ListF64(out)
+            }
+            ("list<string>", DataType::List(inner)) if **inner == DataType::String => {
+                let a = col.list().map_err(|e| fail(e.to_string()))?;
+                let mut out = Vec::with_capacity(a.len());
+                for item in (0..a.len()).map(|i| a.get_as_series(i)) {
+                    let item = item.ok_or_else(|| bad("a list with a null"))?;
+                    let f = item.str().map_err(|e| fail(e.to_string()))?;
+                    out.push(f.iter().map(|x| x.unwrap_or("").to_string()).collect());
+                }
+                Values::ListStr(out)
+            }
+            (_, d) => return Err(bad(&d.to_string())),
+        };
+        columns.push((c.name.clone(), v));
+    }
+    Ok(Frame {
+        name: name.to_string(),
+        columns,
+    })
+}
+
+/// Reads the Parquet file at `path` as table `name` ([`decode_parquet`]).
+pub fn read_parquet(path: &Path, name: &str) -> Result<Frame, ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError {
+        source_name: path.display().to_string(),
+        message: format!("cannot read: {e}"),
+    })?;
+    decode_parquet(&bytes, name, &path.display().to_string())
 }
 
 /// Writes each of `tables` as `dir/<name>.parquet`, creating `dir`.

@@ -102,6 +102,14 @@ pub fn is_model_output(c3d: &C3d, i: usize) -> bool {
     })
 }
 
+/// The number of marker trajectories of `c3d` (its points that are not
+/// model outputs), without decoding them.
+pub fn marker_count(c3d: &C3d) -> usize {
+    (0..c3d.points.count)
+        .filter(|&i| !is_model_output(c3d, i))
+        .count()
+}
+
 /// The trajectories of every point of `c3d` that is not a model output.
 pub fn trajectories(c3d: &C3d) -> Trajectories {
     let points: Vec<usize> = (0..c3d.points.count)

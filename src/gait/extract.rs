@@ -68,9 +68,11 @@ pub enum ExtractError {
     },
 }
 
-/// Rows of `cycles` and `poulaines`, and the warnings (skipped cycles).
+/// Rows of `trials`, `cycles` and `poulaines`, and the warnings (skipped
+/// cycles).
 #[derive(Clone, Debug, Default)]
 pub struct ExtractTables {
+    trials: crate::ingest::TrialRows,
     cycles: Vec<CycleRow>,
     poulaines: Vec<PoulaineRow>,
     /// Warnings, one line each.
@@ -149,9 +151,23 @@ pub fn extract_file(
     out: &mut ExtractTables,
 ) -> Result<(), ExtractError> {
     let (c, sha) = crate::ingest::read_capture(path)?;
+    extract_capture(path, &c, sha, set, o, out)
+}
+
+/// Extracts capture `c`, read from `path` (whose bytes hash to `sha`, the
+/// trial's identity: a capture filled in memory keeps its source's), into
+/// `out`.
+pub fn extract_capture(
+    path: &Path,
+    c: &crate::c3d::C3d,
+    sha: String,
+    set: &MarkerSet,
+    o: &ExtractOptions,
+    out: &mut ExtractTables,
+) -> Result<(), ExtractError> {
     let id = crate::ingest::trial_id(&sha);
     let subject = c.subject();
-    let mut g = gait_input(&c, set);
+    let mut g = gait_input(c, set);
     if let Some(sheet) = &o.subjects {
         let name = subject.clone().unwrap_or_default();
         if !sheet.apply(&name, &mut g.body) {
@@ -165,6 +181,8 @@ pub fn extract_file(
         path: path.display().to_string(),
         message,
     })?;
+    let markers = crate::fill::markers::marker_count(c);
+    out.trials.push(path, c, sha, &g, markers);
     let ff = c.first_frame as usize;
     for s in skipped {
         let mut reason = s.reason.clone();
@@ -267,6 +285,7 @@ pub fn extract_file(
 impl ExtractTables {
     /// Appends `o`'s rows.
     pub fn append(&mut self, o: ExtractTables) {
+        self.trials.append(o.trials);
         self.cycles.extend(o.cycles);
         self.poulaines.extend(o.poulaines);
         self.warnings.extend(o.warnings);
@@ -277,8 +296,8 @@ impl ExtractTables {
         self.cycles.len()
     }
 
-    /// The `cycles` and `poulaines` tables.
-    pub fn tables(self) -> [Table; 2] {
+    /// The `trials`, `cycles` and `poulaines` tables.
+    pub fn tables(self) -> [Table; 3] {
         let c = &self.cycles;
         let s = |f: &dyn Fn(&CycleRow) -> String| Values::Str(c.iter().map(f).collect());
         let i = |f: &dyn Fn(&CycleRow) -> i64| Values::I64(c.iter().map(f).collect());
@@ -325,6 +344,7 @@ impl ExtractTables {
         let pf = |f: &dyn Fn(&PoulaineRow) -> f64| Values::F64(p.iter().map(f).collect());
         let pi = |f: &dyn Fn(&PoulaineRow) -> i64| Values::I64(p.iter().map(f).collect());
         [
+            self.trials.table(),
             Table {
                 name: "cycles",
                 columns: cols,

@@ -1,7 +1,13 @@
 //! Figures. Text uses DejaVu Sans, embedded (`assets/fonts/`), so that no
 //! system font library is needed.
 
+pub mod fit;
 pub mod poulaine;
+pub mod profile;
+
+use std::path::Path;
+
+use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
 
 /// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans-LICENSE.txt`).
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -14,4 +20,48 @@ pub fn register_fonts() {
         let _ =
             plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT);
     });
+}
+
+/// A figure that draws itself on any backend.
+pub trait Figure {
+    /// Draws on `root`.
+    fn render<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>;
+}
+
+/// Draws `figure` (`size` pixels) into `path`, SVG or PNG by extension,
+/// through a temporary file renamed into place.
+pub fn save(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), String> {
+    register_fonts();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    // The temporary file keeps the extension: the PNG encoder reads it.
+    let tmp = crate::atomic::temporary_path(path)
+        .with_extension(format!("tmp.{}", ext.as_deref().unwrap_or("")));
+    let result = match ext.as_deref() {
+        Some("svg") => {
+            let root = SVGBackend::new(&tmp, size).into_drawing_area();
+            figure
+                .render(&root)
+                .and_then(|()| root.present().map_err(|e| e.to_string()))
+        }
+        Some("png") => {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            figure
+                .render(&root)
+                .and_then(|()| root.present().map_err(|e| e.to_string()))
+        }
+        _ => return Err("the figure's name must end in .svg or .png".into()),
+    };
+    match result.and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string())) {
+        Ok(()) => Ok(()),
+        Err(m) => {
+            std::fs::remove_file(&tmp).ok();
+            Err(m)
+        }
+    }
 }

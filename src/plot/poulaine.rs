@@ -161,31 +161,20 @@ pub fn draw(cycles: &[PlotCycle], title: &str, path: &Path) -> Result<(), PlotEr
             path.display()
         )));
     }
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    // The temporary file keeps the extension: the PNG encoder reads it.
-    let tmp = crate::atomic::temporary_path(path)
-        .with_extension(format!("tmp.{}", ext.as_deref().unwrap_or("")));
-    let size = (1200, 560);
-    let result = match ext.as_deref() {
-        Some("svg") => {
-            let root = SVGBackend::new(&tmp, size).into_drawing_area();
-            render(&root, cycles, title).and_then(|()| root.present().map_err(|e| e.to_string()))
-        }
-        Some("png") => {
-            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            render(&root, cycles, title).and_then(|()| root.present().map_err(|e| e.to_string()))
-        }
-        _ => return Err(err("the figure's name must end in .svg or .png".into())),
-    };
-    match result.and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string())) {
-        Ok(()) => Ok(()),
-        Err(m) => {
-            std::fs::remove_file(&tmp).ok();
-            Err(err(m))
-        }
+    super::save(path, (1200, 560), &Poulaines { cycles, title }).map_err(err)
+}
+
+struct Poulaines<'a> {
+    cycles: &'a [PlotCycle],
+    title: &'a str,
+}
+
+impl super::Figure for Poulaines<'_> {
+    fn render<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        render(root, self.cycles, self.title)
     }
 }
 

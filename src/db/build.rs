@@ -1,0 +1,133 @@
+//! `db build`: captures to a new version in one go — read (with the
+//! sha256 that identifies each capture), fill the gaps in memory,
+//! extract, then one commit. Captures already in the database are
+//! skipped before any work.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use super::commit::{CommitOutcome, Extracted, commit};
+use super::{Db, DbError};
+use crate::fill::cascade::{FillOptions, fill};
+use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture};
+use crate::markerset::MarkerSet;
+
+/// What `db build` did, and where its time went.
+#[derive(Clone, Debug, Default)]
+pub struct BuildOutcome {
+    /// The commit.
+    pub commit: CommitOutcome,
+    /// Captures read (new ones).
+    pub captures: usize,
+    /// Gaps filled, and gaps left (too long, or no method would).
+    pub gaps_filled: usize,
+    /// Gaps left missing.
+    pub gaps_left: usize,
+    /// Seconds spent per stage, summed over threads: read, fill,
+    /// extract; then the commit's (fit, profile, write) wall time.
+    pub seconds: [f64; 4],
+    /// Whether the database was created.
+    pub created: bool,
+}
+
+/// Builds captures `paths` (files, or folders searched recursively) into
+/// the database at `root` (created when absent), on `threads` threads,
+/// calling `progress` after each capture.
+#[allow(clippy::too_many_arguments)]
+pub fn build(
+    root: &Path,
+    paths: &[PathBuf],
+    set: &MarkerSet,
+    fill_options: &FillOptions,
+    extract_options: &ExtractOptions,
+    message: &str,
+    settings: serde_json::Value,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<BuildOutcome, DbError> {
+    let files = crate::ingest::expand(paths)
+        .map_err(|e| DbError::Input(format!("cannot list the captures: {e}")))?;
+    let mut db = Db::at(root);
+    let mut out = BuildOutcome::default();
+    if !db.exists() {
+        db = super::init(root)?;
+        out.created = true;
+    }
+    let known: HashSet<String> = db
+        .manifest(db.current()?)?
+        .sources
+        .into_iter()
+        .map(|s| s.sha256)
+        .collect();
+    let nanos: [AtomicU64; 3] = Default::default();
+    let time = |k: usize, t: Instant| {
+        nanos[k].fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+    };
+    let parts = crate::parallel::map(
+        &files,
+        threads,
+        &|path: &PathBuf| -> Result<Option<(ExtractTables, usize, usize)>, DbError> {
+            let t0 = Instant::now();
+            let (mut c, sha) =
+                crate::ingest::read_capture(path).map_err(|e| DbError::Input(e.to_string()))?;
+            time(0, t0);
+            if known.contains(&sha) {
+                return Ok(None);
+            }
+            let t1 = Instant::now();
+            let mut t = crate::fill::markers::trajectories(&c);
+            t.apply_marker_set(set);
+            let fills = fill(&t.markers(), fill_options);
+            let filled = fills.iter().filter(|g| g.filled.is_some()).count();
+            crate::fill::apply(&mut c, &t, &fills);
+            drop(t);
+            time(1, t1);
+            let t2 = Instant::now();
+            let mut tables = ExtractTables::default();
+            extract_capture(path, &c, sha, set, extract_options, &mut tables)
+                .map_err(|e| DbError::Input(e.to_string()))?;
+            time(2, t2);
+            Ok(Some((tables, filled, fills.len() - filled)))
+        },
+        progress,
+    );
+    let mut all = ExtractTables::default();
+    for (p, path) in parts.into_iter().zip(&files) {
+        match p? {
+            Some((t, filled, left)) => {
+                out.captures += 1;
+                out.gaps_filled += filled;
+                out.gaps_left += left;
+                all.append(t);
+            }
+            None => out.commit.notes.push(format!(
+                "{}: already in the database, skipped",
+                path.display()
+            )),
+        }
+    }
+    let warnings = std::mem::take(&mut all.warnings);
+    let t3 = Instant::now();
+    let skipped = std::mem::take(&mut out.commit.notes);
+    let mut c = commit(
+        &db,
+        Extracted::from_tables(all.tables()),
+        message,
+        settings,
+        threads,
+    )?;
+    out.seconds = [
+        nanos[0].load(Ordering::Relaxed) as f64 * 1e-9,
+        nanos[1].load(Ordering::Relaxed) as f64 * 1e-9,
+        nanos[2].load(Ordering::Relaxed) as f64 * 1e-9,
+        t3.elapsed().as_secs_f64(),
+    ];
+    let mut notes = skipped;
+    notes.extend(warnings);
+    notes.append(&mut c.notes);
+    c.notes = notes;
+    out.commit = c;
+    Ok(out)
+}

@@ -1,0 +1,366 @@
+//! `db commit`: extracted walks into a new version. Under the writers'
+//! lock: the captures already in the current version are skipped, each
+//! new walk is modelled, each subject's rows become new objects, the
+//! tables over all walks are rebuilt, and the manifest then `CURRENT`
+//! are written last, so that a crash at any point leaves the previous
+//! version current and intact.
+
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::path::Path;
+
+use super::manifest::{self, FORMAT, FORMAT_VERSION, Manifest, Part, Source, TableEntry};
+use super::model::{self, WalkModel};
+use super::read::read_table;
+use super::store::crash_point;
+use super::{Db, DbError};
+use crate::tables::{self, Frame, Table, Values};
+
+/// The rows `extract` makes: `trials`, `cycles` and `poulaines`.
+#[derive(Clone, Debug)]
+pub struct Extracted {
+    /// `trials`.
+    pub trials: Frame,
+    /// `cycles`.
+    pub cycles: Frame,
+    /// `poulaines`.
+    pub poulaines: Frame,
+}
+
+impl Extracted {
+    /// No rows.
+    pub fn empty() -> Extracted {
+        let e = |n| {
+            Frame::empty(n).unwrap_or(Frame {
+                name: n.to_string(),
+                columns: Vec::new(),
+            })
+        };
+        Extracted {
+            trials: e("trials"),
+            cycles: e("cycles"),
+            poulaines: e("poulaines"),
+        }
+    }
+
+    /// Reads an extract folder (`poulaine extract -o DIR`), checking each
+    /// table against its schema.
+    pub fn read_dir(dir: &Path) -> Result<Extracted, DbError> {
+        let read = |name: &str| {
+            let path = dir.join(format!("{name}.parquet"));
+            if !path.is_file() {
+                return Err(DbError::Input(format!(
+                    "{}: no {name}.parquet (make the folder with `poulaine extract CAPTURES -o {}`)",
+                    dir.display(),
+                    dir.display()
+                )));
+            }
+            tables::read_parquet(&path, name).map_err(|e| DbError::Input(e.to_string()))
+        };
+        Ok(Extracted {
+            trials: read("trials")?,
+            cycles: read("cycles")?,
+            poulaines: read("poulaines")?,
+        })
+    }
+
+    /// From in-memory tables.
+    pub fn from_tables(t: [Table; 3]) -> Extracted {
+        let [trials, cycles, poulaines] = t.map(Frame::from);
+        Extracted {
+            trials,
+            cycles,
+            poulaines,
+        }
+    }
+
+    /// Appends `o`'s rows.
+    pub fn append(&mut self, o: Extracted) -> Result<(), DbError> {
+        let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+        self.trials.append(o.trials).map_err(e)?;
+        self.cycles.append(o.cycles).map_err(e)?;
+        self.poulaines.append(o.poulaines).map_err(e)
+    }
+}
+
+/// What a commit did.
+#[derive(Clone, Debug, Default)]
+pub struct CommitOutcome {
+    /// The new version, None when nothing was new.
+    pub version: Option<u32>,
+    /// Trials added.
+    pub trials_added: usize,
+    /// Subjects with new trials.
+    pub subjects: Vec<String>,
+    /// Walks added (modelled).
+    pub walks_added: usize,
+    /// Objects written, and objects that were already stored.
+    pub objects_written: usize,
+    /// Objects of this version that were already there.
+    pub objects_reused: usize,
+    /// Notes: captures skipped, walks that could not be modelled.
+    pub notes: Vec<String>,
+    /// The new version's walks' fit RMS, mm (for the summary).
+    pub fit_rms_mm: Vec<f64>,
+}
+
+/// The subject key of a trial: its name, or `unnamed-<trial>`.
+fn subject_key(subject: Option<&str>, trial: &str) -> String {
+    match subject {
+        Some(s) if !s.trim().is_empty() => s.trim().to_string(),
+        _ => format!("unnamed-{trial}"),
+    }
+}
+
+/// Commits `input` to `db` as version current + 1, with `message` and
+/// the `settings` of the stages that made it; models are fitted on
+/// `threads` threads.
+pub fn commit(
+    db: &Db,
+    input: Extracted,
+    message: &str,
+    settings: serde_json::Value,
+    threads: usize,
+) -> Result<CommitOutcome, DbError> {
+    let _lock = db.lock()?;
+    let parent = db.current()?;
+    let pm = db.manifest(parent)?;
+    let mut out = CommitOutcome::default();
+    let input_err = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+
+    // Which trials are new.
+    let known: HashMap<&str, u32> = pm
+        .sources
+        .iter()
+        .map(|s| (s.sha256.as_str(), s.added_in))
+        .collect();
+    let t = &input.trials;
+    let (ids, paths, shas) = (
+        t.str("trial").map_err(input_err)?,
+        t.str("path").map_err(input_err)?,
+        t.str("sha256").map_err(input_err)?,
+    );
+    let subjects = t.strs("subject").map_err(input_err)?;
+    let mut seen = HashSet::new();
+    let mut new_rows = Vec::new();
+    for i in 0..ids.len() {
+        if let Some(v) = known.get(shas[i].as_str()) {
+            out.notes.push(format!(
+                "{}: already in the database (sha256 {}…, added in v{v:04}), skipped",
+                paths[i],
+                &shas[i][..12.min(shas[i].len())]
+            ));
+        } else if !seen.insert(shas[i].as_str()) {
+            out.notes.push(format!(
+                "{}: the same bytes as another capture of this commit, skipped",
+                paths[i]
+            ));
+        } else {
+            new_rows.push(i);
+        }
+    }
+    if new_rows.is_empty() {
+        out.notes.push(format!(
+            "nothing new: v{parent:04} stays current, no version made"
+        ));
+        return Ok(out);
+    }
+    let version = parent + 1;
+    let rate_of: HashMap<&str, f64> = {
+        let rates = t.f64s("rate_hz").map_err(input_err)?;
+        new_rows
+            .iter()
+            .map(|&i| (ids[i].as_str(), rates[i]))
+            .collect()
+    };
+    let subject_of_new: HashMap<String, String> = new_rows
+        .iter()
+        .map(|&i| (ids[i].clone(), subject_key(subjects[i], &ids[i])))
+        .collect();
+
+    // Model every new walk.
+    let c = &input.cycles;
+    let ct = c.str("trial").map_err(input_err)?;
+    let cs = c.str("side").map_err(input_err)?;
+    let cc = c.i64s("cycle").map_err(input_err)?;
+    let cf = c.i64s("first_frame").map_err(input_err)?;
+    let pf = [
+        c.i64s("p1_frame").map_err(input_err)?,
+        c.i64s("p2_frame").map_err(input_err)?,
+        c.i64s("p3_frame").map_err(input_err)?,
+        c.i64s("p4_frame").map_err(input_err)?,
+    ];
+    let samples = model::samples_by_walk(&input.poulaines).map_err(input_err)?;
+    let cycle_rows: Vec<usize> = (0..ct.len())
+        .filter(|&i| subject_of_new.contains_key(&ct[i]))
+        .collect();
+    let empty = Vec::new();
+    let fitted = crate::parallel::map(
+        &cycle_rows,
+        threads,
+        &|&i: &usize| {
+            let walk = model::walk_id(&ct[i], &cs[i], cc[i]);
+            let s = samples.get(&walk).unwrap_or(&empty);
+            let rate = rate_of.get(ct[i].as_str()).copied().unwrap_or(f64::NAN);
+            let frames = [pf[0][i], pf[1][i], pf[2][i], pf[3][i]];
+            model::model_walk((&walk, &ct[i], &cs[i], cc[i]), s, cf[i], frames, rate)
+                .map_err(|e| format!("walk {walk}: cannot be modelled ({e}), left out"))
+        },
+        &|| {},
+    );
+    let mut models: HashMap<String, WalkModel> = HashMap::new();
+    for r in fitted {
+        match r {
+            Ok(m) => {
+                models.insert(m.walk.clone(), m);
+            }
+            Err(note) => out.notes.push(note),
+        }
+    }
+
+    // Each subject's rows, one part per table.
+    let pt = input.poulaines.str("trial").map_err(input_err)?;
+    let ps = input.poulaines.str("side").map_err(input_err)?;
+    let pc = input.poulaines.i64s("cycle").map_err(input_err)?;
+    let mut by_subject: BTreeMap<&str, [Vec<usize>; 3]> = BTreeMap::new();
+    for &i in &new_rows {
+        by_subject.entry(&subject_of_new[&ids[i]]).or_default()[0].push(i);
+    }
+    for &i in &cycle_rows {
+        if models.contains_key(&model::walk_id(&ct[i], &cs[i], cc[i])) {
+            by_subject.entry(&subject_of_new[&ct[i]]).or_default()[1].push(i);
+        }
+    }
+    for i in 0..pt.len() {
+        if let Some(s) = subject_of_new.get(&pt[i])
+            && models.contains_key(&model::walk_id(&pt[i], &ps[i], pc[i]))
+        {
+            by_subject.entry(s).or_default()[2].push(i);
+        }
+    }
+    let mut tables = pm.tables.clone();
+    let mut new_walks =
+        Frame::empty("walks").ok_or_else(|| DbError::Input("no walks schema".into()))?;
+    let mut new_models: Vec<WalkModel> = Vec::new();
+    let mut store = |name: &str,
+                     bytes: Vec<u8>,
+                     rows: usize,
+                     subject: Option<&str>,
+                     out: &mut CommitOutcome| {
+        let (sha, written) = db.put_object(&bytes)?;
+        if written {
+            out.objects_written += 1;
+        } else {
+            out.objects_reused += 1;
+        }
+        let entry = tables
+            .entry(name.to_string())
+            .or_insert_with(|| TableEntry {
+                schema: tables::schema_id(name).unwrap_or_default(),
+                rows: 0,
+                parts: Vec::new(),
+            });
+        entry.schema = tables::schema_id(name).unwrap_or_default();
+        if subject.is_none() {
+            // A table over all walks: one part, replaced.
+            entry.parts.clear();
+            entry.rows = 0;
+        }
+        entry.rows += rows as u64;
+        entry.parts.push(Part {
+            object: sha,
+            rows: rows as u64,
+            subject: subject.map(str::to_string),
+        });
+        Ok::<(), DbError>(())
+    };
+    let enc = |f: &Frame| f.encode().map_err(|e| DbError::Input(e.to_string()));
+    for (subject, [trial_rows, walk_rows, sample_rows]) in &by_subject {
+        out.subjects.push(subject.to_string());
+        let trials = input.trials.take(trial_rows);
+        let mut walks = input.cycles.take(walk_rows);
+        let walk_ids: Vec<String> = walk_rows
+            .iter()
+            .map(|&i| model::walk_id(&ct[i], &cs[i], cc[i]))
+            .collect();
+        walks
+            .columns
+            .insert(0, ("walk".into(), Values::Str(walk_ids.clone())));
+        walks.name = "walks".into();
+        let poulaines = input.poulaines.take(sample_rows);
+        let subject_models: Vec<WalkModel> = walk_ids
+            .iter()
+            .filter_map(|w| models.get(w).cloned())
+            .collect();
+        let models_frame = Frame::from(model::models_table(&subject_models));
+        for (name, f) in [
+            ("trials", &trials),
+            ("walks", &walks),
+            ("poulaines", &poulaines),
+            ("models", &models_frame),
+        ] {
+            store(name, enc(f)?, f.rows(), Some(subject), &mut out)?;
+        }
+        out.trials_added += trials.rows();
+        out.walks_added += walks.rows();
+        out.fit_rms_mm
+            .extend(subject_models.iter().map(|m| m.fit.rms_mm));
+        new_walks.append(walks).map_err(input_err)?;
+        new_models.extend(subject_models);
+    }
+
+    // The tables over all walks.
+    let mut sources = pm.sources.clone();
+    for &i in &new_rows {
+        sources.push(Source {
+            path: paths[i].clone(),
+            sha256: shas[i].clone(),
+            subject: subject_of_new[&ids[i]].clone(),
+            trial: ids[i].clone(),
+            added_in: version,
+        });
+    }
+    let subject_of: HashMap<String, String> = sources
+        .iter()
+        .map(|s| (s.trial.clone(), s.subject.clone()))
+        .collect();
+    let mut all_trials = read_table(db, &pm, "trials")?;
+    all_trials
+        .append(input.trials.take(&new_rows))
+        .map_err(input_err)?;
+    let mut all_walks = read_table(db, &pm, "walks")?;
+    all_walks.append(new_walks).map_err(input_err)?;
+    let subjects_table = Frame::from(
+        model::subjects_table(&all_trials, &all_walks, &subject_of).map_err(input_err)?,
+    );
+    let parent_models = read_table(db, &pm, "models")?;
+    let (mut walk_names, mut profiles) = model::profiles_of(&parent_models).map_err(input_err)?;
+    for m in &new_models {
+        walk_names.push(m.walk.clone());
+        profiles.push(m.profile.clone());
+    }
+    let profile_table = Frame::from(model::speed_profile_table(&walk_names, &profiles));
+    for (name, f) in [
+        ("subjects", &subjects_table),
+        ("speed_profile", &profile_table),
+    ] {
+        store(name, enc(f)?, f.rows(), None, &mut out)?;
+    }
+
+    let m = Manifest {
+        format: FORMAT.into(),
+        format_version: FORMAT_VERSION,
+        version,
+        parent: Some(parent),
+        created_at: manifest::now_utc(),
+        tool: format!("poulaine {}", env!("CARGO_PKG_VERSION")),
+        message: message.to_string(),
+        settings,
+        sources,
+        tables,
+    };
+    db.write_manifest(&m)?;
+    crash_point();
+    db.set_current(version)?;
+    out.version = Some(version);
+    Ok(out)
+}

@@ -1,0 +1,282 @@
+//! Reading a database: making an empty one, reading a version's tables
+//! (each object's hash and schema checked), the log, and export to plain
+//! Parquet files.
+
+use std::path::Path;
+
+use super::manifest::{self, FORMAT, FORMAT_VERSION, Manifest, TABLES, TableEntry};
+use super::{Db, DbError};
+use crate::tables::{self, Frame};
+
+/// Creates an empty database at `root`: version 0, with every table
+/// empty. An existing database is an error.
+pub fn init(root: &Path) -> Result<Db, DbError> {
+    let db = Db::at(root);
+    if db.exists() {
+        return Err(DbError::Store {
+            db: root.display().to_string(),
+            message: "a database is already there".into(),
+        });
+    }
+    db.create_layout()?;
+    let _lock = db.lock()?;
+    let m = Manifest {
+        format: FORMAT.into(),
+        format_version: FORMAT_VERSION,
+        version: 0,
+        parent: None,
+        created_at: manifest::now_utc(),
+        tool: format!("poulaine {}", env!("CARGO_PKG_VERSION")),
+        message: "init".into(),
+        settings: serde_json::json!({}),
+        sources: Vec::new(),
+        tables: TABLES
+            .iter()
+            .map(|t| {
+                (
+                    t.to_string(),
+                    TableEntry {
+                        schema: tables::schema_id(t).unwrap_or_default(),
+                        rows: 0,
+                        parts: Vec::new(),
+                    },
+                )
+            })
+            .collect(),
+    };
+    db.write_manifest(&m)?;
+    db.set_current(0)?;
+    Ok(db)
+}
+
+/// Table `name` of manifest `m`: its parts read, their hashes and
+/// schemas checked, concatenated.
+pub fn read_table(db: &Db, m: &Manifest, name: &str) -> Result<Frame, DbError> {
+    let fail = |message: String| DbError::Table {
+        db: db.root.display().to_string(),
+        version: m.version,
+        table: name.to_string(),
+        message,
+    };
+    let entry = m
+        .tables
+        .get(name)
+        .ok_or_else(|| fail("the manifest has no such table".into()))?;
+    let known = tables::schema_id(name).ok_or_else(|| fail("no schema of that name".into()))?;
+    if entry.schema != known {
+        return Err(fail(format!(
+            "written under schema {}, this poulaine knows {known}",
+            entry.schema
+        )));
+    }
+    let mut out = Frame::empty(name).ok_or_else(|| fail("no schema of that name".into()))?;
+    for part in &entry.parts {
+        let bytes = db.get_object(&part.object)?;
+        let f = tables::decode_parquet(&bytes, name, &format!("object {}", part.object))
+            .map_err(|e| fail(e.to_string()))?;
+        if f.rows() as u64 != part.rows {
+            return Err(fail(format!(
+                "object {} holds {} rows, the manifest says {}",
+                part.object,
+                f.rows(),
+                part.rows
+            )));
+        }
+        out.append(f).map_err(|e| fail(e.to_string()))?;
+    }
+    if out.rows() as u64 != entry.rows {
+        return Err(fail(format!(
+            "{} rows, the manifest says {}",
+            out.rows(),
+            entry.rows
+        )));
+    }
+    Ok(out)
+}
+
+/// One line per version, newest first: version, date, what it added, its
+/// totals, its message.
+pub fn log(db: &Db) -> Result<Vec<String>, DbError> {
+    let current = db.current()?;
+    let mut lines = Vec::new();
+    for v in (0..=current).rev() {
+        let m = db.manifest(v)?;
+        let added = m.sources.iter().filter(|s| s.added_in == v).count();
+        let subjects: std::collections::BTreeSet<&str> = m
+            .sources
+            .iter()
+            .filter(|s| s.added_in == v)
+            .map(|s| s.subject.as_str())
+            .collect();
+        let walks = m.tables.get("walks").map_or(0, |t| t.rows);
+        lines.push(format!(
+            "v{v:04}  {}  +{added} trials ({} subjects)  total {} trials, {walks} walks  {}",
+            m.created_at,
+            subjects.len(),
+            m.sources.len(),
+            m.message
+        ));
+    }
+    Ok(lines)
+}
+
+/// Writes every table of `version` (default: current) as
+/// `out/<table>.parquet`, and its manifest as `out/manifest.json`.
+pub fn export(db: &Db, version: Option<u32>, out: &Path) -> Result<Vec<String>, DbError> {
+    let v = match version {
+        Some(v) => v,
+        None => db.current()?,
+    };
+    let m = db.manifest(v)?;
+    let werr = |p: &Path, e: String| DbError::Store {
+        db: db.root.display().to_string(),
+        message: format!("cannot write {}: {e}", p.display()),
+    };
+    std::fs::create_dir_all(out).map_err(|e| werr(out, e.to_string()))?;
+    let mut written = Vec::new();
+    for t in TABLES {
+        let f = read_table(db, &m, t)?;
+        let bytes = f.encode().map_err(|e| werr(out, e.to_string()))?;
+        let path = out.join(format!("{t}.parquet"));
+        crate::atomic::write_atomic(&path, &bytes).map_err(|e| werr(&path, e.to_string()))?;
+        written.push(format!("{}: {} rows", path.display(), f.rows()));
+    }
+    let path = out.join("manifest.json");
+    let mut bytes = serde_json::to_vec_pretty(&m).map_err(|e| werr(&path, e.to_string()))?;
+    bytes.push(b'\n');
+    crate::atomic::write_atomic(&path, &bytes).map_err(|e| werr(&path, e.to_string()))?;
+    Ok(written)
+}
+
+/// A summary of `version` (default: current): its manifest's fields,
+/// each table's rows and objects, the models' fit errors and the speed
+/// profiles' errors against the walks.
+pub fn show(db: &Db, version: Option<u32>) -> Result<serde_json::Value, DbError> {
+    let v = match version {
+        Some(v) => v,
+        None => db.current()?,
+    };
+    let m = db.manifest(v)?;
+    let models = read_table(db, &m, "models")?;
+    let rms = models.f64s("fit_rms_mm").unwrap_or_default();
+    let max = models.f64s("fit_max_mm").unwrap_or_default();
+    let gap = models.f64s("closure_gap_mm").unwrap_or_default();
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    let worst = |v: &[f64]| v.iter().copied().reduce(f64::max);
+    let profile = read_table(db, &m, "speed_profile")?;
+    let names = profile
+        .str("profile")
+        .map(<[String]>::to_vec)
+        .unwrap_or_default();
+    let mrms = profile.f64s("mean_rms_rel").unwrap_or_default();
+    let wrms = profile.f64s("worst_rms_rel").unwrap_or_default();
+    let degree = profile
+        .i64s("degree")
+        .map(<[i64]>::to_vec)
+        .unwrap_or_default();
+    let profiles: Vec<serde_json::Value> = (0..names.len())
+        .map(|i| {
+            serde_json::json!({
+                "profile": names[i],
+                "degree": degree[i],
+                "mean_rms_rel": mrms[i],
+                "worst_rms_rel": wrms[i],
+            })
+        })
+        .collect();
+    let subjects: std::collections::BTreeSet<&str> =
+        m.sources.iter().map(|s| s.subject.as_str()).collect();
+    Ok(serde_json::json!({
+        "database": db.root.display().to_string(),
+        "version": v,
+        "current": db.current()?,
+        "parent": m.parent,
+        "created_at": m.created_at,
+        "tool": m.tool,
+        "message": m.message,
+        "subjects": subjects.len(),
+        "sources": m.sources.len(),
+        "added": m.sources.iter().filter(|s| s.added_in == v).count(),
+        "tables": TABLES.iter().map(|t| {
+            let e = m.tables.get(*t);
+            (t.to_string(), serde_json::json!({
+                "rows": e.map_or(0, |e| e.rows),
+                "objects": e.map_or(0, |e| e.parts.len()),
+                "schema": e.map(|e| e.schema.clone()),
+            }))
+        }).collect::<serde_json::Map<_, _>>(),
+        "fit": {
+            "walks": rms.len(),
+            "mean_rms_mm": mean(&rms),
+            "worst_rms_mm": worst(&rms),
+            "worst_max_mm": worst(&max),
+            "mean_closure_gap_mm": mean(&gap),
+        },
+        "speed_profile": profiles,
+        "settings": m.settings,
+    }))
+}
+
+/// [`show`]'s summary as text.
+pub fn render_show(s: &serde_json::Value) -> String {
+    use std::fmt::Write;
+    let mut o = String::new();
+    let f = |v: &serde_json::Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.2}"));
+    let pc = |v: &serde_json::Value| {
+        v.as_f64()
+            .map_or("-".to_string(), |x| format!("{:.1} %", 100.0 * x))
+    };
+    let _ = writeln!(
+        o,
+        "{} v{:04} (current v{:04}), {}, {}",
+        s["database"].as_str().unwrap_or(""),
+        s["version"].as_u64().unwrap_or(0),
+        s["current"].as_u64().unwrap_or(0),
+        s["created_at"].as_str().unwrap_or(""),
+        s["tool"].as_str().unwrap_or("")
+    );
+    let _ = writeln!(o, "message: {}", s["message"].as_str().unwrap_or(""));
+    let _ = writeln!(
+        o,
+        "{} subjects, {} captures ({} added by this version)",
+        s["subjects"], s["sources"], s["added"]
+    );
+    let _ = writeln!(o, "tables:");
+    if let Some(t) = s["tables"].as_object() {
+        for name in TABLES {
+            let e = &t[name];
+            let _ = writeln!(
+                o,
+                "  {name:<14} {:>8} rows in {} objects",
+                e["rows"], e["objects"]
+            );
+        }
+    }
+    let fit = &s["fit"];
+    let _ = writeln!(
+        o,
+        "Coons fit over {} walks: RMS mean {} mm, worst {} mm; largest distance {} mm; mean closure gap {} mm",
+        fit["walks"],
+        f(&fit["mean_rms_mm"]),
+        f(&fit["worst_rms_mm"]),
+        f(&fit["worst_max_mm"]),
+        f(&fit["mean_closure_gap_mm"])
+    );
+    if let Some(ps) = s["speed_profile"].as_array() {
+        let _ = writeln!(
+            o,
+            "speed profiles against each walk (RMS relative to its mean speed):"
+        );
+        for p in ps {
+            let _ = writeln!(
+                o,
+                "  {:<9} degree {:>2}: mean {}, worst {}",
+                p["profile"].as_str().unwrap_or(""),
+                p["degree"],
+                pc(&p["mean_rms_rel"]),
+                pc(&p["worst_rms_rel"])
+            );
+        }
+    }
+    o
+}

@@ -1,0 +1,241 @@
+//! The database's files: `CURRENT`, `versions/`, `objects/`, `LOCK`.
+//! Objects are content-addressed and immutable; every file appears
+//! whole (written to a temporary name, synced, renamed, and the folder
+//! synced) or not at all.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::DbError;
+use super::manifest::{self, Manifest};
+
+/// A database folder.
+#[derive(Clone, Debug)]
+pub struct Db {
+    /// Its root.
+    pub root: PathBuf,
+}
+
+/// The crash points of a commit, for the fault-injection tests: with
+/// `POULAINE_DB_CRASH_AT=n` the process aborts at the n-th point it
+/// reaches (as a power cut or `kill -9` would stop it, without unwinding).
+pub fn crash_point() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static REACHED: AtomicUsize = AtomicUsize::new(0);
+    let Some(at) = std::env::var("POULAINE_DB_CRASH_AT")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    else {
+        return;
+    };
+    if REACHED.fetch_add(1, Ordering::SeqCst) + 1 == at {
+        std::process::abort();
+    }
+}
+
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    File::open(dir)?.sync_all()
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder:
+/// written, synced, renamed, folder synced; crash points between.
+pub(crate) fn write_durably(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = crate::atomic::temporary_path(path);
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        crash_point();
+        std::fs::rename(&tmp, path)?;
+        if let Some(dir) = path.parent() {
+            sync_dir(dir)?;
+        }
+        crash_point();
+        Ok(())
+    })();
+    if result.is_err() {
+        std::fs::remove_file(&tmp).ok();
+    }
+    result
+}
+
+/// The advisory lock of a writer, held until dropped (the operating
+/// system releases it too when the process dies).
+#[derive(Debug)]
+pub struct Lock {
+    _file: File,
+}
+
+impl Db {
+    /// The database at `root` (not checked: see [`Db::current`]).
+    pub fn at(root: &Path) -> Db {
+        Db {
+            root: root.to_path_buf(),
+        }
+    }
+
+    fn err(&self, what: impl std::fmt::Display) -> DbError {
+        DbError::Store {
+            db: self.root.display().to_string(),
+            message: what.to_string(),
+        }
+    }
+
+    /// `versions/`.
+    pub fn versions_dir(&self) -> PathBuf {
+        self.root.join("versions")
+    }
+
+    /// `objects/`.
+    pub fn objects_dir(&self) -> PathBuf {
+        self.root.join("objects")
+    }
+
+    /// The path of object `sha`.
+    pub fn object_path(&self, sha: &str) -> PathBuf {
+        self.objects_dir().join(format!("{sha}.parquet"))
+    }
+
+    /// Whether `root` holds a database (a `CURRENT` file).
+    pub fn exists(&self) -> bool {
+        self.root.join("CURRENT").is_file()
+    }
+
+    /// Creates the folders (not the first version).
+    pub(crate) fn create_layout(&self) -> Result<(), DbError> {
+        for d in [self.root.clone(), self.versions_dir(), self.objects_dir()] {
+            std::fs::create_dir_all(&d)
+                .map_err(|e| self.err(format!("cannot create {}: {e}", d.display())))?;
+        }
+        Ok(())
+    }
+
+    /// Takes the writers' lock (`LOCK`), waiting for another writer to
+    /// finish.
+    pub fn lock(&self) -> Result<Lock, DbError> {
+        let path = self.root.join("LOCK");
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| self.err(format!("cannot open {}: {e}", path.display())))?;
+        file.lock()
+            .map_err(|e| self.err(format!("cannot lock {}: {e}", path.display())))?;
+        Ok(Lock { _file: file })
+    }
+
+    /// The current version (`CURRENT`).
+    pub fn current(&self) -> Result<u32, DbError> {
+        let path = self.root.join("CURRENT");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                self.err(
+                    "not a poulaine database (no CURRENT file; make one with `poulaine db init`)",
+                )
+            } else {
+                self.err(format!("cannot read {}: {e}", path.display()))
+            }
+        })?;
+        manifest::parse_name(&text).ok_or_else(|| {
+            self.err(format!(
+                "CURRENT holds {:?}, not a version name",
+                text.trim()
+            ))
+        })
+    }
+
+    /// Makes `version` current, atomically.
+    pub(crate) fn set_current(&self, version: u32) -> Result<(), DbError> {
+        let name = manifest::file_name(version);
+        let text = format!("{}\n", name.trim_end_matches(".json"));
+        write_durably(&self.root.join("CURRENT"), text.as_bytes())
+            .map_err(|e| self.err(format!("cannot replace CURRENT: {e}")))
+    }
+
+    /// The manifest of `version`.
+    pub fn manifest(&self, version: u32) -> Result<Manifest, DbError> {
+        let path = self.versions_dir().join(manifest::file_name(version));
+        let bytes = std::fs::read(&path).map_err(|e| {
+            self.err(format!(
+                "version {version}: cannot read {}: {e}",
+                path.display()
+            ))
+        })?;
+        let m: Manifest = serde_json::from_slice(&bytes)
+            .map_err(|e| self.err(format!("{}: not a manifest: {e}", path.display())))?;
+        if m.format != manifest::FORMAT {
+            return Err(self.err(format!(
+                "{}: format {:?}, not {:?}",
+                path.display(),
+                m.format,
+                manifest::FORMAT
+            )));
+        }
+        if m.format_version > manifest::FORMAT_VERSION {
+            return Err(self.err(format!(
+                "{}: format version {} is newer than this poulaine reads ({}); upgrade poulaine",
+                path.display(),
+                m.format_version,
+                manifest::FORMAT_VERSION
+            )));
+        }
+        if m.version != version {
+            return Err(self.err(format!(
+                "{}: says it is version {}",
+                path.display(),
+                m.version
+            )));
+        }
+        Ok(m)
+    }
+
+    /// Writes the manifest of a new version; refuses to replace one that
+    /// a current version could refer to.
+    pub(crate) fn write_manifest(&self, m: &Manifest) -> Result<(), DbError> {
+        let path = self.versions_dir().join(manifest::file_name(m.version));
+        let mut bytes = serde_json::to_vec_pretty(m).map_err(|e| self.err(e))?;
+        bytes.push(b'\n');
+        write_durably(&path, &bytes)
+            .map_err(|e| self.err(format!("cannot write {}: {e}", path.display())))
+    }
+
+    /// Stores `bytes` as an object and returns its sha256, and whether it
+    /// was written (false: an object with these bytes was there).
+    pub(crate) fn put_object(&self, bytes: &[u8]) -> Result<(String, bool), DbError> {
+        let sha = crate::ingest::sha256_hex(bytes);
+        let path = self.object_path(&sha);
+        if let Ok(existing) = std::fs::read(&path)
+            && crate::ingest::sha256_hex(&existing) == sha
+        {
+            return Ok((sha, false));
+        }
+        write_durably(&path, bytes)
+            .map_err(|e| self.err(format!("cannot write object {}: {e}", path.display())))?;
+        Ok((sha, true))
+    }
+
+    /// The bytes of object `sha`, checked against their hash.
+    pub fn get_object(&self, sha: &str) -> Result<Vec<u8>, DbError> {
+        let path = self.object_path(sha);
+        let bytes = std::fs::read(&path).map_err(|e| DbError::Object {
+            db: self.root.display().to_string(),
+            object: sha.to_string(),
+            message: if e.kind() == std::io::ErrorKind::NotFound {
+                format!("missing ({} does not exist)", path.display())
+            } else {
+                format!("cannot read {}: {e}", path.display())
+            },
+        })?;
+        let got = crate::ingest::sha256_hex(&bytes);
+        if got != sha {
+            return Err(DbError::Object {
+                db: self.root.display().to_string(),
+                object: sha.to_string(),
+                message: format!("corrupted: its bytes hash to {got}"),
+            });
+        }
+        Ok(bytes)
+    }
+}

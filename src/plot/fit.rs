@@ -1,0 +1,179 @@
+//! `poulaine plot fit`: a captured poulaine against its four-segment
+//! Coons model (the paper's Figure 7), in the sagittal (x–z) and
+//! horizontal (x–y) planes of F.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::poulaine::PlotError;
+use crate::curve::{HermiteLoop, close_cycle};
+use crate::db::{Db, read_table};
+
+struct Fit {
+    samples: Vec<[f64; 3]>,
+    model: HermiteLoop,
+    title: String,
+}
+
+/// Draws walk `walk` of `version` (default: current) of `db` and its
+/// model into `path`; returns the fit's RMS distance, mm.
+pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Result<f64, PlotError> {
+    let read = |e: crate::db::DbError| PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let col = |e: crate::tables::ReadError| PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let v = match version {
+        Some(v) => v,
+        None => db.current().map_err(read)?,
+    };
+    let m = db.manifest(v).map_err(read)?;
+    let models = read_table(db, &m, "models").map_err(read)?;
+    let ids = models.str("walk").map_err(col)?;
+    let Some(i) = ids.iter().position(|w| w == walk) else {
+        let some: Vec<&str> = ids.iter().take(3).map(String::as_str).collect();
+        return Err(PlotError::Empty(format!(
+            "{}: version {v} has no walk {walk:?} (walks look like {})",
+            db.root.display(),
+            some.join(", ")
+        )));
+    };
+    let f = |name: &str| models.f64s(name).map(|c| c[i]).map_err(col);
+    let mut model = HermiteLoop {
+        points: [[0.0; 3]; 4],
+        tangents: [[0.0; 3]; 4],
+        spans: [0.0; 4],
+    };
+    for k in 0..4 {
+        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+            model.points[k][a] = f(&format!("p{}_{axis}_mm", k + 1))?;
+            model.tangents[k][a] = f(&format!("t{}_{axis}_mm", k + 1))?;
+        }
+        model.spans[k] = f(&format!("span{}", k + 1))?;
+    }
+    let rms = f("fit_rms_mm")?;
+    let (trial, side, cycle) = (
+        models.str("trial").map_err(col)?[i].clone(),
+        models.str("side").map_err(col)?[i].clone(),
+        models.i64s("cycle").map_err(col)?[i],
+    );
+    let p = read_table(db, &m, "poulaines").map_err(read)?;
+    let (pt, ps, pc, sample) = (
+        p.str("trial").map_err(col)?,
+        p.str("side").map_err(col)?,
+        p.i64s("cycle").map_err(col)?,
+        p.i64s("sample").map_err(col)?,
+    );
+    let (x, y, z) = (
+        p.f64s("x_mm").map_err(col)?,
+        p.f64s("y_mm").map_err(col)?,
+        p.f64s("z_mm").map_err(col)?,
+    );
+    let mut rows: Vec<(i64, [f64; 3])> = (0..pt.len())
+        .filter(|&j| pt[j] == trial && ps[j] == side && pc[j] == cycle)
+        .map(|j| (sample[j], [x[j], y[j], z[j]]))
+        .collect();
+    rows.sort_by_key(|r| r.0);
+    let raw: Vec<[f64; 3]> = rows.into_iter().map(|r| r.1).collect();
+    let closed = close_cycle(&raw);
+    let fig = Fit {
+        samples: closed.samples,
+        model,
+        title: format!(
+            "Walk {walk}: captured poulaine (closed, gap {:.1} mm) and its Coons model, {rms:.2} mm RMS",
+            closed.gap_mm
+        ),
+    };
+    super::save(path, (1200, 560), &fig).map_err(|message| PlotError::Draw {
+        path: path.display().to_string(),
+        message,
+    })?;
+    Ok(rms)
+}
+
+impl super::Figure for Fit {
+    fn render<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        let e = |x: &dyn std::fmt::Display| x.to_string();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = root
+            .titled(&self.title, ("sans-serif", 18))
+            .map_err(|x| e(&x))?;
+        let curve = self.model.polyline(60);
+        let all: Vec<[f64; 3]> = self.samples.iter().chain(&curve).copied().collect();
+        let range = |k: usize| {
+            let lo = all.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+            let hi = all.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+            let pad = (hi - lo).max(1.0) * 0.08;
+            (lo - pad)..(hi + pad)
+        };
+        for (panel, (axis, name)) in root.split_evenly((1, 2)).iter().zip([
+            (2usize, "z (mm), sagittal plane"),
+            (1usize, "y (mm), horizontal plane"),
+        ]) {
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(range(0), range(axis))
+                .map_err(|x| e(&x))?;
+            chart
+                .configure_mesh()
+                .x_desc("x (mm), direction of travel")
+                .y_desc(name)
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|x| e(&x))?;
+            let captured = RGBColor(60, 60, 60);
+            chart
+                .draw_series(
+                    self.samples
+                        .iter()
+                        .map(|p| Circle::new((p[0], p[axis]), 2, captured.filled())),
+                )
+                .map_err(|x| e(&x))?
+                .label("captured")
+                .legend(move |(x, y)| Circle::new((x + 10, y), 3, captured.filled()));
+            let colour = RGBColor(214, 39, 40);
+            let mut closed = curve.clone();
+            closed.push(curve[0]);
+            chart
+                .draw_series(LineSeries::new(
+                    closed.iter().map(|p| (p[0], p[axis])),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?
+                .label("Coons model")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            for (k, p) in self.model.points.iter().enumerate() {
+                let at = (p[0], p[axis]);
+                chart
+                    .draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))
+                    .map_err(|x| e(&x))?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("P{}", k + 1),
+                        at,
+                        ("sans-serif", 14),
+                    )))
+                    .map_err(|x| e(&x))?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(|x| e(&x))?;
+        }
+        Ok(())
+    }
+}

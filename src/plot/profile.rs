@@ -1,0 +1,168 @@
+//! `poulaine plot profile`: the mean dimensionless speed profile of a
+//! database version with its degree-20 polynomial (the paper's Figure 5),
+//! the walks' spread, and the per-segment profiles put together.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::poulaine::PlotError;
+use crate::db::{Db, read_table};
+
+struct Profile {
+    grid: Vec<f64>,
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+    polynomial: Vec<f64>,
+    segments: Option<Vec<f64>>,
+    title: String,
+}
+
+/// Draws the speed profile of `version` (default: current) of `db` into
+/// `path`; returns the number of walks it averages.
+pub fn draw_profile(db: &Db, version: Option<u32>, path: &Path) -> Result<usize, PlotError> {
+    let read = |e: crate::db::DbError| PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let v = match version {
+        Some(v) => v,
+        None => db.current().map_err(read)?,
+    };
+    let m = db.manifest(v).map_err(read)?;
+    let t = read_table(db, &m, "speed_profile").map_err(read)?;
+    let col = |e: crate::tables::ReadError| PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let names = t.str("profile").map_err(col)?;
+    let row = |name: &str| names.iter().position(|n| n == name);
+    let Some(i) = row("cycle") else {
+        return Err(PlotError::Empty(format!(
+            "{}: version {v} has no walks, so no speed profile",
+            db.root.display()
+        )));
+    };
+    let list = |c: &str, i: usize| t.lists(c).map(|l| l[i].clone()).map_err(col);
+    let walks = t
+        .get("walks")
+        .and_then(|w| match w {
+            crate::tables::Values::ListStr(l) => Some(l[i].len()),
+            _ => None,
+        })
+        .unwrap_or(0);
+    let mean_rms = t.f64s("mean_rms_rel").map_err(col)?;
+    let worst = t.f64s("worst_rms_rel").map_err(col)?;
+    let seg_row = row("segments");
+    let title = format!(
+        "Speed profile over {walks} walks (v{v:04}): polynomial vs walks RMS {:.1} % mean, {:.1} % worst{}",
+        100.0 * mean_rms[i],
+        100.0 * worst[i],
+        seg_row.map_or(String::new(), |k| format!(
+            "; per segment {:.1} % mean",
+            100.0 * mean_rms[k]
+        ))
+    );
+    let fig = Profile {
+        grid: list("grid_t", i)?,
+        mean: list("mean", i)?,
+        sd: list("sd", i)?,
+        polynomial: list("polynomial", i)?,
+        segments: seg_row.map(|k| list("polynomial", k)).transpose()?,
+        title,
+    };
+    super::save(path, (1100, 600), &fig).map_err(|message| PlotError::Draw {
+        path: path.display().to_string(),
+        message,
+    })?;
+    Ok(walks)
+}
+
+impl super::Figure for Profile {
+    fn render<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        let e = |x: &dyn std::fmt::Display| x.to_string();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = root
+            .titled(&self.title, ("sans-serif", 18))
+            .map_err(|x| e(&x))?;
+        let hi = self
+            .mean
+            .iter()
+            .zip(&self.sd)
+            .map(|(m, s)| m + s)
+            .chain(self.polynomial.iter().copied())
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(&root)
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..1.0, 0.0..hi.max(1.0))
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc("t* = t / T, from P1")
+            .y_desc("v* = v T / S")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|x| e(&x))?;
+        let grey = RGBColor(150, 150, 150);
+        for sign in [1.0, -1.0] {
+            chart
+                .draw_series(LineSeries::new(
+                    self.grid
+                        .iter()
+                        .zip(self.mean.iter().zip(&self.sd))
+                        .map(|(&t, (m, s))| (t, m + sign * s)),
+                    grey.stroke_width(1),
+                ))
+                .map_err(|x| e(&x))?;
+        }
+        let series: [(&str, &[f64], RGBColor, u32); 2] = [
+            ("mean over the walks (± 1 SD in grey)", &self.mean, BLACK, 2),
+            (
+                "degree-20 Chebyshev polynomial",
+                &self.polynomial,
+                RGBColor(214, 39, 40),
+                2,
+            ),
+        ];
+        for (label, ys, colour, w) in series {
+            chart
+                .draw_series(LineSeries::new(
+                    self.grid.iter().copied().zip(ys.iter().copied()),
+                    colour.stroke_width(w),
+                ))
+                .map_err(|x| e(&x))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        if let Some(s) = &self.segments {
+            let colour = RGBColor(31, 119, 180);
+            chart
+                .draw_series(LineSeries::new(
+                    self.grid.iter().copied().zip(s.iter().copied()),
+                    colour.stroke_width(1),
+                ))
+                .map_err(|x| e(&x))?
+                .label("four per-segment profiles, mean spans")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|x| e(&x))?;
+        Ok(())
+    }
+}
