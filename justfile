@@ -2,9 +2,9 @@
 
 corpus := "../shared/data/c3d"
 
-# The main job on the embedded default data.
+# The main job on the embedded default data: the walk database of the fixtures.
 default:
-    cargo run -- inspect fixtures/walks/S01_W1.c3d
+    cargo run -- db build walks.db fixtures/walks
 
 # Summarise a capture (add --json for scripts).
 inspect FILE *ARGS:
@@ -26,9 +26,21 @@ bench-fill:
 ingest OUT +INPUTS:
     cargo run -- ingest {{INPUTS}} -o "{{OUT}}"
 
-# Poulaines per cycle as Parquet tables (cycles, poulaines).
+# Poulaines per cycle as Parquet tables (trials, cycles, poulaines).
 extract OUT +INPUTS:
     cargo run -- extract {{INPUTS}} -o "{{OUT}}"
+
+# Build captures (files or folders) into a walk database, creating it if needed.
+db-build DB +INPUTS:
+    cargo run --release -- db build "{{DB}}" {{INPUTS}}
+
+# db build over 100 synthetic subjects x 2 walks: time per stage, peak RSS, size.
+bench-db:
+    cargo build --release
+    rm -rf target/bench-db && mkdir -p target/bench-db
+    ./target/release/poulaine fixtures --out target/bench-db/c3d --subjects 100 --walks 2
+    /usr/bin/time -v ./target/release/poulaine db build target/bench-db/db target/bench-db/c3d 2>&1 | grep -E "v0001|captures read|Elapsed|Maximum resident"
+    du -sh target/bench-db/db
 
 # Install the interop readers and run every test.
 test:

@@ -84,7 +84,7 @@ fn the_fit_matches_or_beats_the_papers_search_on_real_poulaines() {
 
 /// The profiles of `cycles`, and (mean RMS, worst RMS, worst max) of the
 /// paper's profile and of the per-segment one against them.
-fn profile_errors(cycles: &[Sampled]) -> ([f64; 3], [f64; 3], f64) {
+fn profile_errors(cycles: &[Sampled]) -> ([f64; 3], [f64; 3], f64, [f64; 3]) {
     let profiles: Vec<CycleProfile> = cycles
         .iter()
         .map(|(s, idx, rate)| cycle_profile(s, *rate, *idx).unwrap())
@@ -100,36 +100,45 @@ fn profile_errors(cycles: &[Sampled]) -> ([f64; 3], [f64; 3], f64) {
     };
     // How well the polynomial represents the mean itself.
     let fit = poulaine::profile::relative_error(&p.cycle.polynomial, &p.cycle.mean);
-    (stats(&p.cycle.errors), stats(&p.composite_errors), fit.rms)
+    (
+        stats(&p.cycle.errors),
+        stats(&p.composite_errors),
+        fit.rms,
+        stats(&p.own_span_errors),
+    )
 }
 
 #[test]
 fn the_speed_profile_represents_the_source_cycles() {
     let real = real();
-    let (one, seg, fit) = profile_errors(&real);
+    let (one, seg, fit, own) = profile_errors(&real);
     eprintln!(
-        "real, {} cycles: one profile mean RMS {:.3}, worst {:.3}, worst max {:.3}; per segment mean RMS {:.3}, worst {:.3}; polynomial vs mean {:.4}",
+        "real, {} cycles: one profile mean RMS {:.3}, worst {:.3}, worst max {:.3}; per segment mean RMS {:.3}, worst {:.3}; own spans mean {:.3}, worst {:.3}; polynomial vs mean {:.4}",
         real.len(),
         one[0],
         one[1],
         one[2],
         seg[0],
         seg[1],
+        own[0],
+        own[1],
         fit
     );
     // The paper's floor, on every cycle of one real subject.
     assert!(one[1] < 0.10, "{one:?}");
     assert!(fit < 0.05, "{fit}");
     let synthetic = fixtures();
-    let (one, seg, fit) = profile_errors(&synthetic);
+    let (one, seg, fit, own) = profile_errors(&synthetic);
     eprintln!(
-        "fixtures, {} cycles: one profile mean RMS {:.3}, worst {:.3}, worst max {:.3}; per segment mean RMS {:.3}, worst {:.3}; polynomial vs mean {:.4}",
+        "fixtures, {} cycles: one profile mean RMS {:.3}, worst {:.3}, worst max {:.3}; per segment mean RMS {:.3}, worst {:.3}; own spans mean {:.3}, worst {:.3}; polynomial vs mean {:.4}",
         synthetic.len(),
         one[0],
         one[1],
         one[2],
         seg[0],
         seg[1],
+        own[0],
+        own[1],
         fit
     );
     assert!(fit < 0.05, "{fit}");

@@ -333,12 +333,9 @@ pub fn commit(
         model::subjects_table(&all_trials, &all_walks, &subject_of).map_err(input_err)?,
     );
     let parent_models = read_table(db, &pm, "models")?;
-    let (mut walk_names, mut profiles) = model::profiles_of(&parent_models).map_err(input_err)?;
-    for m in &new_models {
-        walk_names.push(m.walk.clone());
-        profiles.push(m.profile.clone());
-    }
-    let profile_table = Frame::from(model::speed_profile_table(&walk_names, &profiles));
+    let mut profiles = model::profiles_of(&parent_models).map_err(input_err)?;
+    profiles.extend(new_models.iter().map(WalkModel::walk_profile));
+    let profile_table = Frame::from(model::speed_profile_table(&profiles));
     for (name, f) in [
         ("subjects", &subjects_table),
         ("speed_profile", &profile_table),

@@ -12,6 +12,11 @@ use crate::tables::{Frame, ReadError, Table, Values};
 /// quarter of the cycle, with a simpler speed curve than the whole.
 pub const SEGMENT_DEGREE: usize = 8;
 
+/// The shortest segment, as a share of the cycle, whose speed curve
+/// enters the per-segment profiles: a segment of one or two samples
+/// (where P4 falls next to P1) has no speed curve worth averaging.
+pub const MIN_SEGMENT_SPAN: f64 = 0.03;
+
 /// The walk id of a cycle: trial id, '-', side, cycle index.
 pub fn walk_id(trial: &str, side: &str, cycle: i64) -> String {
     format!("{trial}-{side}{cycle}")
@@ -28,14 +33,74 @@ pub struct WalkModel {
     pub side: String,
     /// Cycle index.
     pub cycle: i64,
-    /// The fit.
+    /// The characteristic point (0 for P1) at each position of the loop.
+    pub order: [usize; 4],
+    /// The fit (its loop in `order`).
     pub fit: CoonsFit,
     /// The drift removed to close the cycle, mm.
     pub closure_gap_mm: f64,
     /// The closed cycle's path length, mm.
     pub path_length_mm: f64,
-    /// Its speed curves.
+    /// Its speed curves (segments in `order`).
     pub profile: CycleProfile,
+}
+
+/// The order in which the ankle meets the characteristic points whose
+/// samples are `idx` (P1..P4) along a cycle of `n` samples, from P1: the
+/// point at each position of the loop (0 for P1). The paper's order is
+/// [0, 1, 2, 3]; crouched slow walks reach their highest point before
+/// their rearmost one, [0, 3, 1, 2]. None when two points coincide.
+pub fn loop_order(idx: [usize; 4], n: usize) -> Option<[usize; 4]> {
+    let mut order = [0, 1, 2, 3];
+    order[1..].sort_by_key(|&k| (idx[k] + n - idx[0]) % n);
+    let distinct = (0..4).all(|a| (a + 1..4).all(|b| idx[a] != idx[b]));
+    distinct.then_some(order)
+}
+
+/// `order` as stored: "P1 P2 P3 P4".
+pub fn order_name(order: &[usize; 4]) -> String {
+    order
+        .iter()
+        .map(|k| format!("P{}", k + 1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The order named `name` ([`order_name`]).
+pub fn parse_order(name: &str) -> Option<[usize; 4]> {
+    let v: Vec<usize> = name
+        .split_whitespace()
+        .map(|p| p.strip_prefix('P')?.parse::<usize>().ok()?.checked_sub(1))
+        .collect::<Option<_>>()?;
+    let order: [usize; 4] = v.try_into().ok()?;
+    let mut seen = order;
+    seen.sort_unstable();
+    (seen == [0, 1, 2, 3] && order[0] == 0).then_some(order)
+}
+
+/// The loop of row `i` of a `models` table, in its loop order.
+pub fn loop_of(models: &Frame, i: usize) -> Result<crate::curve::HermiteLoop, ReadError> {
+    let order_col = models.str("loop_order")?;
+    let order = parse_order(&order_col[i]).ok_or_else(|| ReadError {
+        source_name: "table models".into(),
+        message: format!(
+            "row {i}: loop_order {:?} is not an order of P1..P4",
+            order_col[i]
+        ),
+    })?;
+    let mut l = crate::curve::HermiteLoop {
+        points: [[0.0; 3]; 4],
+        tangents: [[0.0; 3]; 4],
+        spans: [0.0; 4],
+    };
+    for (j, &k) in order.iter().enumerate() {
+        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+            l.points[j][a] = models.f64s(&format!("p{}_{axis}_mm", k + 1))?[i];
+            l.tangents[j][a] = models.f64s(&format!("t{}_{axis}_mm", k + 1))?[i];
+        }
+        l.spans[j] = models.f64s(&format!("span{}", k + 1))?[i];
+    }
+    Ok(l)
 }
 
 /// The samples (in F, mm, in time order) of every walk of `poulaines`,
@@ -75,7 +140,7 @@ pub fn model_walk(
     rate: f64,
 ) -> Result<WalkModel, String> {
     let n = samples.len() as i64;
-    let mut idx = [0usize; 4];
+    let mut named = [0usize; 4];
     for (k, &f) in point_frames.iter().enumerate() {
         let i = f - first_frame;
         if !(0..n).contains(&i) {
@@ -85,8 +150,18 @@ pub fn model_walk(
                 first_frame + n - 1
             ));
         }
-        idx[k] = i as usize;
+        named[k] = i as usize;
     }
+    // Where the ankle is highest at its rearmost point (P1 and P4 on one
+    // sample), P4 is taken one sample earlier: its x is then within a
+    // hair of the minimum (x turns there), and the loop keeps four
+    // segments, in the paper's order.
+    if named[3] == named[0] {
+        named[3] = (named[0] + samples.len() - 1) % samples.len();
+    }
+    let order =
+        loop_order(named, samples.len()).ok_or("two characteristic points fall on one sample")?;
+    let idx = order.map(|k| named[k]);
     let closed = close_cycle(samples);
     let fit = fit_coons(&closed.samples, idx).map_err(|e| e.to_string())?;
     let profile = profile::cycle_profile(&closed.samples, rate, idx)
@@ -103,6 +178,7 @@ pub fn model_walk(
         trial: walk.1.to_string(),
         side: walk.2.to_string(),
         cycle: walk.3,
+        order,
         fit,
         closure_gap_mm: closed.gap_mm,
         path_length_mm,
@@ -122,7 +198,10 @@ pub fn models_table(models: &[WalkModel]) -> Table {
             "cycle",
             Values::I64(models.iter().map(|m| m.cycle).collect()),
         ),
+        ("loop_order", s(&|m| order_name(&m.order))),
     ];
+    // Columns by characteristic point: its position in each walk's loop.
+    let at = |m: &WalkModel, k: usize| m.order.iter().position(|&o| o == k).unwrap_or(k);
     const P: [[&str; 3]; 4] = [
         ["p1_x_mm", "p1_y_mm", "p1_z_mm"],
         ["p2_x_mm", "p2_y_mm", "p2_z_mm"],
@@ -137,16 +216,16 @@ pub fn models_table(models: &[WalkModel]) -> Table {
     ];
     for (k, names) in P.iter().enumerate() {
         for (a, name) in names.iter().enumerate() {
-            cols.push((name, f(&|m| m.fit.model.points[k][a])));
+            cols.push((name, f(&|m| m.fit.model.points[at(m, k)][a])));
         }
     }
     for (k, names) in T.iter().enumerate() {
         for (a, name) in names.iter().enumerate() {
-            cols.push((name, f(&|m| m.fit.model.tangents[k][a])));
+            cols.push((name, f(&|m| m.fit.model.tangents[at(m, k)][a])));
         }
     }
     for (k, name) in ["span1", "span2", "span3", "span4"].iter().enumerate() {
-        cols.push((name, f(&|m| m.fit.model.spans[k])));
+        cols.push((name, f(&|m| m.fit.model.spans[at(m, k)])));
     }
     let fractions = [
         "length_fraction1",
@@ -155,7 +234,7 @@ pub fn models_table(models: &[WalkModel]) -> Table {
         "length_fraction4",
     ];
     for (k, name) in fractions.iter().enumerate() {
-        cols.push((name, f(&|m| m.profile.length_fractions[k])));
+        cols.push((name, f(&|m| m.profile.length_fractions[at(m, k)])));
     }
     cols.extend([
         ("fit_rms_mm", f(&|m| m.fit.rms_mm)),
@@ -183,7 +262,7 @@ pub fn models_table(models: &[WalkModel]) -> Table {
             Values::ListF64(
                 models
                     .iter()
-                    .map(|m| m.profile.segments[k].clone())
+                    .map(|m| m.profile.segments[at(m, k)].clone())
                     .collect(),
             ),
         ));
@@ -194,9 +273,40 @@ pub fn models_table(models: &[WalkModel]) -> Table {
     }
 }
 
-/// The speed curves of every row of a `models` table, and their walk ids.
-pub fn profiles_of(models: &Frame) -> Result<(Vec<String>, Vec<CycleProfile>), ReadError> {
+/// A walk's speed curves, with its id and whether its loop is in the
+/// paper's order (its segments then match the per-segment profiles').
+#[derive(Clone, Debug)]
+pub struct WalkProfile {
+    /// Walk id.
+    pub walk: String,
+    /// Loop in the order P1 P2 P3 P4.
+    pub paper_order: bool,
+    /// Its curves (segments by the point they start from).
+    pub profile: CycleProfile,
+}
+
+impl WalkModel {
+    /// This walk's [`WalkProfile`], its segments by starting point.
+    pub fn walk_profile(&self) -> WalkProfile {
+        let at = |k: usize| self.order.iter().position(|&o| o == k).unwrap_or(k);
+        let p = &self.profile;
+        WalkProfile {
+            walk: self.walk.clone(),
+            paper_order: self.order == [0, 1, 2, 3],
+            profile: CycleProfile {
+                v_star: p.v_star.clone(),
+                segments: std::array::from_fn(|k| p.segments[at(k)].clone()),
+                time_fractions: std::array::from_fn(|k| p.time_fractions[at(k)]),
+                length_fractions: std::array::from_fn(|k| p.length_fractions[at(k)]),
+            },
+        }
+    }
+}
+
+/// The speed curves of every row of a `models` table.
+pub fn profiles_of(models: &Frame) -> Result<Vec<WalkProfile>, ReadError> {
     let walks = models.str("walk")?.to_vec();
+    let order = models.str("loop_order")?;
     let v = models.lists("v_star")?;
     let segs = [
         models.lists("v_star_segment1")?,
@@ -216,59 +326,75 @@ pub fn profiles_of(models: &Frame) -> Result<(Vec<String>, Vec<CycleProfile>), R
         models.f64s("length_fraction3")?,
         models.f64s("length_fraction4")?,
     ];
-    let profiles = (0..walks.len())
-        .map(|i| CycleProfile {
-            v_star: v[i].clone(),
-            segments: std::array::from_fn(|k| segs[k][i].clone()),
-            time_fractions: std::array::from_fn(|k| spans[k][i]),
-            length_fractions: std::array::from_fn(|k| fr[k][i]),
+    Ok((0..walks.len())
+        .map(|i| WalkProfile {
+            walk: walks[i].clone(),
+            paper_order: order[i] == "P1 P2 P3 P4",
+            profile: CycleProfile {
+                v_star: v[i].clone(),
+                segments: std::array::from_fn(|k| segs[k][i].clone()),
+                time_fractions: std::array::from_fn(|k| spans[k][i]),
+                length_fractions: std::array::from_fn(|k| fr[k][i]),
+            },
         })
-        .collect();
-    Ok((walks, profiles))
+        .collect())
 }
 
-/// The `speed_profile` table over `profiles` (walk ids in `walks`):
-/// empty without walks, or when a curve is not on the grid.
-pub fn speed_profile_table(walks: &[String], profiles: &[CycleProfile]) -> Table {
-    let usable: Vec<usize> = (0..profiles.len())
-        .filter(|&i| {
-            let p = &profiles[i];
-            p.v_star.len() == profile::GRID && p.segments.iter().all(|s| s.len() == profile::GRID)
+/// The `speed_profile` table over `walks`: the whole-cycle profile over
+/// every walk; the per-segment ones, and the four put together, over the
+/// walks whose loop is in the paper's order (the others' segments join
+/// other points) and whose segments all span [`MIN_SEGMENT_SPAN`]. Empty without walks; a walk whose curves are not on the
+/// grid is left out.
+pub fn speed_profile_table(walks: &[WalkProfile]) -> Table {
+    let on_grid = |w: &&WalkProfile| {
+        w.profile.v_star.len() == profile::GRID
+            && w.profile.segments.iter().all(|s| s.len() == profile::GRID)
+    };
+    let all: Vec<&WalkProfile> = walks.iter().filter(on_grid).collect();
+    let paper: Vec<&WalkProfile> = all
+        .iter()
+        .copied()
+        .filter(|w| {
+            w.paper_order
+                && w.profile
+                    .time_fractions
+                    .iter()
+                    .all(|&f| f >= MIN_SEGMENT_SPAN)
         })
         .collect();
-    let refs: Vec<&CycleProfile> = usable.iter().map(|&i| &profiles[i]).collect();
-    let names: Vec<String> = usable.iter().map(|&i| walks[i].clone()).collect();
-    let mut rows: Vec<(String, usize, f64, &MeanProfile)> = Vec::new();
-    let built = profile::speed_profiles(&refs, SEGMENT_DEGREE);
-    let mut composite: Option<(&[ProfileError], Vec<f64>)> = None;
-    if let Some(p) = &built {
-        rows.push(("cycle".into(), p.cycle.degree, 1.0, &p.cycle));
-        for (k, s) in p.segments.iter().enumerate() {
-            rows.push((
-                format!("segment{}", k + 1),
-                s.degree,
-                p.time_fractions[k],
-                s,
-            ));
-        }
-        composite = Some((&p.composite_errors, Vec::new()));
-    }
+    let names = |v: &[&WalkProfile]| v.iter().map(|w| w.walk.clone()).collect::<Vec<_>>();
     let g = profile::grid();
     let mut c = Columns::default();
-    for (name, degree, span, m) in &rows {
+    let curves: Vec<&[f64]> = all.iter().map(|w| w.profile.v_star.as_slice()).collect();
+    if let Some(m) = profile::mean_profile(&curves, profile::DEGREE) {
         c.push(
-            name,
-            *degree,
-            *span,
+            "cycle",
+            m.degree,
+            1.0,
             m.coefficients.clone(),
             &g,
-            m,
+            &m,
             &m.polynomial,
-            &names,
+            &names(&all),
             &m.errors,
         );
     }
-    if let (Some(p), Some((errors, _))) = (&built, composite) {
+    let refs: Vec<&CycleProfile> = paper.iter().map(|w| &w.profile).collect();
+    if let Some(p) = profile::speed_profiles(&refs, SEGMENT_DEGREE) {
+        let seg_names = names(&paper);
+        for (k, m) in p.segments.iter().enumerate() {
+            c.push(
+                &format!("segment{}", k + 1),
+                m.degree,
+                p.time_fractions[k],
+                m.coefficients.clone(),
+                &g,
+                m,
+                &m.polynomial,
+                &seg_names,
+                &m.errors,
+            );
+        }
         // The four segment polynomials put together over the cycle, with
         // the mean spans and the walks' mean length fractions.
         let n = refs.len().max(1) as f64;
@@ -284,8 +410,8 @@ pub fn speed_profile_table(walks: &[String], profiles: &[CycleProfile]) -> Table
             &g,
             &p.cycle,
             &poly,
-            &names,
-            errors,
+            &seg_names,
+            &p.composite_errors,
         );
     }
     c.table()
@@ -471,4 +597,25 @@ pub fn subjects_table(
             ("speed_m_s", Values::F64(speed)),
         ],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn loop_orders() {
+        // From a foot strike: P2 near the end, P3, P4, P1.
+        assert_eq!(loop_order([75, 110, 27, 65], 114), Some([0, 1, 2, 3]));
+        // A crouched walk: the ankle highest (P1) before its rearmost (P4).
+        assert_eq!(loop_order([86, 133, 27, 90], 135), Some([0, 3, 1, 2]));
+        assert_eq!(loop_order([5, 5, 27, 90], 135), None);
+        for o in [[0, 1, 2, 3], [0, 3, 1, 2]] {
+            assert_eq!(parse_order(&order_name(&o)), Some(o));
+        }
+        assert_eq!(order_name(&[0, 3, 1, 2]), "P1 P4 P2 P3");
+        assert_eq!(parse_order("P2 P1 P3 P4"), None);
+        assert_eq!(parse_order("P1 P1 P3 P4"), None);
+        assert_eq!(parse_order("P1 P2 P3"), None);
+    }
 }

@@ -43,18 +43,7 @@ pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Resul
         )));
     };
     let f = |name: &str| models.f64s(name).map(|c| c[i]).map_err(col);
-    let mut model = HermiteLoop {
-        points: [[0.0; 3]; 4],
-        tangents: [[0.0; 3]; 4],
-        spans: [0.0; 4],
-    };
-    for k in 0..4 {
-        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
-            model.points[k][a] = f(&format!("p{}_{axis}_mm", k + 1))?;
-            model.tangents[k][a] = f(&format!("t{}_{axis}_mm", k + 1))?;
-        }
-        model.spans[k] = f(&format!("span{}", k + 1))?;
-    }
+    let model = crate::db::model::loop_of(&models, i).map_err(col)?;
     let rms = f("fit_rms_mm")?;
     let (trial, side, cycle) = (
         models.str("trial").map_err(col)?[i].clone(),

@@ -229,9 +229,12 @@ pub struct SpeedProfiles {
     pub segments: [MeanProfile; 4],
     /// Mean share of the cycle's duration per segment.
     pub time_fractions: [f64; 4],
-    /// The four segment polynomials put together ([`from_segments`])
-    /// against each cycle.
+    /// The four segment polynomials put together ([`from_segments`]) with
+    /// the mean spans, against each cycle.
     pub composite_errors: Vec<ProfileError>,
+    /// The same with each cycle's own spans (its segments' shares of its
+    /// duration, which its Coons model carries).
+    pub own_span_errors: Vec<ProfileError>,
 }
 
 /// Builds the profiles from every cycle's; the per-segment polynomials
@@ -256,11 +259,19 @@ pub fn speed_profiles(cycles: &[&CycleProfile], segment_degree: usize) -> Option
             relative_error(&p, &c.v_star)
         })
         .collect();
+    let own_span_errors = cycles
+        .iter()
+        .map(|c| {
+            let p = from_segments(&coefficients, &c.time_fractions, &c.length_fractions);
+            relative_error(&p, &c.v_star)
+        })
+        .collect();
     Some(SpeedProfiles {
         cycle,
         segments,
         time_fractions,
         composite_errors,
+        own_span_errors,
     })
 }
 
