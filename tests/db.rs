@@ -479,3 +479,34 @@ fn two_concurrent_committers_both_land() {
         "{messages:?}"
     );
 }
+
+#[test]
+fn two_builds_creating_one_database_both_land() {
+    let db = tmp("db-concurrent-build");
+    let a = captures("db-cb-a", &[3]);
+    let b = captures("db-cb-b", &[4]);
+    let run = |c: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_poulaine"))
+            .args(["db", "build", s(&db), s(c)])
+            .output()
+            .unwrap()
+    };
+    let (ra, rb) = std::thread::scope(|sc| {
+        let ha = sc.spawn(|| run(&a));
+        let hb = sc.spawn(|| run(&b));
+        (ha.join().unwrap(), hb.join().unwrap())
+    });
+    let (oa, ob) = (ok(&ra), ok(&rb));
+    // One of them made the database, both committed.
+    assert_eq!(
+        [&oa, &ob]
+            .iter()
+            .filter(|o| o.contains("new database"))
+            .count(),
+        1,
+        "{oa}\n{ob}"
+    );
+    assert_eq!(current(&db), "v0002");
+    assert_eq!(show(&db, None)["subjects"], 2);
+    ok(&poulaine(&["db", "verify", s(&db)]));
+}

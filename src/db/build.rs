@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
+use super::DbError;
 use super::commit::{CommitOutcome, Extracted, commit};
-use super::{Db, DbError};
 use crate::fill::cascade::{FillOptions, fill};
 use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture};
 use crate::markerset::MarkerSet;
@@ -49,12 +49,9 @@ pub fn build(
 ) -> Result<BuildOutcome, DbError> {
     let files = crate::ingest::expand(paths)
         .map_err(|e| DbError::Input(format!("cannot list the captures: {e}")))?;
-    let mut db = Db::at(root);
     let mut out = BuildOutcome::default();
-    if !db.exists() {
-        db = super::init(root)?;
-        out.created = true;
-    }
+    let (db, created) = super::read::init_if_absent(root)?;
+    out.created = created;
     let known: HashSet<String> = db
         .manifest(db.current()?)?
         .sources

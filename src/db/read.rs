@@ -11,15 +11,28 @@ use crate::tables::{self, Frame};
 /// Creates an empty database at `root`: version 0, with every table
 /// empty. An existing database is an error.
 pub fn init(root: &Path) -> Result<Db, DbError> {
-    let db = Db::at(root);
-    if db.exists() {
-        return Err(DbError::Store {
+    match init_if_absent(root)? {
+        (db, true) => Ok(db),
+        (_, false) => Err(DbError::Store {
             db: root.display().to_string(),
             message: "a database is already there".into(),
-        });
+        }),
+    }
+}
+
+/// The database at `root`, created empty if there is none; whether it
+/// was created. The check is made under the writers' lock, so two
+/// processes creating the same database make one.
+pub fn init_if_absent(root: &Path) -> Result<(Db, bool), DbError> {
+    let db = Db::at(root);
+    if db.exists() {
+        return Ok((db, false));
     }
     db.create_layout()?;
     let _lock = db.lock()?;
+    if db.exists() {
+        return Ok((db, false));
+    }
     let m = Manifest {
         format: FORMAT.into(),
         format_version: FORMAT_VERSION,
@@ -46,7 +59,7 @@ pub fn init(root: &Path) -> Result<Db, DbError> {
     };
     db.write_manifest(&m)?;
     db.set_current(0)?;
-    Ok(db)
+    Ok((db, true))
 }
 
 /// Table `name` of manifest `m`: its parts read, their hashes and
