@@ -256,3 +256,92 @@ pub fn bench_extract(
     }
     Ok(out)
 }
+
+/// Inverse-kinematics speed on one core.
+#[derive(Clone, Debug, Serialize)]
+pub struct IkBench {
+    /// Frames solved.
+    pub frames: usize,
+    /// Frames per second, the multidirectional search of the null space
+    /// included (the whole per-frame solve).
+    pub frames_per_s_mds: f64,
+    /// Frames per second of the minimum-norm solve (no secondary task).
+    pub frames_per_s_dls: f64,
+    /// One damped least-squares correction: forward kinematics, the
+    /// analytic Jacobian and the damped pseudo-inverse, µs.
+    pub us_per_step_dls: f64,
+    /// The damped pseudo-inverse alone, J given, µs.
+    pub us_per_dls_solve: f64,
+    /// The largest ankle error over the frames, mm.
+    pub ankle_error_max_mm: f64,
+    /// Mean secondary-cost evaluations per frame.
+    pub evaluations_per_frame: f64,
+}
+
+/// Solves `frames` frames of a reachable walk-like ankle path (120 frames
+/// a cycle at 100 Hz, cycled) for a 479/458 mm skeleton, then times the
+/// damped least-squares step alone.
+pub fn bench_ik(frames: usize) -> IkBench {
+    use crate::synth::ik::solve::{SolveOptions, sinusoidal_walk, solve_frame};
+    use crate::synth::ik::{
+        Data, Model, X, compute_jacobian, damped_pseudo_inverse_step, forward_kinematics,
+    };
+    use std::hint::black_box;
+    let m = Model::human(479.0, 458.0, 180.0, 70.0);
+    let (qs, xs) = sinusoidal_walk(&m, 120);
+    let frames = frames.max(1);
+    let mut d = Data::default();
+    let run = |o: &SolveOptions, d: &mut Data| {
+        let mut q = qs[0];
+        let (mut worst, mut evals) = (0.0f64, 0usize);
+        let t = Instant::now();
+        for f in 0..frames {
+            let (next, r) = solve_frame(&m, d, &q, &xs[(f + 1) % xs.len()], 0.01, o);
+            worst = worst.max(r.error_mm);
+            evals += r.evaluations;
+            q = next;
+        }
+        (frames as f64 / t.elapsed().as_secs_f64(), worst, evals)
+    };
+    let (fps_mds, worst_mds, evals) = run(&SolveOptions::default(), &mut d);
+    let plain = SolveOptions {
+        mds: None,
+        ..SolveOptions::default()
+    };
+    let (fps_dls, worst_dls, _) = run(&plain, &mut d);
+    let reps = 200_000;
+    let dx = X::new(1.0, -0.5, 0.8, -0.6, 0.4, 1.2);
+    let t = Instant::now();
+    for i in 0..reps {
+        let q = black_box(&qs[i % qs.len()]);
+        forward_kinematics(&m, &mut d, q);
+        compute_jacobian(&mut d);
+        black_box(damped_pseudo_inverse_step(
+            &d.jacobian,
+            black_box(&dx),
+            20.0,
+        ));
+    }
+    let us_step = t.elapsed().as_secs_f64() * 1e6 / reps as f64;
+    forward_kinematics(&m, &mut d, &qs[7]);
+    compute_jacobian(&mut d);
+    let j = d.jacobian;
+    let t = Instant::now();
+    for _ in 0..reps {
+        black_box(damped_pseudo_inverse_step(
+            black_box(&j),
+            black_box(&dx),
+            20.0,
+        ));
+    }
+    let us_solve = t.elapsed().as_secs_f64() * 1e6 / reps as f64;
+    IkBench {
+        frames,
+        frames_per_s_mds: fps_mds,
+        frames_per_s_dls: fps_dls,
+        us_per_step_dls: us_step,
+        us_per_dls_solve: us_solve,
+        ankle_error_max_mm: worst_mds.max(worst_dls),
+        evaluations_per_frame: evals as f64 / frames as f64,
+    }
+}

@@ -20,4 +20,5 @@ pub mod markerset;
 pub mod parallel;
 pub mod plot;
 pub mod profile;
+pub mod synth;
 pub mod tables;

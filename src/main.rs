@@ -324,6 +324,16 @@ enum PlotCommand {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Inverse-kinematics speed on one core: frames per second with the null-space search,
+    /// and one damped least-squares step.
+    Ik {
+        /// Frames to solve.
+        #[arg(long, default_value_t = 20_000)]
+        frames: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// C3D read throughput: each file read and decoded repeatedly in-process.
     Read {
         /// The C3D files.
@@ -596,6 +606,25 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 cycles.len(),
                 output.display()
             );
+        }
+        Command::Bench {
+            what: BenchCommand::Ik { frames, json },
+        } => {
+            let r = bench::bench_ik(frames);
+            if json {
+                emitln!("{}", serde_json::to_string(&r)?);
+            } else {
+                emitln!(
+                    "{} frames: {:.0} frames/s with the null-space search ({:.1} evaluations a frame), {:.0} frames/s without; one damped least-squares step {:.2} µs (the solve alone {:.2} µs); largest ankle error {:.2e} mm",
+                    r.frames,
+                    r.frames_per_s_mds,
+                    r.evaluations_per_frame,
+                    r.frames_per_s_dls,
+                    r.us_per_step_dls,
+                    r.us_per_dls_solve,
+                    r.ankle_error_max_mm
+                );
+            }
         }
         Command::Bench {
             what:

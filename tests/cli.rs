@@ -202,3 +202,14 @@ fn bench_read_json_reports_throughput() {
     assert!(files[0]["mb_s"].as_f64().unwrap() > 0.0);
     assert!(j["aggregate_mb_s"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn bench_ik_json_has_its_fixed_keys() {
+    let o = common::poulaine(&["bench", "ik", "--frames", "300", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["frames_per_s_mds"].as_f64().unwrap() > 0.0);
+    assert!(v["us_per_step_dls"].as_f64().unwrap() > 0.0);
+    assert!(v["ankle_error_max_mm"].as_f64().unwrap() < 0.01, "{v}");
+    assert_eq!(v["frames"], 300);
+}

@@ -1,0 +1,197 @@
+//! One frame of the synthesis: Δθ = J⁺ΔX + (I − J⁺J)δ, with ΔX from the
+//! current pose to the frame's target (closed loop: the ankles' error does
+//! not accumulate), the damped pseudo-inverse near singularities, and δ
+//! chosen in an orthonormal basis of the null space (5 dimensions) by
+//! multidirectional search on α1 f1 + α2 f2 + α3 f3.
+
+use super::chain::{
+    Data, Model, Q, X, compute_jacobian, damped_pseudo_inverse_step, effectors, forward_kinematics,
+    null_space_basis,
+};
+use super::mds::{MdsOptions, multidirectional_search};
+use super::tasks::{joint_limit_cost, rest_posture_cost, rotational_kinetic_energy};
+
+/// How a frame is solved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveOptions {
+    /// Weights of f1 (joint limits), f2 (rotational kinetic energy, J)
+    /// and f3 (distance to rest, rad²).
+    pub alpha: [f64; 3],
+    /// Below this smallest singular value of J (mm/rad), steps are damped.
+    pub dls_threshold: f64,
+    /// Ankle error to reach, mm.
+    pub tolerance_mm: f64,
+    /// Corrections of the ankles per frame, at most.
+    pub max_corrections: usize,
+    /// The null-space search (None: the minimum-norm solution only).
+    pub mds: Option<MdsOptions>,
+}
+
+impl Default for SolveOptions {
+    fn default() -> SolveOptions {
+        SolveOptions {
+            alpha: [1.0, 0.05, 1.0],
+            dls_threshold: 20.0,
+            tolerance_mm: 1e-4,
+            max_corrections: 12,
+            mds: Some(MdsOptions {
+                initial_step: 0.01,
+                tolerance: 1e-4,
+                max_iterations: 12,
+            }),
+        }
+    }
+}
+
+/// What a frame's solve did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameReport {
+    /// The ankles' distance to their targets at the end, mm (the larger).
+    pub error_mm: f64,
+    /// Damped pseudo-inverse corrections made.
+    pub corrections: usize,
+    /// Evaluations of the secondary cost.
+    pub evaluations: usize,
+    /// The secondary cost at the end.
+    pub cost: f64,
+}
+
+/// The larger of the two ankles' distances to `target`.
+fn ankle_error(data: &Data, target: &X) -> f64 {
+    let d = target - effectors(data);
+    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let r = (d[3] * d[3] + d[4] * d[4] + d[5] * d[5]).sqrt();
+    l.max(r)
+}
+
+/// Moves `q` until the ankles are within the tolerance of `target` (or the
+/// corrections run out); returns the corrections made. `data` holds the
+/// kinematics and Jacobian of the final `q`.
+fn reach(model: &Model, data: &mut Data, q: &mut Q, target: &X, o: &SolveOptions) -> usize {
+    let mut n = 0;
+    loop {
+        forward_kinematics(model, data, q);
+        compute_jacobian(data);
+        if ankle_error(data, target) < o.tolerance_mm || n >= o.max_corrections {
+            return n;
+        }
+        let dx = target - effectors(data);
+        *q += damped_pseudo_inverse_step(&data.jacobian, &dx, o.dls_threshold);
+        n += 1;
+    }
+}
+
+/// The secondary cost α1 f1 + α2 f2 + α3 f3 at `q` (kinematics in `data`)
+/// coming from `q_prev` in `dt`.
+pub fn secondary_cost(
+    model: &Model,
+    data: &Data,
+    q: &Q,
+    q_prev: &Q,
+    dt: f64,
+    alpha: &[f64; 3],
+) -> f64 {
+    alpha[0] * joint_limit_cost(model, q)
+        + alpha[1] * rotational_kinetic_energy(model, data, q, q_prev, dt)
+        + alpha[2] * rest_posture_cost(model, q)
+}
+
+/// Solves one frame: from the previous frame's `q_prev`, the pose whose
+/// ankles are at `target` (F, mm) `dt` seconds later, the null space spent
+/// on the secondary cost.
+pub fn solve_frame(
+    model: &Model,
+    data: &mut Data,
+    q_prev: &Q,
+    target: &X,
+    dt: f64,
+    o: &SolveOptions,
+) -> (Q, FrameReport) {
+    let mut q = *q_prev;
+    let mut report = FrameReport {
+        corrections: reach(model, data, &mut q, target, o),
+        ..FrameReport::default()
+    };
+    if let Some(mds) = &o.mds {
+        let basis = null_space_basis(&data.jacobian);
+        let base = q;
+        let mut work = data.clone();
+        let mut cost = |d: &[f64; 5]| {
+            let qd = base + basis * nalgebra::SVector::<f64, 5>::from_column_slice(d);
+            forward_kinematics(model, &mut work, &qd);
+            secondary_cost(model, &work, &qd, q_prev, dt, &o.alpha)
+        };
+        let r = multidirectional_search(&mut cost, [0.0; 5], mds);
+        report.evaluations = r.evaluations;
+        q = base + basis * nalgebra::SVector::<f64, 5>::from_column_slice(&r.x);
+        // The null space is the tangent space: a finite move along it
+        // shifts the ankles at second order; bring them back.
+        report.corrections += reach(model, data, &mut q, target, o);
+    }
+    report.error_mm = ankle_error(data, target);
+    report.cost = secondary_cost(model, data, &q, q_prev, dt, &o.alpha);
+    (q, report)
+}
+
+/// Ankle targets of `frames` frames over one cycle, from a known joint
+/// trajectory (walk-like sinusoids) through forward kinematics: reachable
+/// by construction; with the joint angles that make them. For tests and
+/// benchmarks.
+pub fn sinusoidal_walk(model: &Model, frames: usize) -> (Vec<Q>, Vec<X>) {
+    let mut d = Data::default();
+    let mut qs = Vec::new();
+    let mut xs = Vec::new();
+    for f in 0..frames {
+        let t = 2.0 * std::f64::consts::PI * f as f64 / frames as f64;
+        let mut q = Q::zeros();
+        q[0] = 0.05 + 0.02 * t.sin();
+        q[1] = 0.04 * t.cos();
+        q[2] = 0.06 * t.sin();
+        for s in 0..2 {
+            let ph = t + s as f64 * std::f64::consts::PI;
+            let b = 3 + 4 * s;
+            q[b] = 0.2 + 0.35 * ph.sin();
+            q[b + 1] = 0.03 * ph.cos();
+            q[b + 2] = 0.05 * ph.sin();
+            q[b + 3] = -0.5 - 0.45 * (ph + 0.8).sin();
+        }
+        forward_kinematics(model, &mut d, &q);
+        qs.push(q);
+        xs.push(effectors(&d));
+    }
+    (qs, xs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cycle_is_tracked_and_the_null_space_lowers_the_cost() {
+        let m = Model::human(479.0, 458.0, 180.0, 70.0);
+        let (qs, xs) = sinusoidal_walk(&m, 120);
+        let dt = 0.01;
+        let mut d = Data::default();
+        let run = |o: &SolveOptions, d: &mut Data| {
+            let mut q = qs[0];
+            let mut total = 0.0;
+            let mut worst: f64 = 0.0;
+            for x in &xs[1..] {
+                let (next, r) = solve_frame(&m, d, &q, x, dt, o);
+                worst = worst.max(r.error_mm);
+                total += r.cost;
+                q = next;
+                assert!(q.iter().all(|v| v.is_finite()));
+            }
+            (worst, total)
+        };
+        let plain = SolveOptions {
+            mds: None,
+            ..SolveOptions::default()
+        };
+        let (e0, c0) = run(&plain, &mut d);
+        let (e1, c1) = run(&SolveOptions::default(), &mut d);
+        assert!(e0 < 0.01 && e1 < 0.01, "{e0} {e1}");
+        assert!(c1 < c0, "null-space search {c1} vs minimum norm {c0}");
+    }
+}

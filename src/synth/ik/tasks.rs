@@ -1,0 +1,96 @@
+//! The secondary tasks the null space of the ankles' task is spent on
+//! (paper §2.2): f1 keeps the joints from their limits, f2 the rotational
+//! kinetic energy of the five segments low, f3 the posture near rest.
+
+use nalgebra::Vector3;
+
+use super::chain::{DOF, Data, Model, Q};
+
+/// f1: per DOF, exp((θ − upper)/w) + exp((lower − θ)/w), w a fortieth of
+/// its range: near 0 inside the range, rising steeply at either limit
+/// (the bathtub of the paper's Figure 6), e⁻²⁰ ≈ 2·10⁻⁹ at mid-range.
+pub fn joint_limit_cost(model: &Model, q: &Q) -> f64 {
+    (0..DOF)
+        .map(|i| {
+            let (l, u) = (model.lower[i], model.upper[i]);
+            let w = (u - l).abs().max(1e-6) / 40.0;
+            ((q[i] - u) / w).exp() + ((l - q[i]) / w).exp()
+        })
+        .sum()
+}
+
+/// Whether `q` is within the limits of `model` at every DOF.
+pub fn within_limits(model: &Model, q: &Q) -> bool {
+    (0..DOF).all(|i| q[i] >= model.lower[i] - 1e-9 && q[i] <= model.upper[i] + 1e-9)
+}
+
+/// f2: the rotational kinetic energy ½ Σ ωᵀ I ω of the pelvis (with the
+/// trunk), the thighs and the shanks, J, at configuration `q` (whose
+/// [`forward_kinematics`](super::forward_kinematics) is in `data`) moving
+/// from `q_prev` in `dt` seconds. Each segment's angular velocity is the
+/// sum of its chain's axes times their rates, taken into the segment's
+/// frame for its principal moments.
+pub fn rotational_kinetic_energy(model: &Model, data: &Data, q: &Q, q_prev: &Q, dt: f64) -> f64 {
+    let rate = (q - q_prev) / dt;
+    let mut w_pelvis = Vector3::zeros();
+    for d in 0..3 {
+        w_pelvis += data.axes[d] * rate[d];
+    }
+    let energy = |w: &Vector3<f64>, r: &nalgebra::Matrix3<f64>, k: usize| {
+        let b = r.transpose() * w;
+        let i = model.segments[k].moments_kg_m2;
+        0.5 * (i[0] * b.x * b.x + i[1] * b.y * b.y + i[2] * b.z * b.z)
+    };
+    let mut e = energy(&w_pelvis, &data.pelvis, 0);
+    for s in 0..2 {
+        let b = 3 + 4 * s;
+        let mut w_thigh = w_pelvis;
+        for d in 0..3 {
+            w_thigh += data.axes[b + d] * rate[b + d];
+        }
+        let w_shank = w_thigh + data.axes[b + 3] * rate[b + 3];
+        e += energy(&w_thigh, &data.thighs[s], 1 + s);
+        e += energy(&w_shank, &data.shanks[s], 3 + s);
+    }
+    e
+}
+
+/// f3: the squared distance to the rest posture, rad².
+pub fn rest_posture_cost(model: &Model, q: &Q) -> f64 {
+    (q - model.rest).norm_squared()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::chain::forward_kinematics;
+    use super::*;
+
+    #[test]
+    fn the_tasks_behave() {
+        let m = Model::human(450.0, 430.0, 170.0, 70.0);
+        let mid = (m.lower + m.upper) / 2.0;
+        assert!(joint_limit_cost(&m, &mid) < 1e-6);
+        let mut near = mid;
+        near[6] = m.lower[6] + 0.01;
+        assert!(joint_limit_cost(&m, &near) > 0.5);
+        assert!(within_limits(&m, &mid) && within_limits(&m, &near));
+        near[6] = m.lower[6] - 0.01;
+        assert!(!within_limits(&m, &near));
+        assert_eq!(rest_posture_cost(&m, &m.rest), 0.0);
+        // A thigh alone swinging at ω about its lateral axis: ½ I_yy ω².
+        let mut d = Data::default();
+        let q0 = Q::zeros();
+        let mut q1 = Q::zeros();
+        q1[3] = 0.01;
+        forward_kinematics(&m, &mut d, &q1);
+        let dt = 0.01;
+        let e = rotational_kinetic_energy(&m, &d, &q1, &q0, dt);
+        let (ti, si) = (
+            m.segments[1].moments_kg_m2[1],
+            m.segments[3].moments_kg_m2[1],
+        );
+        let want = 0.5 * (ti + si) * 1.0; // ω = 1 rad/s, the shank turns with it
+        assert!((e - want).abs() < 1e-12, "{e} {want}");
+        assert_eq!(rotational_kinetic_energy(&m, &d, &q1, &q1, dt), 0.0);
+    }
+}
