@@ -4,3 +4,5 @@
 //! profile and the metrics follow (issue 7).
 
 pub mod ik;
+pub mod interpolate;
+pub mod timing;

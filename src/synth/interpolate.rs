@@ -1,0 +1,366 @@
+//! Interpolation of a new poulaine from the database (paper §3.2): every
+//! stored walk is scaled to the new skeleton by the ratio of lower-limb
+//! lengths; per axis, the walk nearest in step length gives the x
+//! components of P1..P4 and their tangents, the one nearest in step width
+//! the y components, the one nearest in posture the z components; then
+//! each axis is rescaled exactly to the requested value. Beyond the paper,
+//! [`Method::Knn`] blends the k nearest walks of each axis with
+//! inverse-distance weights.
+//!
+//! Walks are taken as left ones: a right walk's y is mirrored. Only walks
+//! whose loop is in the paper's order (P1 P2 P3 P4) are mixed: the axes of
+//! walks whose segments join other points cannot be put together.
+
+use crate::curve::HermiteLoop;
+use crate::db::{Db, DbError, model, read_table};
+
+/// A stored walk, as interpolation needs it.
+#[derive(Clone, Debug)]
+pub struct StoredWalk {
+    /// Walk id.
+    pub walk: String,
+    /// Its model, as a left poulaine (a right one's y mirrored).
+    pub model: HermiteLoop,
+    /// Step length, mm (None for a trial's first cycle of a side).
+    pub step_length_mm: Option<f64>,
+    /// Step width, mm.
+    pub step_width_mm: f64,
+    /// Mid-hip to ankle distance at P3, mm.
+    pub posture_mm: f64,
+    /// Hip and knee angles at P3, degrees (hip None without a hip angle).
+    pub posture_deg: (Option<f64>, f64),
+    /// Femur plus tibia, mm.
+    pub leg_mm: f64,
+    /// Cycle duration, s.
+    pub duration_s: f64,
+}
+
+/// Reads the walks of `version` (default: current) of `db`.
+pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbError> {
+    let v = match version {
+        Some(v) => v,
+        None => db.current()?,
+    };
+    let m = db.manifest(v)?;
+    let models = read_table(db, &m, "models")?;
+    let walks = read_table(db, &m, "walks")?;
+    let bad = |e: crate::tables::ReadError| DbError::Table {
+        db: db.root.display().to_string(),
+        version: v,
+        table: "models/walks".into(),
+        message: e.to_string(),
+    };
+    let ids = walks.str("walk").map_err(bad)?;
+    let row_of: std::collections::HashMap<&str, usize> = ids
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (w.as_str(), i))
+        .collect();
+    let step = walks.opt_f64s("step_length_mm").map_err(bad)?;
+    let width = walks.f64s("step_width_mm").map_err(bad)?;
+    let posture = walks.f64s("posture_mm").map_err(bad)?;
+    let hip = walks.opt_f64s("hip_angle_p3_deg").map_err(bad)?;
+    let knee = walks.f64s("knee_angle_p3_deg").map_err(bad)?;
+    let femur = walks.f64s("femur_mm").map_err(bad)?;
+    let tibia = walks.f64s("tibia_mm").map_err(bad)?;
+    let duration = walks.f64s("duration_s").map_err(bad)?;
+    let side = walks.str("side").map_err(bad)?;
+    let mids = models.str("walk").map_err(bad)?;
+    let order = models.str("loop_order").map_err(bad)?;
+    let mut out = Vec::new();
+    for i in 0..mids.len() {
+        let Some(&r) = row_of.get(mids[i].as_str()) else {
+            continue;
+        };
+        if order[i] != "P1 P2 P3 P4" {
+            continue;
+        }
+        let mut l = model::loop_of(&models, i).map_err(bad)?;
+        if side[r] == "R" {
+            for k in 0..4 {
+                l.points[k][1] = -l.points[k][1];
+                l.tangents[k][1] = -l.tangents[k][1];
+            }
+        }
+        out.push(StoredWalk {
+            walk: mids[i].clone(),
+            model: l,
+            step_length_mm: step[r],
+            step_width_mm: width[r],
+            posture_mm: posture[r],
+            posture_deg: (hip[r], knee[r]),
+            leg_mm: femur[r] + tibia[r],
+            duration_s: duration[r],
+        });
+    }
+    Ok(out)
+}
+
+/// The reference posture asked for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Posture {
+    /// Hip and knee angles at P3, degrees (knee negative when flexed).
+    Angles {
+        /// Hip flexion.
+        hip_deg: f64,
+        /// Knee angle.
+        knee_deg: f64,
+    },
+    /// Mid-hip to ankle distance at P3, mm.
+    Distance(f64),
+}
+
+/// How each axis is taken from the database.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// The nearest walk (the paper's).
+    Nearest,
+    /// The k nearest, inverse-distance weighted.
+    Knn(usize),
+}
+
+/// The skeleton and the locomotor hypotheses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hypotheses {
+    /// Femur, mm.
+    pub femur_mm: f64,
+    /// Tibia, mm.
+    pub tibia_mm: f64,
+    /// Step length, mm.
+    pub step_length_mm: f64,
+    /// Step width, mm.
+    pub step_width_mm: f64,
+    /// Reference posture.
+    pub posture: Posture,
+}
+
+/// The interpolated poulaine (a left one) and where it came from.
+#[derive(Clone, Debug)]
+pub struct Interpolated {
+    /// The model.
+    pub model: HermiteLoop,
+    /// The walks that gave x, y and z, with their weights.
+    pub sources: [Vec<(String, f64)>; 3],
+    /// The cycle duration of the x walks (weighted), scaled by the square
+    /// root of the leg ratio (dynamic similarity), s.
+    pub duration_s: f64,
+    /// Hypotheses outside the database's range, and by how much.
+    pub warnings: Vec<String>,
+}
+
+/// Why no poulaine can be interpolated.
+#[derive(Debug, thiserror::Error)]
+pub enum InterpolateError {
+    /// No usable walk.
+    #[error("{0}")]
+    Empty(String),
+    /// A hypothesis is not a positive number.
+    #[error("{0}")]
+    Hypothesis(String),
+}
+
+/// The hip-to-ankle vertical distance of a leg of `femur` and `tibia`
+/// with the pelvis level at hip flexion `hip` and knee angle `knee`
+/// (degrees): what the z of P3 measures.
+pub fn p3_depth_mm(femur: f64, tibia: f64, hip_deg: f64, knee_deg: f64) -> f64 {
+    let (h, k) = (hip_deg.to_radians(), knee_deg.to_radians());
+    femur * h.cos() + tibia * (h + k).cos()
+}
+
+/// Interpolates a poulaine for `h` from `walks`.
+pub fn interpolate(
+    walks: &[StoredWalk],
+    h: &Hypotheses,
+    method: Method,
+) -> Result<Interpolated, InterpolateError> {
+    for (name, v) in [
+        ("femur", h.femur_mm),
+        ("tibia", h.tibia_mm),
+        ("step length", h.step_length_mm),
+        ("step width", h.step_width_mm),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(InterpolateError::Hypothesis(format!(
+                "the {name} must be a positive number of mm, not {v}"
+            )));
+        }
+    }
+    if walks.is_empty() {
+        return Err(InterpolateError::Empty(
+            "the database has no walk in the paper's loop order to interpolate from".into(),
+        ));
+    }
+    let leg = h.femur_mm + h.tibia_mm;
+    let scale = |w: &StoredWalk| leg / w.leg_mm;
+    let k = match method {
+        Method::Nearest => 1,
+        Method::Knn(k) => k.max(1),
+    };
+    let mut warnings = Vec::new();
+    // Candidates per axis: (index, distance, the walk's scaled value).
+    let pick = |values: Vec<(usize, f64, f64)>,
+                target: f64,
+                what: &str,
+                warnings: &mut Vec<String>| {
+        if values.is_empty() {
+            return Err(InterpolateError::Empty(format!(
+                "no walk of the database has a {what}"
+            )));
+        }
+        let lo = values.iter().map(|v| v.2).fold(f64::INFINITY, f64::min);
+        let hi = values.iter().map(|v| v.2).fold(f64::NEG_INFINITY, f64::max);
+        if target < lo || target > hi {
+            let by = if target < lo {
+                lo - target
+            } else {
+                target - hi
+            };
+            warnings.push(format!(
+                "the {what} asked ({target:.1}) is {by:.1} outside the database's range scaled to this skeleton ({lo:.1} to {hi:.1})"
+            ));
+        }
+        let mut v = values;
+        v.sort_by(|a, b| a.1.total_cmp(&b.1));
+        v.truncate(k);
+        let w: Vec<f64> = v.iter().map(|c| 1.0 / (c.1 + 1e-6)).collect();
+        let total: f64 = w.iter().sum();
+        Ok(v.into_iter()
+            .zip(w)
+            .map(|(c, w)| (c.0, w / total, c.2))
+            .collect::<Vec<_>>())
+    };
+    let x_values: Vec<(usize, f64, f64)> = walks
+        .iter()
+        .enumerate()
+        .filter_map(|(i, w)| {
+            let s = w.step_length_mm? * scale(w);
+            Some((i, (s - h.step_length_mm).abs(), s))
+        })
+        .collect();
+    let y_values = walks
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let s = w.step_width_mm * scale(w);
+            (i, (s - h.step_width_mm).abs(), s)
+        })
+        .collect();
+    let xs = pick(
+        x_values,
+        h.step_length_mm,
+        "step length (mm)",
+        &mut warnings,
+    )?;
+    let ys = pick(y_values, h.step_width_mm, "step width (mm)", &mut warnings)?;
+    // z: nearest in posture, in angles when angles are asked.
+    let (zs, target_depth) = match h.posture {
+        Posture::Angles { hip_deg, knee_deg } => {
+            let values: Vec<(usize, f64, f64)> = walks
+                .iter()
+                .enumerate()
+                .filter_map(|(i, w)| {
+                    let hip = w.posture_deg.0?;
+                    let d = ((hip - hip_deg).powi(2) + (w.posture_deg.1 - knee_deg).powi(2)).sqrt();
+                    Some((i, d, w.posture_deg.1))
+                })
+                .collect();
+            let zs = pick(
+                values,
+                knee_deg,
+                "knee angle at P3 (degrees)",
+                &mut warnings,
+            )?;
+            (zs, p3_depth_mm(h.femur_mm, h.tibia_mm, hip_deg, knee_deg))
+        }
+        Posture::Distance(d) => {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(InterpolateError::Hypothesis(format!(
+                    "the posture distance must be a positive number of mm, not {d}"
+                )));
+            }
+            let values = walks
+                .iter()
+                .enumerate()
+                .map(|(i, w)| {
+                    let s = w.posture_mm * scale(w);
+                    (i, (s - d).abs(), s)
+                })
+                .collect();
+            (pick(values, d, "posture (mm)", &mut warnings)?, f64::NAN)
+        }
+    };
+    // Blend each axis of the scaled models.
+    let blend = |sel: &[(usize, f64, f64)], axis: usize| {
+        let mut pts = [0.0; 4];
+        let mut tan = [0.0; 4];
+        for &(i, w, _) in sel {
+            let s = scale(&walks[i]);
+            for p in 0..4 {
+                pts[p] += w * s * walks[i].model.points[p][axis];
+                tan[p] += w * s * walks[i].model.tangents[p][axis];
+            }
+        }
+        (pts, tan)
+    };
+    let (mut px, mut tx) = blend(&xs, 0);
+    let (mut py, mut ty) = blend(&ys, 1);
+    let (mut pz, mut tz) = blend(&zs, 2);
+    // Exact rescaling to the requested values.
+    let weighted = |sel: &[(usize, f64, f64)]| sel.iter().map(|c| c.1 * c.2).sum::<f64>();
+    let fx = h.step_length_mm / weighted(&xs);
+    let fy = h.step_width_mm / weighted(&ys);
+    let depth_now = -pz[2];
+    if depth_now.is_nan() || depth_now <= 0.0 {
+        return Err(InterpolateError::Empty(format!(
+            "the walks nearest in posture put P3 {depth_now:.1} mm below the hips: not a poulaine"
+        )));
+    }
+    let fz = match h.posture {
+        Posture::Angles { .. } => target_depth / depth_now,
+        Posture::Distance(d) => {
+            let posture_now: f64 = zs
+                .iter()
+                .map(|&(i, w, _)| w * walks[i].posture_mm * scale(&walks[i]))
+                .sum();
+            d / posture_now
+        }
+    };
+    for (p, t, f) in [
+        (&mut px, &mut tx, fx),
+        (&mut py, &mut ty, fy),
+        (&mut pz, &mut tz, fz),
+    ] {
+        for k in 0..4 {
+            p[k] *= f;
+            t[k] *= f;
+        }
+    }
+    let spans = {
+        let mut s = [0.0; 4];
+        for &(i, w, _) in &xs {
+            for (acc, span) in s.iter_mut().zip(&walks[i].model.spans) {
+                *acc += w * span;
+            }
+        }
+        s
+    };
+    let duration_s = xs
+        .iter()
+        .map(|&(i, w, _)| w * walks[i].duration_s * scale(&walks[i]).sqrt())
+        .sum();
+    let named = |sel: &[(usize, f64, f64)]| {
+        sel.iter()
+            .map(|&(i, w, _)| (walks[i].walk.clone(), w))
+            .collect::<Vec<_>>()
+    };
+    Ok(Interpolated {
+        model: HermiteLoop {
+            points: std::array::from_fn(|k| [px[k], py[k], pz[k]]),
+            tangents: std::array::from_fn(|k| [tx[k], ty[k], tz[k]]),
+            spans,
+        },
+        sources: [named(&xs), named(&ys), named(&zs)],
+        duration_s,
+        warnings,
+    })
+}
