@@ -129,6 +129,59 @@ enum Command {
         #[command(subcommand)]
         what: DbCommand,
     },
+    /// Synthesise a walk for a skeleton and locomotor hypotheses: a poulaine interpolated from
+    /// the database, timed by its speed profile, solved by 11-DOF inverse kinematics.
+    Synth {
+        /// The database.
+        #[arg(long)]
+        db: PathBuf,
+        /// Femur length (hip to knee joint centre), mm.
+        #[arg(long)]
+        femur: f64,
+        /// Tibia length (knee to ankle joint centre), mm.
+        #[arg(long)]
+        tibia: f64,
+        /// Distance between the hip joint centres, mm (default: 19 % of femur + tibia).
+        #[arg(long)]
+        hip_width: Option<f64>,
+        /// Step length, mm.
+        #[arg(long)]
+        step_length: f64,
+        /// Step width, mm.
+        #[arg(long)]
+        step_width: f64,
+        /// Reference posture as hip and knee angles at P3, degrees (knee negative when flexed),
+        /// e.g. 22.2,-45.5.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            conflicts_with = "posture_distance",
+            required_unless_present = "posture_distance"
+        )]
+        posture_angles: Option<Vec<f64>>,
+        /// Reference posture as the mid-hip to ankle distance at P3, mm.
+        #[arg(long)]
+        posture_distance: Option<f64>,
+        /// Steps per minute (default: the interpolated walks' own pace).
+        #[arg(long, conflicts_with = "speed")]
+        cadence: Option<f64>,
+        /// Walking speed, m/s.
+        #[arg(long)]
+        speed: Option<f64>,
+        /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
+        #[arg(long, value_enum, default_value_t = MethodArg::Nearest)]
+        method: MethodArg,
+        /// k of --method knn.
+        #[arg(long, default_value_t = 4)]
+        k: usize,
+        /// Cycles to synthesise.
+        #[arg(long, default_value_t = 1)]
+        cycles: usize,
+        /// Output folder.
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
     /// Figures.
     Plot {
         #[command(subcommand)]
@@ -402,6 +455,12 @@ enum SkeletonArg {
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
+enum MethodArg {
+    Nearest,
+    Knn,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
 enum VerticalArg {
     Z,
     Y,
@@ -561,6 +620,79 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run_extract(&io.inputs, &io.output, &io.markerset, x.options()?)?
         }
         Command::Db { what } => run_db(what)?,
+        Command::Synth {
+            db,
+            femur,
+            tibia,
+            hip_width,
+            step_length,
+            step_width,
+            posture_angles,
+            posture_distance,
+            cadence,
+            speed,
+            method,
+            k,
+            cycles,
+            output,
+        } => {
+            use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
+            use poulaine::synth::{Pace, Request};
+            let posture = match (posture_angles, posture_distance) {
+                (Some(a), _) if a.len() == 2 => Posture::Angles {
+                    hip_deg: a[0],
+                    knee_deg: a[1],
+                },
+                (Some(a), _) => anyhow::bail!(
+                    "--posture-angles takes two angles, HIP,KNEE in degrees (e.g. 22.2,-45.5), not {} values",
+                    a.len()
+                ),
+                (None, Some(d)) => Posture::Distance(d),
+                (None, None) => {
+                    anyhow::bail!("give --posture-angles HIP,KNEE or --posture-distance MM")
+                }
+            };
+            let store = poulaine::db::Db::at(&db);
+            let request = Request {
+                hypotheses: Hypotheses {
+                    femur_mm: femur,
+                    tibia_mm: tibia,
+                    step_length_mm: step_length,
+                    step_width_mm: step_width,
+                    posture,
+                },
+                hip_width_mm: hip_width,
+                pace: match (cadence, speed) {
+                    (Some(c), _) => Pace::Cadence(c),
+                    (None, Some(v)) => Pace::Speed(v),
+                    _ => Pace::FromDatabase,
+                },
+                method: match method {
+                    MethodArg::Nearest => Method::Nearest,
+                    MethodArg::Knn => Method::Knn(k),
+                },
+                cycles,
+                rate: 100.0,
+            };
+            let m = poulaine::synth::synthesise(&store, &request, &output)?;
+            for w in m["warnings"].as_array().into_iter().flatten() {
+                eprintln!("warning: {}", w.as_str().unwrap_or(""));
+            }
+            emitln!(
+                "{} frames ({} a cycle at {:.1} Hz) into {}: ankle error max {:.2e} mm, limits respected: {}, C1 {:.3e} rad/s3, C2 {:.4} rad, C3 {:.2} J/kg/s (Willems {:.2}), solved in {:.1} ms",
+                m["frames"],
+                m["frames_per_cycle"],
+                m["rate_hz"].as_f64().unwrap_or(0.0),
+                output.display(),
+                m["ankle_error_max_mm"].as_f64().unwrap_or(f64::NAN),
+                m["limits_respected"],
+                m["c1"].as_f64().unwrap_or(f64::NAN),
+                m["c2"].as_f64().unwrap_or(f64::NAN),
+                m["c3"].as_f64().unwrap_or(f64::NAN),
+                m["c3_willems"].as_f64().unwrap_or(f64::NAN),
+                m["solve_ms"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
         Command::Plot {
             what:
                 PlotCommand::Profile {

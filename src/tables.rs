@@ -33,7 +33,7 @@ pub struct TableSchema {
 }
 
 /// Every table schema's name.
-pub const SCHEMAS: [&str; 9] = [
+pub const SCHEMAS: [&str; 11] = [
     "trials",
     "markers",
     "events",
@@ -43,6 +43,8 @@ pub const SCHEMAS: [&str; 9] = [
     "walks",
     "models",
     "speed_profile",
+    "angles",
+    "synth_poulaine",
 ];
 
 /// The schema of table `name`, embedded from `schemas/tables/`.
@@ -73,6 +75,8 @@ fn schema_text(name: &str) -> Option<&'static str> {
         "walks" => include_str!("../schemas/tables/walks.json"),
         "models" => include_str!("../schemas/tables/models.json"),
         "speed_profile" => include_str!("../schemas/tables/speed_profile.json"),
+        "angles" => include_str!("../schemas/tables/angles.json"),
+        "synth_poulaine" => include_str!("../schemas/tables/synth_poulaine.json"),
         _ => return None,
     })
 }

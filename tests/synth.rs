@@ -115,3 +115,144 @@ fn a_stored_walks_own_hypotheses_give_back_its_model_and_timing_follows_the_prof
     };
     assert!(interpolate(&walks, &bad, Method::Nearest).is_err());
 }
+
+/// Runs the binary's `synth` with the paper's subject 3 (Table 1).
+fn subject_3(db: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "synth",
+        "--db",
+        db.to_str().unwrap(),
+        "--femur",
+        "479",
+        "--tibia",
+        "458",
+        "--step-length",
+        "477",
+        "--step-width",
+        "105",
+        "--posture-angles",
+        "22.2,-45.5",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    poulaine(&args)
+}
+
+#[test]
+fn synth_writes_every_output_and_meets_its_targets() {
+    let db = database();
+    let out = tmp("synth-out");
+    let o = subject_3(&db, &out, &["--cycles", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The database's steps are longer than 477 mm: a warning saying so.
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("step length") && err.contains("outside"),
+        "{err}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for key in [
+        "c1",
+        "c2",
+        "c3",
+        "ankle_error_max_mm",
+        "limits_respected",
+        "frames",
+        "solve_ms",
+    ] {
+        assert!(!m[key].is_null(), "{key} missing: {m}");
+    }
+    assert!(m["ankle_error_max_mm"].as_f64().unwrap() < 0.01, "{m}");
+    assert!(m["c2"].as_f64().unwrap() <= 0.003, "{m}");
+    assert_eq!(m["limits_respected"], true, "{m}");
+    let frames = m["frames"].as_u64().unwrap() as usize;
+    let per_cycle = m["frames_per_cycle"].as_u64().unwrap() as usize;
+    assert_eq!(frames, 2 * per_cycle + 1);
+    for f in ["c1", "c2", "c3", "c3_willems"] {
+        assert!(m[f].as_f64().unwrap().is_finite());
+    }
+    // angles.parquet through pyarrow: frame, time, the 11 DOF, no null.
+    let py = std::process::Command::new("python3")
+        .arg(root().join("tests/interop/read_parquet.py"))
+        .arg(out.join("angles.parquet"))
+        .arg("knee_angle_l")
+        .output()
+        .unwrap();
+    let a: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    assert_eq!(a["rows"].as_u64().unwrap() as usize, frames);
+    assert_eq!(a["columns"].as_array().unwrap().len(), 13);
+    assert!(
+        a["values"]["knee_angle_l"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.as_f64().unwrap() < 0.0)
+    );
+    // The CSV has the same rows; the .mot is OpenSim's header then degrees.
+    let csv = std::fs::read_to_string(out.join("angles.csv")).unwrap();
+    assert_eq!(csv.lines().count(), frames + 1);
+    assert!(csv.starts_with("time_s,pelvis_tilt,"));
+    let mot = std::fs::read_to_string(out.join("motion.mot")).unwrap();
+    let lines: Vec<&str> = mot.lines().collect();
+    assert_eq!(lines[1], "version=1");
+    assert_eq!(lines[2], format!("nRows={frames}"));
+    assert_eq!(lines[4], "inDegrees=yes");
+    assert_eq!(lines[5], "endheader");
+    assert!(lines[6].starts_with("time\tpelvis_tilt\tpelvis_list"));
+    assert_eq!(lines.len(), 7 + frames);
+    // motion.c3d read by ezc3d: the 7 joint-centre markers on every frame.
+    let ez = std::process::Command::new("python3")
+        .arg(root().join("tests/interop/read_c3d.py"))
+        .arg("ezc3d")
+        .arg(out.join("motion.c3d"))
+        .output()
+        .unwrap();
+    assert!(
+        ez.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ez.stderr)
+    );
+    let e: serde_json::Value =
+        serde_json::from_slice(ez.stdout.split(|b| *b == b'\n').next().unwrap()).unwrap();
+    assert_eq!(e["frames"].as_u64().unwrap() as usize, frames, "{e}");
+    let labels: Vec<&str> = e["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        labels,
+        ["PELC", "LHJC", "LKJC", "LAJC", "RHJC", "RKJC", "RAJC"]
+    );
+    // The figures.
+    assert!(
+        std::fs::read(out.join("angles.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+    assert!(
+        std::fs::read_to_string(out.join("angles.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
+    // Bad input: an empty database, an impossible pace, a bad posture.
+    let empty = tmp("synth-empty");
+    assert!(
+        poulaine(&["db", "init", empty.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let o = subject_3(&empty, &tmp("synth-x"), &[]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("no walk"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = subject_3(&db, &tmp("synth-y"), &["--cadence=-3"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cadence"));
+}

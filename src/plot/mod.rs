@@ -1,6 +1,7 @@
 //! Figures. Text uses DejaVu Sans, embedded (`assets/fonts/`), so that no
 //! system font library is needed.
 
+pub mod angles;
 pub mod fit;
 pub mod poulaine;
 pub mod profile;

@@ -27,7 +27,8 @@ pub struct StoredWalk {
     pub step_width_mm: f64,
     /// Mid-hip to ankle distance at P3, mm.
     pub posture_mm: f64,
-    /// Hip and knee angles at P3, degrees (hip None without a hip angle).
+    /// Hip and knee angles at P3, degrees, the knee negative when flexed
+    /// (hip None without a hip angle).
     pub posture_deg: (Option<f64>, f64),
     /// Femur plus tibia, mm.
     pub leg_mm: f64,
@@ -88,7 +89,9 @@ pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbEr
             step_length_mm: step[r],
             step_width_mm: width[r],
             posture_mm: posture[r],
-            posture_deg: (hip[r], knee[r]),
+            // The walks store knee flexion positive; the chain's knee angle
+            // (and the hypotheses') is negative when flexed.
+            posture_deg: (hip[r], -knee[r]),
             leg_mm: femur[r] + tibia[r],
             duration_s: duration[r],
         });

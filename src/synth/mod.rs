@@ -5,4 +5,199 @@
 
 pub mod ik;
 pub mod interpolate;
+pub mod metrics;
+pub mod output;
 pub mod timing;
+pub mod walk;
+
+use std::path::Path;
+
+use interpolate::{Hypotheses, Method};
+
+/// How the cycle's duration is set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pace {
+    /// Steps per minute (a cycle is two steps).
+    Cadence(f64),
+    /// Walking speed, m/s (a cycle covers two step lengths).
+    Speed(f64),
+    /// The interpolated walks' own duration.
+    FromDatabase,
+}
+
+/// A synthesis request: the skeleton, the hypotheses, the pace.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Request {
+    /// The hypotheses (skeleton lengths included).
+    pub hypotheses: Hypotheses,
+    /// Distance between the hip joint centres, mm (None: 19 % of femur +
+    /// tibia, an adult's proportion).
+    pub hip_width_mm: Option<f64>,
+    /// The pace.
+    pub pace: Pace,
+    /// Interpolation method.
+    pub method: Method,
+    /// Cycles to write.
+    pub cycles: usize,
+    /// Frame rate, Hz.
+    pub rate: f64,
+}
+
+/// Why a synthesis failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    /// Reading the database.
+    #[error(transparent)]
+    Db(#[from] crate::db::DbError),
+    /// Interpolating.
+    #[error(transparent)]
+    Interpolate(#[from] interpolate::InterpolateError),
+    /// Writing the outputs.
+    #[error(transparent)]
+    Output(#[from] output::OutputError),
+    /// A request that cannot be met.
+    #[error("{0}")]
+    Request(String),
+}
+
+/// Synthesises the walk of `request` from the database `db` and writes
+/// its outputs into `out`; returns `metrics.json`'s content.
+pub fn synthesise(
+    db: &crate::db::Db,
+    request: &Request,
+    out: &Path,
+) -> Result<serde_json::Value, SynthError> {
+    let h = &request.hypotheses;
+    let walks = interpolate::load_walks(db, None)?;
+    let interp = interpolate::interpolate(&walks, h, request.method)?;
+    let m = db.manifest(db.current()?)?;
+    let profile = crate::db::read_table(db, &m, "speed_profile")?;
+    let names = profile
+        .str("profile")
+        .map_err(|e| SynthError::Request(e.to_string()))?;
+    let row = names.iter().position(|n| n == "cycle").ok_or_else(|| {
+        SynthError::Request("the database has no speed profile (no walks)".into())
+    })?;
+    let coefficients = profile
+        .lists("coefficients")
+        .map_err(|e| SynthError::Request(e.to_string()))?[row]
+        .clone();
+    let stride_mm = 2.0 * h.step_length_mm;
+    let duration = match request.pace {
+        Pace::Cadence(c) if c.is_finite() && c > 0.0 => 120.0 / c,
+        Pace::Speed(v) if v.is_finite() && v > 0.0 => stride_mm / 1000.0 / v,
+        Pace::FromDatabase => interp.duration_s,
+        Pace::Cadence(c) => {
+            return Err(SynthError::Request(format!(
+                "the cadence must be a positive number of steps per minute, not {c}"
+            )));
+        }
+        Pace::Speed(v) => {
+            return Err(SynthError::Request(format!(
+                "the speed must be a positive number of m/s, not {v}"
+            )));
+        }
+    };
+    if !(duration.is_finite() && (0.2..=10.0).contains(&duration)) {
+        return Err(SynthError::Request(format!(
+            "a cycle of {duration:.2} s is not a walk (0.2 to 10 s)"
+        )));
+    }
+    let frames = ((duration * request.rate).round() as usize).max(20);
+    let rate = frames as f64 / duration;
+    let hip_width = request
+        .hip_width_mm
+        .unwrap_or(0.19 * (h.femur_mm + h.tibia_mm));
+    if !(hip_width.is_finite() && hip_width > 0.0) {
+        return Err(SynthError::Request(
+            "the hip width must be a positive number of mm".into(),
+        ));
+    }
+    let model = ik::Model::human(h.femur_mm, h.tibia_mm, hip_width, 70.0);
+    let cycles = request.cycles.max(1);
+    let targets = walk::ankle_targets(&interp.model, &coefficients, frames, cycles);
+    let o = ik::solve::SolveOptions::default();
+    let w = walk::solve_walk(&model, &targets, frames, rate, &o);
+    let mut warnings = interp.warnings.clone();
+    let error_max = w.reports.iter().map(|r| r.error_mm).fold(0.0, f64::max);
+    // Reach: a target farther from its hip than the leg is long.
+    let leg = h.femur_mm + h.tibia_mm;
+    let mut d = ik::Data::default();
+    let far = targets
+        .iter()
+        .zip(&w.angles)
+        .map(|(t, q)| {
+            ik::forward_kinematics(&model, &mut d, q);
+            (0..2)
+                .map(|s| {
+                    let hip = d.hips[s];
+                    let v = nalgebra::Vector3::new(t[3 * s], t[3 * s + 1], t[3 * s + 2]) - hip;
+                    v.norm() - leg
+                })
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    if far > 0.0 {
+        warnings.push(format!(
+            "the ankle paths reach {far:.1} mm beyond the leg's length: this skeleton cannot follow them"
+        ));
+    }
+    if error_max > 0.01 {
+        warnings.push(format!(
+            "the ankles miss their targets by up to {error_max:.3} mm"
+        ));
+    }
+    let limits = w.angles.iter().all(|q| ik::tasks::within_limits(&model, q));
+    let cycle = &w.angles[..=frames];
+    let mt = metrics::metrics(&model, cycle, rate);
+    let json = serde_json::json!({
+        "c1": mt.c1,
+        "c1_rms_per_dof": mt.c1_rms_per_dof.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+        "c2": mt.c2,
+        "c3": mt.c3,
+        "c3_willems": mt.c3_willems,
+        "ankle_error_max_mm": error_max,
+        "limits_respected": limits,
+        "frames": w.angles.len(),
+        "frames_per_cycle": frames,
+        "cycles": cycles,
+        "rate_hz": rate,
+        "cycle_s": duration,
+        "solve_ms": w.solve_ms,
+        "warm_up_cycles": w.warm_up_cycles,
+        "warnings": warnings,
+        "hypotheses": {
+            "femur_mm": h.femur_mm,
+            "tibia_mm": h.tibia_mm,
+            "hip_width_mm": hip_width,
+            "step_length_mm": h.step_length_mm,
+            "step_width_mm": h.step_width_mm,
+            "posture": match h.posture {
+                interpolate::Posture::Angles { hip_deg, knee_deg } => serde_json::json!({"hip_deg": hip_deg, "knee_deg": knee_deg}),
+                interpolate::Posture::Distance(mm) => serde_json::json!({"distance_mm": mm}),
+            },
+        },
+        "sources": {
+            "x": interp.sources[0], "y": interp.sources[1], "z": interp.sources[2],
+        },
+        "database": db.root.display().to_string(),
+        "database_version": m.version,
+        "criteria": "c1: mean over the 11 DOF of the time-mean |d3theta/dt3| (rad/s^3, central differences around the cycle); c2: |theta(end) - theta(start)| (rad); c3: sum |dEk + m g dh| / (m T) (J/kg/s); c3_willems: sum of positive segment kinetic-energy increments / (m T)",
+    });
+    output::write_all(out, &model, &w, stride_mm / duration, &json)?;
+    plot_angles(out, &w)?;
+    Ok(json)
+}
+
+fn plot_angles(out: &Path, w: &walk::Walk) -> Result<(), SynthError> {
+    for ext in ["svg", "png"] {
+        let p = out.join(format!("angles.{ext}"));
+        crate::plot::angles::draw_angles(w, &p).map_err(|m| {
+            SynthError::Output(output::OutputError {
+                path: p.display().to_string(),
+                message: m,
+            })
+        })?;
+    }
+    Ok(())
+}

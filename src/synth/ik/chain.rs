@@ -273,6 +273,12 @@ pub fn null_space_basis(j: &Jacobian) -> SMatrix<f64, DOF, 5> {
 }
 
 impl Model {
+    /// The length of the pelvis-and-trunk segment, scaled from the leg
+    /// (0.6 m for a 0.88 m femur + tibia), mm.
+    pub fn trunk_length_mm(&self) -> f64 {
+        0.6 * (self.femur_mm + self.tibia_mm) / 0.88
+    }
+
     /// A human lower body for a subject of `femur_mm`, `tibia_mm` and
     /// `hip_width_mm`, of `mass_kg`: joint limits from the normal ranges
     /// of motion, the rest posture standing (knees slightly bent), and

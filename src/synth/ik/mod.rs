@@ -11,6 +11,7 @@ pub mod mds;
 pub mod solve;
 pub mod tasks;
 
+pub use chain::effectors as effectors_of;
 pub use chain::{
     DOF, DOF_NAMES, Data, Jacobian, Model, Q, SegmentInertia, X, compute_jacobian,
     damped_pseudo_inverse_step, forward_kinematics, null_space_basis,

@@ -23,6 +23,10 @@ pub struct SolveOptions {
     pub tolerance_mm: f64,
     /// Corrections of the ankles per frame, at most.
     pub max_corrections: usize,
+    /// The largest ankle move one correction aims at, mm: a target farther
+    /// away is approached in steps, so that the linearisation holds (a
+    /// first pose reached from rest, a jump in the path).
+    pub max_step_mm: f64,
     /// The null-space search (None: the minimum-norm solution only).
     pub mds: Option<MdsOptions>,
 }
@@ -34,6 +38,7 @@ impl Default for SolveOptions {
             dls_threshold: 20.0,
             tolerance_mm: 1e-4,
             max_corrections: 12,
+            max_step_mm: 25.0,
             mds: Some(MdsOptions {
                 initial_step: 0.01,
                 tolerance: 1e-4,
@@ -75,7 +80,11 @@ fn reach(model: &Model, data: &mut Data, q: &mut Q, target: &X, o: &SolveOptions
         if ankle_error(data, target) < o.tolerance_mm || n >= o.max_corrections {
             return n;
         }
-        let dx = target - effectors(data);
+        let mut dx = target - effectors(data);
+        let norm = dx.norm();
+        if norm > o.max_step_mm {
+            dx *= o.max_step_mm / norm;
+        }
         *q += damped_pseudo_inverse_step(&data.jacobian, &dx, o.dls_threshold);
         n += 1;
     }

@@ -1,0 +1,127 @@
+//! The synthesised walk: both ankles' targets from the interpolated,
+//! timed poulaine (the right one mirrored and half a cycle later), solved
+//! frame by frame on the chain.
+
+use super::ik::solve::{FrameReport, SolveOptions, solve_frame};
+use super::ik::{Data, Model, Q, X};
+use super::timing::timed_loop;
+use crate::curve::HermiteLoop;
+
+/// The warm-up stops when the pose at the cycle's start moves less than
+/// this from one cycle to the next, rad.
+pub const WARM_UP_TOLERANCE: f64 = 1e-4;
+
+/// At most this many warm-up cycles.
+pub const MAX_WARM_UP: usize = 20;
+
+/// A synthesised walk.
+#[derive(Clone, Debug)]
+pub struct Walk {
+    /// Frame rate, Hz.
+    pub rate: f64,
+    /// Frames per cycle.
+    pub frames_per_cycle: usize,
+    /// The ankles' targets per frame (left, right), F, mm.
+    pub targets: Vec<X>,
+    /// The joint angles per frame, rad; one frame more than the cycles,
+    /// the first of the next cycle, for the cyclicity criterion.
+    pub angles: Vec<Q>,
+    /// Each frame's solve.
+    pub reports: Vec<FrameReport>,
+    /// Wall time of the solve, ms.
+    pub solve_ms: f64,
+    /// Warm-up cycles run.
+    pub warm_up_cycles: usize,
+}
+
+/// The targets of `cycles` cycles (plus one frame) of `frames` frames: the
+/// left ankle runs `model` timed by the profile `coefficients` from P1,
+/// the right runs it mirrored in y half a cycle later.
+pub fn ankle_targets(
+    model: &HermiteLoop,
+    coefficients: &[f64],
+    frames: usize,
+    cycles: usize,
+) -> Vec<X> {
+    let path = timed_loop(model, coefficients, frames);
+    let half = frames / 2;
+    (0..frames * cycles + 1)
+        .map(|f| {
+            let l = path[f % frames];
+            let r = path[(f + half) % frames];
+            X::new(l[0], l[1], l[2], r[0], -r[1], r[2])
+        })
+        .collect()
+}
+
+/// Solves the walk of `targets` at `rate` Hz for the skeleton `model`:
+/// warm-up cycles from the rest posture until the cycle's start settles
+/// ([`WARM_UP_TOLERANCE`], at most [`MAX_WARM_UP`]; their frames dropped),
+/// then every frame.
+pub fn solve_walk(
+    model: &Model,
+    targets: &[X],
+    frames_per_cycle: usize,
+    rate: f64,
+    o: &SolveOptions,
+) -> Walk {
+    let t0 = std::time::Instant::now();
+    let dt = 1.0 / rate;
+    let mut data = Data::default();
+    // Reach the first target from rest with generous corrections.
+    let first = SolveOptions {
+        max_corrections: 200,
+        mds: None,
+        ..*o
+    };
+    let mut q = model.rest;
+    if let Some(x) = targets.first() {
+        q = solve_frame(model, &mut data, &q, x, dt, &first).0;
+    }
+    // Warm-up cycles (frames 1 .. n − 1, then 0) until the pose at the
+    // cycle's start settles: the null-space solution depends on where it
+    // comes from, and a walk starts from its own steady state.
+    let mut warm_up = 0;
+    loop {
+        let start = q;
+        for x in targets
+            .iter()
+            .skip(1)
+            .take(frames_per_cycle.saturating_sub(1))
+        {
+            q = solve_frame(model, &mut data, &q, x, dt, o).0;
+        }
+        if let Some(x) = targets.first() {
+            q = solve_frame(model, &mut data, &q, x, dt, o).0;
+        }
+        warm_up += 1;
+        if (q - start).norm() < WARM_UP_TOLERANCE || warm_up >= MAX_WARM_UP {
+            break;
+        }
+    }
+    // Frame 0 is the first recorded: start from the frame before it.
+    for x in targets
+        .iter()
+        .skip(1)
+        .take(frames_per_cycle.saturating_sub(1))
+    {
+        q = solve_frame(model, &mut data, &q, x, dt, o).0;
+    }
+    let mut angles = Vec::with_capacity(targets.len());
+    let mut reports = Vec::with_capacity(targets.len());
+    for x in targets {
+        let (next, r) = solve_frame(model, &mut data, &q, x, dt, o);
+        angles.push(next);
+        reports.push(r);
+        q = next;
+    }
+    Walk {
+        rate,
+        frames_per_cycle,
+        targets: targets.to_vec(),
+        angles,
+        reports,
+        solve_ms: t0.elapsed().as_secs_f64() * 1e3,
+        warm_up_cycles: warm_up,
+    }
+}
