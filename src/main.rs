@@ -178,6 +178,10 @@ enum Command {
         /// Cycles to synthesise.
         #[arg(long, default_value_t = 1)]
         cycles: usize,
+        /// Joint limits, rest posture, task weights, body mass and normative ranges: human
+        /// (built in) or a species file (species/hominin-template.json to edit).
+        #[arg(long, default_value = "human")]
+        species: String,
         /// Output folder.
         #[arg(short = 'o', long = "out")]
         output: PathBuf,
@@ -634,6 +638,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             method,
             k,
             cycles,
+            species,
             output,
         } => {
             use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
@@ -653,7 +658,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             };
             let store = poulaine::db::Db::at(&db);
+            let species = poulaine::synth::species::Species::load(&species)
+                .map_err(|e| anyhow::anyhow!("--species: {e}"))?;
             let request = Request {
+                species,
                 hypotheses: Hypotheses {
                     femur_mm: femur,
                     tibia_mm: tibia,

@@ -255,4 +255,11 @@ fn synth_writes_every_output_and_meets_its_targets() {
     let o = subject_3(&db, &tmp("synth-y"), &["--cadence=-3"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("cadence"));
+    let o = subject_3(&db, &tmp("synth-z"), &["--species", "/nonexistent.json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--species"));
+    // The hominin template runs too.
+    let t = root().join("species/hominin-template.json");
+    let o = subject_3(&db, &tmp("synth-t"), &["--species", t.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }

@@ -92,3 +92,74 @@ impl super::Figure for Angles<'_> {
         Ok(())
     }
 }
+
+struct Norms<'a> {
+    walk: &'a Walk,
+    species: &'a crate::synth::species::Species,
+}
+
+/// Draws each DOF of `walk` against the normative range of `species`
+/// (the paper's Figure 11), one panel per DOF, into `path`.
+pub fn draw_norms(
+    walk: &Walk,
+    species: &crate::synth::species::Species,
+    path: &Path,
+) -> Result<(), String> {
+    super::save(path, (1200, 1000), &Norms { walk, species })
+}
+
+impl super::Figure for Norms<'_> {
+    fn render<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        let e = |x: &dyn std::fmt::Display| x.to_string();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = root
+            .titled(
+                &format!(
+                    "Joint angles against the normative ranges ({})",
+                    self.species.name
+                ),
+                ("sans-serif", 18),
+            )
+            .map_err(|x| e(&x))?;
+        let panels = root.split_evenly((4, 3));
+        let w = self.walk;
+        let n = w.angles.len().max(2) - 1;
+        for (k, panel) in panels.iter().enumerate().take(DOF_NAMES.len()) {
+            let band = self.species.normative_ranges_deg[DOF_NAMES[k]];
+            let vals: Vec<f64> = w.angles.iter().map(|q| q[k].to_degrees()).collect();
+            let lo = vals.iter().copied().fold(band[0], f64::min);
+            let hi = vals.iter().copied().fold(band[1], f64::max);
+            let pad = (hi - lo) * 0.08;
+            let mut chart = ChartBuilder::on(panel)
+                .margin(8)
+                .caption(DOF_NAMES[k], ("sans-serif", 14))
+                .x_label_area_size(25)
+                .y_label_area_size(40)
+                .build_cartesian_2d(0.0..100.0, (lo - pad)..(hi + pad))
+                .map_err(|x| e(&x))?;
+            chart
+                .configure_mesh()
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, band[0]), (100.0, band[1])],
+                    RGBColor(200, 200, 200).mix(0.5).filled(),
+                )))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(LineSeries::new(
+                    vals.iter()
+                        .enumerate()
+                        .map(|(i, v)| (100.0 * i as f64 / n as f64, *v)),
+                    RGBColor(214, 39, 40).stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?;
+        }
+        Ok(())
+    }
+}

@@ -7,6 +7,7 @@ pub mod ik;
 pub mod interpolate;
 pub mod metrics;
 pub mod output;
+pub mod species;
 pub mod timing;
 pub mod walk;
 
@@ -26,8 +27,10 @@ pub enum Pace {
 }
 
 /// A synthesis request: the skeleton, the hypotheses, the pace.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Request {
+    /// Limits, rest posture, weights, mass, normative ranges.
+    pub species: species::Species,
     /// The hypotheses (skeleton lengths included).
     pub hypotheses: Hypotheses,
     /// Distance between the hip joint centres, mm (None: 19 % of femur +
@@ -113,10 +116,13 @@ pub fn synthesise(
             "the hip width must be a positive number of mm".into(),
         ));
     }
-    let model = ik::Model::human(h.femur_mm, h.tibia_mm, hip_width, 70.0);
+    let model = request.species.model(h.femur_mm, h.tibia_mm, hip_width);
     let cycles = request.cycles.max(1);
     let targets = walk::ankle_targets(&interp.model, &coefficients, frames, cycles);
-    let o = ik::solve::SolveOptions::default();
+    let o = ik::solve::SolveOptions {
+        alpha: request.species.alpha,
+        ..ik::solve::SolveOptions::default()
+    };
     let w = walk::solve_walk(&model, &targets, frames, rate, &o);
     let mut warnings = interp.warnings.clone();
     let error_max = w.reports.iter().map(|r| r.error_mm).fold(0.0, f64::max);
@@ -150,6 +156,19 @@ pub fn synthesise(
     let limits = w.angles.iter().all(|q| ik::tasks::within_limits(&model, q));
     let cycle = &w.angles[..=frames];
     let mt = metrics::metrics(&model, cycle, rate);
+    let norms = request.species.against_norms(cycle);
+    let outside: Vec<&str> = norms
+        .iter()
+        .filter(|n| !n.3)
+        .map(|n| n.0.as_str())
+        .collect();
+    if !outside.is_empty() {
+        warnings.push(format!(
+            "outside the normative ranges of {}: {}",
+            request.species.name,
+            outside.join(", ")
+        ));
+    }
     let json = serde_json::json!({
         "c1": mt.c1,
         "c1_rms_per_dof": mt.c1_rms_per_dof.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
@@ -166,6 +185,13 @@ pub fn synthesise(
         "solve_ms": w.solve_ms,
         "warm_up_cycles": w.warm_up_cycles,
         "warnings": warnings,
+        "species": request.species.name,
+        "normative": {
+            "source": request.species.normative_source,
+            "dof": norms.iter().map(|(n, got, band, inside)| (n.clone(), serde_json::json!({
+                "range_deg": got, "normative_deg": band, "inside": inside,
+            }))).collect::<serde_json::Map<_, _>>(),
+        },
         "hypotheses": {
             "femur_mm": h.femur_mm,
             "tibia_mm": h.tibia_mm,
@@ -185,19 +211,22 @@ pub fn synthesise(
         "criteria": "c1: mean over the 11 DOF of the time-mean |d3theta/dt3| (rad/s^3, central differences around the cycle); c2: |theta(end) - theta(start)| (rad); c3: sum |dEk + m g dh| / (m T) (J/kg/s); c3_willems: sum of positive segment kinetic-energy increments / (m T)",
     });
     output::write_all(out, &model, &w, stride_mm / duration, &json)?;
-    plot_angles(out, &w)?;
+    plot_angles(out, &w, &request.species)?;
     Ok(json)
 }
 
-fn plot_angles(out: &Path, w: &walk::Walk) -> Result<(), SynthError> {
+fn plot_angles(out: &Path, w: &walk::Walk, species: &species::Species) -> Result<(), SynthError> {
     for ext in ["svg", "png"] {
-        let p = out.join(format!("angles.{ext}"));
-        crate::plot::angles::draw_angles(w, &p).map_err(|m| {
+        let fail = |p: &Path, m: String| {
             SynthError::Output(output::OutputError {
                 path: p.display().to_string(),
                 message: m,
             })
-        })?;
+        };
+        let p = out.join(format!("angles.{ext}"));
+        crate::plot::angles::draw_angles(w, &p).map_err(|m| fail(&p, m))?;
+        let p = out.join(format!("norms.{ext}"));
+        crate::plot::angles::draw_norms(w, species, &p).map_err(|m| fail(&p, m))?;
     }
     Ok(())
 }
