@@ -22,3 +22,4 @@ pub mod plot;
 pub mod profile;
 pub mod synth;
 pub mod tables;
+pub mod validate;

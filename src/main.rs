@@ -186,6 +186,34 @@ enum Command {
         #[arg(short = 'o', long = "out")]
         output: PathBuf,
     },
+    /// Leave one walk out: synthesise every stored walk from its own skeleton and parameters
+    /// with it removed from the database, and compare with what was captured.
+    Validate {
+        /// The database.
+        db: PathBuf,
+        /// nearest, knn, or both (default).
+        #[arg(long, value_enum)]
+        method: Option<MethodArg>,
+        /// k of knn.
+        #[arg(long, default_value_t = 4)]
+        k: usize,
+        /// Leave the walk's whole subject out, not only the walk.
+        #[arg(long)]
+        leave_subject_out: bool,
+        /// Skip the joint angles (no inverse kinematics; faster).
+        #[arg(long)]
+        no_angles: bool,
+        /// Validate at most this many walks.
+        #[arg(long)]
+        limit: Option<usize>,
+        /// Keep each walk in the database: not a validation, the method's floor (the model,
+        /// the timing and the inverse kinematics with an exact interpolation).
+        #[arg(long, conflicts_with = "leave_subject_out")]
+        keep_walk: bool,
+        /// Print one JSON object: `walks` and `summary`.
+        #[arg(long)]
+        json: bool,
+    },
     /// Figures.
     Plot {
         #[command(subcommand)]
@@ -624,6 +652,49 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run_extract(&io.inputs, &io.output, &io.markerset, x.options()?)?
         }
         Command::Db { what } => run_db(what)?,
+        Command::Validate {
+            db,
+            method,
+            k,
+            leave_subject_out,
+            no_angles,
+            limit,
+            keep_walk,
+            json,
+        } => {
+            use poulaine::synth::interpolate::Method;
+            let methods = match method {
+                Some(MethodArg::Nearest) => vec![Method::Nearest],
+                Some(MethodArg::Knn) => vec![Method::Knn(k)],
+                None => vec![Method::Nearest, Method::Knn(k)],
+            };
+            let store = poulaine::db::Db::at(&db);
+            let o = poulaine::validate::ValidateOptions {
+                leave_subject_out,
+                angles: !no_angles,
+                limit,
+                keep_walk,
+            };
+            let bar = indicatif::ProgressBar::no_length();
+            let v = poulaine::validate::validate(
+                &store,
+                &methods,
+                &o,
+                poulaine::parallel::threads(),
+                &|| bar.inc(1),
+            )?;
+            bar.finish_and_clear();
+            anyhow::ensure!(
+                !v.walks.is_empty(),
+                "{}: no walk could be validated",
+                db.display()
+            );
+            if json {
+                emitln!("{}", serde_json::to_string_pretty(&v)?);
+            } else {
+                emit!("{}", poulaine::validate::render(&v));
+            }
+        }
         Command::Synth {
             db,
             femur,

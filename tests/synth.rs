@@ -7,8 +7,10 @@ use common::{poulaine, root, tmp};
 use poulaine::db::{Db, read_table};
 use poulaine::synth::interpolate::{Hypotheses, Method, Posture, interpolate, load_walks};
 
-fn database() -> std::path::PathBuf {
-    let db = tmp("synth-db");
+/// The fixtures' database, built into a folder of its own for `tag` (the
+/// tests run in parallel).
+fn database(tag: &str) -> std::path::PathBuf {
+    let db = tmp(&format!("synth-db-{tag}"));
     let o = poulaine(&[
         "db",
         "build",
@@ -21,32 +23,43 @@ fn database() -> std::path::PathBuf {
 
 #[test]
 fn a_stored_walks_own_hypotheses_give_back_its_model_and_timing_follows_the_profile() {
-    let db = Db::at(&database());
+    let db = Db::at(&database("interpolate"));
     let walks = load_walks(&db, None).unwrap();
     assert!(walks.len() >= 70, "{} walks", walks.len());
     let mut checked = 0;
     for w in walks.iter().filter(|w| w.step_length_mm.is_some()).take(12) {
         // The walk's own skeleton and parameters: each axis's nearest walk
         // is itself (distance 0), the rescaling factors 1.
-        let femur = w.leg_mm * 0.52;
-        let h = Hypotheses {
-            femur_mm: femur,
-            tibia_mm: w.leg_mm - femur,
-            step_length_mm: w.step_length_mm.unwrap(),
-            step_width_mm: w.step_width_mm,
-            posture: Posture::Distance(w.posture_mm),
-        };
-        let r = interpolate(&walks, &h, Method::Nearest).unwrap();
-        for axis in 0..3 {
-            assert_eq!(r.sources[axis][0].0, w.walk, "axis {axis}");
+        let mut postures = vec![Posture::Distance(w.posture_mm)];
+        if let (Some(hip), knee) = w.posture_deg {
+            postures.push(Posture::Angles {
+                hip_deg: hip,
+                knee_deg: knee,
+            });
         }
-        for k in 0..4 {
-            for a in 0..3 {
-                assert!((r.model.points[k][a] - w.model.points[k][a]).abs() < 1e-9);
-                assert!((r.model.tangents[k][a] - w.model.tangents[k][a]).abs() < 1e-9);
+        for posture in postures {
+            let h = Hypotheses {
+                femur_mm: w.femur_mm,
+                tibia_mm: w.tibia_mm,
+                step_length_mm: w.step_length_mm.unwrap(),
+                step_width_mm: w.step_width_mm,
+                posture,
+            };
+            let r = interpolate(&walks, &h, Method::Nearest).unwrap();
+            for axis in 0..3 {
+                assert_eq!(r.sources[axis][0].0, w.walk, "axis {axis}");
             }
+            for k in 0..4 {
+                for a in 0..3 {
+                    assert!(
+                        (r.model.points[k][a] - w.model.points[k][a]).abs() < 1e-6,
+                        "{posture:?}"
+                    );
+                    assert!((r.model.tangents[k][a] - w.model.tangents[k][a]).abs() < 1e-6);
+                }
+            }
+            assert!(r.warnings.is_empty(), "{:?}", r.warnings);
         }
-        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
         checked += 1;
     }
     assert!(checked >= 10);
@@ -76,9 +89,27 @@ fn a_stored_walks_own_hypotheses_give_back_its_model_and_timing_follows_the_prof
         "{:?}",
         r.warnings
     );
-    // P3's depth is the posture's: femur cos h + tibia cos(h + k).
-    let depth = poulaine::synth::interpolate::p3_depth_mm(479.0, 458.0, 22.2, -45.5);
-    assert!((-r.model.points[2][2] - depth).abs() < 1e-9);
+    // P3's depth is the z walks' scaled by the ratio of the depths the
+    // angles give: femur cos h + tibia cos(h + k).
+    let depth = poulaine::synth::interpolate::p3_depth_mm;
+    let z = r.sources[2].iter().map(|(id, w)| {
+        let s = walks.iter().find(|x| &x.walk == id).unwrap();
+        let f = (479.0 + 458.0) / s.leg_mm;
+        (s, f, *w)
+    });
+    let mut blended = 0.0;
+    let mut source = 0.0;
+    for (s, f, w) in z {
+        blended += w * f * s.model.points[2][2];
+        source += w * depth(
+            s.femur_mm * f,
+            s.tibia_mm * f,
+            s.posture_deg.0.unwrap(),
+            s.posture_deg.1,
+        );
+    }
+    let want = blended * depth(479.0, 458.0, 22.2, -45.5) / source;
+    assert!((r.model.points[2][2] - want).abs() < 1e-9);
     assert!(r.duration_s > 0.5 && r.duration_s < 2.0, "{}", r.duration_s);
     // Timing by the database's profile: the cycle starts at P1, and the
     // distance travelled along the loop by t* is ∫₀^t* v* (chords summed
@@ -141,7 +172,7 @@ fn subject_3(db: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> std
 
 #[test]
 fn synth_writes_every_output_and_meets_its_targets() {
-    let db = database();
+    let db = database("synth");
     let out = tmp("synth-out");
     let o = subject_3(&db, &out, &["--cycles", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -262,4 +293,67 @@ fn synth_writes_every_output_and_meets_its_targets() {
     let t = root().join("species/hominin-template.json");
     let o = subject_3(&db, &tmp("synth-t"), &["--species", t.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn validation_leaves_the_walk_out_and_reports_every_measure() {
+    let db = database("validate");
+    let o = poulaine(&["validate", db.to_str().unwrap(), "--limit", "6", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let walks = v["walks"].as_array().unwrap();
+    assert_eq!(walks.len(), 12, "6 walks × 2 methods");
+    for w in walks {
+        let id = w["walk"].as_str().unwrap();
+        // The walk left out is not among its own sources.
+        for axis in w["sources"].as_array().unwrap() {
+            assert!(axis.as_array().unwrap().iter().all(|s| s != id), "{w}");
+        }
+        assert!(w["poulaine_rms_mm"].as_f64().unwrap() > 0.0);
+        assert!(w["angle_rms_deg"].as_f64().unwrap().is_finite(), "{w}");
+        assert_eq!(w["point_errors_mm"].as_array().unwrap().len(), 4);
+    }
+    let s = v["summary"].as_array().unwrap();
+    assert_eq!(s.len(), 2);
+    assert!(
+        s.iter()
+            .all(|m| m["poulaine_rms_mm_mean"].as_f64().unwrap() > 0.0)
+    );
+    // Leaving the subject out: none of the subject's trials among the
+    // sources (walk ids start with their trial id; the subject's trials
+    // come from the database's walks table).
+    let o = poulaine(&[
+        "validate",
+        db.to_str().unwrap(),
+        "--limit",
+        "2",
+        "--method",
+        "nearest",
+        "--leave-subject-out",
+        "--no-angles",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(db.join("versions/v0001.json")).unwrap())
+            .unwrap();
+    let subject_of = |trial: &str| {
+        manifest["sources"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["trial"] == trial)
+            .map(|s| s["subject"].as_str().unwrap().to_string())
+            .unwrap()
+    };
+    for w in v["walks"].as_array().unwrap() {
+        let me = subject_of(&w["walk"].as_str().unwrap()[..16]);
+        for axis in w["sources"].as_array().unwrap() {
+            for s in axis.as_array().unwrap() {
+                assert_ne!(subject_of(&s.as_str().unwrap()[..16]), me, "{w}");
+            }
+        }
+        assert!(w["angle_rms_deg"].is_null());
+    }
 }

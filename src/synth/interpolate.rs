@@ -34,6 +34,22 @@ pub struct StoredWalk {
     pub leg_mm: f64,
     /// Cycle duration, s.
     pub duration_s: f64,
+    /// Femur, mm (the walk's median).
+    pub femur_mm: f64,
+    /// Tibia, mm.
+    pub tibia_mm: f64,
+    /// Trial id.
+    pub trial: String,
+    /// "L" or "R".
+    pub side: String,
+    /// Cycle index.
+    pub cycle: i64,
+    /// Subject, when the capture names one.
+    pub subject: Option<String>,
+    /// C3D frame of the cycle's first sample, and of P1..P4.
+    pub frames: (i64, [i64; 4]),
+    /// The walk's own dimensionless speed v* on the profile's grid.
+    pub v_star: Vec<f64>,
 }
 
 /// Reads the walks of `version` (default: current) of `db`.
@@ -66,6 +82,17 @@ pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbEr
     let tibia = walks.f64s("tibia_mm").map_err(bad)?;
     let duration = walks.f64s("duration_s").map_err(bad)?;
     let side = walks.str("side").map_err(bad)?;
+    let trial = walks.str("trial").map_err(bad)?;
+    let cycle = walks.i64s("cycle").map_err(bad)?;
+    let subject = walks.strs("subject").map_err(bad)?;
+    let first = walks.i64s("first_frame").map_err(bad)?;
+    let pf = [
+        walks.i64s("p1_frame").map_err(bad)?,
+        walks.i64s("p2_frame").map_err(bad)?,
+        walks.i64s("p3_frame").map_err(bad)?,
+        walks.i64s("p4_frame").map_err(bad)?,
+    ];
+    let v_star = models.lists("v_star").map_err(bad)?;
     let mids = models.str("walk").map_err(bad)?;
     let order = models.str("loop_order").map_err(bad)?;
     let mut out = Vec::new();
@@ -94,6 +121,14 @@ pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbEr
             posture_deg: (hip[r], -knee[r]),
             leg_mm: femur[r] + tibia[r],
             duration_s: duration[r],
+            femur_mm: femur[r],
+            tibia_mm: tibia[r],
+            trial: trial[r].clone(),
+            side: side[r].clone(),
+            cycle: cycle[r],
+            subject: subject[r].map(str::to_string),
+            frames: (first[r], [pf[0][r], pf[1][r], pf[2][r], pf[3][r]]),
+            v_star: v_star[i].clone(),
         });
     }
     Ok(out)
@@ -256,7 +291,7 @@ pub fn interpolate(
     )?;
     let ys = pick(y_values, h.step_width_mm, "step width (mm)", &mut warnings)?;
     // z: nearest in posture, in angles when angles are asked.
-    let (zs, target_depth) = match h.posture {
+    let zs = match h.posture {
         Posture::Angles { hip_deg, knee_deg } => {
             let values: Vec<(usize, f64, f64)> = walks
                 .iter()
@@ -273,7 +308,7 @@ pub fn interpolate(
                 "knee angle at P3 (degrees)",
                 &mut warnings,
             )?;
-            (zs, p3_depth_mm(h.femur_mm, h.tibia_mm, hip_deg, knee_deg))
+            zs
         }
         Posture::Distance(d) => {
             if !(d.is_finite() && d > 0.0) {
@@ -289,7 +324,7 @@ pub fn interpolate(
                     (i, (s - d).abs(), s)
                 })
                 .collect();
-            (pick(values, d, "posture (mm)", &mut warnings)?, f64::NAN)
+            pick(values, d, "posture (mm)", &mut warnings)?
         }
     };
     // Blend each axis of the scaled models.
@@ -319,7 +354,33 @@ pub fn interpolate(
         )));
     }
     let fz = match h.posture {
-        Posture::Angles { .. } => target_depth / depth_now,
+        // Relative to the walks that gave z: the depth the angles give this
+        // skeleton over the depth their own angles give them, scaled. The
+        // stored hip angle is measured from the pelvis, whose tilt F does
+        // not share, so a depth from angles alone would be off by the
+        // walks' pelvic tilt; the ratio is exact for a walk's own angles
+        // and skeleton.
+        Posture::Angles { hip_deg, knee_deg } => {
+            let source: f64 = zs
+                .iter()
+                .map(|&(i, w, _)| {
+                    let s = scale(&walks[i]);
+                    let (hip, knee) = walks[i].posture_deg;
+                    w * p3_depth_mm(
+                        walks[i].femur_mm * s,
+                        walks[i].tibia_mm * s,
+                        hip.unwrap_or(hip_deg),
+                        knee,
+                    )
+                })
+                .sum();
+            if source.is_nan() || source <= 0.0 {
+                return Err(InterpolateError::Empty(format!(
+                    "the walks nearest in posture have no depth at P3 ({source:.1} mm)"
+                )));
+            }
+            p3_depth_mm(h.femur_mm, h.tibia_mm, hip_deg, knee_deg) / source
+        }
         Posture::Distance(d) => {
             let posture_now: f64 = zs
                 .iter()

@@ -1,0 +1,334 @@
+//! `poulaine validate`: the method measured by leaving one walk out.
+//! Each stored walk is synthesised from its own skeleton and parameters
+//! with that walk (or its whole subject) removed from the database — its
+//! model, and its speed curve from the mean profile — and compared with
+//! what was captured: the poulaines sample by sample from P1, P1..P4, the
+//! part of the error the mean speed profile's timing makes, and, for the
+//! synthetic walkers whose truth lies beside their capture, the joint
+//! angles.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::curve::{chebyshev, close_cycle};
+use crate::db::{Db, DbError, model, read_table};
+use crate::profile;
+use crate::synth::interpolate::{self, Hypotheses, Method, Posture, StoredWalk};
+use crate::synth::timing::timed_loop;
+
+/// One walk left out and synthesised back.
+#[derive(Clone, Debug, Serialize)]
+pub struct WalkValidation {
+    /// Walk id.
+    pub walk: String,
+    /// "nearest" or "knn".
+    pub method: String,
+    /// RMS distance between the synthesised and the captured poulaine,
+    /// sample by sample from P1, mm.
+    pub poulaine_rms_mm: f64,
+    /// Distance of each synthesised characteristic point to the captured
+    /// one, mm.
+    pub point_errors_mm: [f64; 4],
+    /// RMS distance between the synthesised poulaine timed by the mean
+    /// profile and the same curve timed by the walk's own speed, mm: what
+    /// the timing costs.
+    pub timing_rms_mm: f64,
+    /// RMS error of hip flexion and knee angle of the walk's leg against
+    /// the walker's truth, degrees (None without a truth file).
+    pub angle_rms_deg: Option<f64>,
+    /// The walks that gave x, y and z.
+    pub sources: [Vec<String>; 3],
+}
+
+/// Per method: means and maxima over the walks.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// "nearest" or "knn".
+    pub method: String,
+    /// Walks validated.
+    pub walks: usize,
+    /// Mean of `poulaine_rms_mm`.
+    pub poulaine_rms_mm_mean: f64,
+    /// Largest `poulaine_rms_mm`.
+    pub poulaine_rms_mm_max: f64,
+    /// Mean of the point errors.
+    pub point_error_mm_mean: f64,
+    /// Mean of `timing_rms_mm`.
+    pub timing_rms_mm_mean: f64,
+    /// Mean of `angle_rms_deg` over the walks with a truth.
+    pub angle_rms_deg_mean: Option<f64>,
+}
+
+/// What `validate` found.
+#[derive(Clone, Debug, Serialize)]
+pub struct Validation {
+    /// Per walk and method.
+    pub walks: Vec<WalkValidation>,
+    /// Per method.
+    pub summary: Vec<Summary>,
+}
+
+/// Settings of a validation.
+#[derive(Clone, Copy, Debug)]
+pub struct ValidateOptions {
+    /// Remove the walk's whole subject, not only the walk.
+    pub leave_subject_out: bool,
+    /// Solve the joint angles where a truth exists (slower).
+    pub angles: bool,
+    /// Validate at most this many walks (in the database's order).
+    pub limit: Option<usize>,
+    /// Keep the walk in the database: not a validation, the method's
+    /// floor (what the model, the timing and the inverse kinematics cost
+    /// when the interpolation is exact).
+    pub keep_walk: bool,
+}
+
+fn mean_profile_without(pool: &[&StoredWalk]) -> Option<Vec<f64>> {
+    let curves: Vec<&[f64]> = pool
+        .iter()
+        .map(|w| w.v_star.as_slice())
+        .filter(|v| v.len() == profile::GRID)
+        .collect();
+    profile::mean_profile(&curves, profile::DEGREE).map(|m| m.coefficients)
+}
+
+/// The captured poulaine of `w` (closed, as a left one) from P1, and the
+/// indices of P1..P4 in it.
+fn captured(w: &StoredWalk, samples: &[[f64; 3]]) -> Option<(Vec<[f64; 3]>, [usize; 4])> {
+    let n = samples.len();
+    let closed = close_cycle(samples).samples;
+    let idx: Vec<usize> = w
+        .frames
+        .1
+        .iter()
+        .map(|f| (f - w.frames.0) as usize)
+        .collect();
+    if idx.iter().any(|&i| i >= n) {
+        return None;
+    }
+    let mirror = if w.side == "R" { -1.0 } else { 1.0 };
+    let from_p1: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let p = closed[(idx[0] + i) % n];
+            [p[0], mirror * p[1], p[2]]
+        })
+        .collect();
+    let rel = [0, 1, 2, 3].map(|k| (idx[k] + n - idx[0]) % n);
+    Some((from_p1, rel))
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The hip flexion and knee angle (degrees, knee flexion positive) of the
+/// walker's `side` leg over its cycle of `n` frames from `first_frame`,
+/// taken from P1 round to P1 as the poulaine is, from its truth file.
+fn truth_angles(
+    source: &Path,
+    side: &str,
+    first_frame: i64,
+    p1_frame: i64,
+    n: usize,
+) -> Option<Vec<[f64; 2]>> {
+    let stem = source.file_stem()?.to_str()?;
+    let truth = source.parent()?.join("truth").join(format!("{stem}.json"));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()?;
+    let leg = if side == "L" { "left" } else { "right" };
+    let a = &v["frames"]["angles_deg"];
+    let hip = a["hip_flexion"][leg].as_array()?;
+    let knee = a["knee_flexion"][leg].as_array()?;
+    let len = hip.len().min(knee.len());
+    (0..n)
+        .map(|i| {
+            // C3D frame f is index f − 1 of the truth's arrays.
+            let offset = (p1_frame - first_frame) as usize;
+            let j = (first_frame - 1) as usize + (offset + i) % n;
+            (j < len).then(|| {
+                [
+                    hip[j].as_f64().unwrap_or(f64::NAN),
+                    knee[j].as_f64().unwrap_or(f64::NAN),
+                ]
+            })
+        })
+        .collect()
+}
+
+/// Validates the walks of `db`'s current version with each of `methods`,
+/// on `threads` threads, calling `progress` after each walk.
+pub fn validate(
+    db: &Db,
+    methods: &[Method],
+    o: &ValidateOptions,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Validation, DbError> {
+    let walks = interpolate::load_walks(db, None)?;
+    let m = db.manifest(db.current()?)?;
+    let poulaines = read_table(db, &m, "poulaines")?;
+    let trials = read_table(db, &m, "trials")?;
+    let bad = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+    let samples = model::samples_by_walk(&poulaines).map_err(bad)?;
+    let ids = trials.str("trial").map_err(bad)?;
+    let rates = trials.f64s("rate_hz").map_err(bad)?;
+    let paths = trials.str("path").map_err(bad)?;
+    let trial_info: HashMap<&str, (f64, &str)> = (0..ids.len())
+        .map(|i| (ids[i].as_str(), (rates[i], paths[i].as_str())))
+        .collect();
+    let targets: Vec<usize> = (0..walks.len())
+        .filter(|&i| walks[i].step_length_mm.is_some())
+        .take(o.limit.unwrap_or(usize::MAX))
+        .collect();
+    let subject_of = |w: &StoredWalk| w.subject.clone().unwrap_or_else(|| w.trial.clone());
+    let jobs: Vec<(usize, Method)> = targets
+        .iter()
+        .flat_map(|&i| methods.iter().map(move |&m| (i, m)))
+        .collect();
+    let results = crate::parallel::map(
+        &jobs,
+        threads,
+        &|&(i, method): &(usize, Method)| -> Option<WalkValidation> {
+            let w = &walks[i];
+            let pool: Vec<&StoredWalk> = walks
+                .iter()
+                .filter(|x| {
+                    o.keep_walk
+                        || (x.walk != w.walk
+                            && !(o.leave_subject_out && subject_of(x) == subject_of(w)))
+                })
+                .collect();
+            let owned: Vec<StoredWalk> = pool.iter().map(|x| (*x).clone()).collect();
+            let coefficients = mean_profile_without(&pool)?;
+            let posture = match w.posture_deg {
+                (Some(hip), knee) => Posture::Angles {
+                    hip_deg: hip,
+                    knee_deg: knee,
+                },
+                (None, _) => Posture::Distance(w.posture_mm),
+            };
+            let h = Hypotheses {
+                femur_mm: w.femur_mm,
+                tibia_mm: w.tibia_mm,
+                step_length_mm: w.step_length_mm?,
+                step_width_mm: w.step_width_mm,
+                posture,
+            };
+            let interp = interpolate::interpolate(&owned, &h, method).ok()?;
+            let (cap, idx) = captured(w, samples.get(&w.walk)?)?;
+            let n = cap.len();
+            let syn = timed_loop(&interp.model, &coefficients, n);
+            let rms = (syn
+                .iter()
+                .zip(&cap)
+                .map(|(a, b)| dist(a, b).powi(2))
+                .sum::<f64>()
+                / n as f64)
+                .sqrt();
+            let point_errors = [0, 1, 2, 3].map(|k| dist(&interp.model.points[k], &cap[idx[k]]));
+            // The same curve timed by the walk's own speed curve.
+            let grid = profile::grid();
+            let own = chebyshev::fit(&grid, &w.v_star, profile::DEGREE)?;
+            let own_timed = timed_loop(&interp.model, &own, n);
+            let timing = (syn
+                .iter()
+                .zip(&own_timed)
+                .map(|(a, b)| dist(a, b).powi(2))
+                .sum::<f64>()
+                / n as f64)
+                .sqrt();
+            let angle_rms = if o.angles {
+                trial_info.get(w.trial.as_str()).and_then(|&(rate, path)| {
+                    let truth =
+                        truth_angles(Path::new(path), &w.side, w.frames.0, w.frames.1[0], n)?;
+                    let hip_width = 0.19 * (w.femur_mm + w.tibia_mm);
+                    let species = crate::synth::species::Species::load("human").ok()?;
+                    let chain = species.model(w.femur_mm, w.tibia_mm, hip_width);
+                    let targets =
+                        crate::synth::walk::ankle_targets(&interp.model, &coefficients, n, 1);
+                    let so = crate::synth::ik::solve::SolveOptions {
+                        alpha: species.alpha,
+                        ..Default::default()
+                    };
+                    let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so);
+                    let mut sq = 0.0;
+                    for (q, t) in walk.angles.iter().zip(&truth) {
+                        sq += (q[3].to_degrees() - t[0]).powi(2)
+                            + (-q[6].to_degrees() - t[1]).powi(2);
+                    }
+                    Some((sq / (2.0 * n as f64)).sqrt())
+                })
+            } else {
+                None
+            };
+            let names = |k: usize| interp.sources[k].iter().map(|s| s.0.clone()).collect();
+            Some(WalkValidation {
+                walk: w.walk.clone(),
+                method: method_name(method),
+                poulaine_rms_mm: rms,
+                point_errors_mm: point_errors,
+                timing_rms_mm: timing,
+                angle_rms_deg: angle_rms,
+                sources: [names(0), names(1), names(2)],
+            })
+        },
+        progress,
+    );
+    let walks_out: Vec<WalkValidation> = results.into_iter().flatten().collect();
+    let summary = methods
+        .iter()
+        .map(|&m| {
+            let name = method_name(m);
+            let v: Vec<&WalkValidation> = walks_out.iter().filter(|w| w.method == name).collect();
+            let n = v.len().max(1) as f64;
+            let angles: Vec<f64> = v.iter().filter_map(|w| w.angle_rms_deg).collect();
+            Summary {
+                method: name,
+                walks: v.len(),
+                poulaine_rms_mm_mean: v.iter().map(|w| w.poulaine_rms_mm).sum::<f64>() / n,
+                poulaine_rms_mm_max: v.iter().map(|w| w.poulaine_rms_mm).fold(0.0, f64::max),
+                point_error_mm_mean: v
+                    .iter()
+                    .map(|w| w.point_errors_mm.iter().sum::<f64>() / 4.0)
+                    .sum::<f64>()
+                    / n,
+                timing_rms_mm_mean: v.iter().map(|w| w.timing_rms_mm).sum::<f64>() / n,
+                angle_rms_deg_mean: (!angles.is_empty())
+                    .then(|| angles.iter().sum::<f64>() / angles.len() as f64),
+            }
+        })
+        .collect();
+    Ok(Validation {
+        walks: walks_out,
+        summary,
+    })
+}
+
+fn method_name(m: Method) -> String {
+    match m {
+        Method::Nearest => "nearest".into(),
+        Method::Knn(k) => format!("knn{k}"),
+    }
+}
+
+/// The validation as a readable table.
+pub fn render(v: &Validation) -> String {
+    let mut s = String::from(
+        "method     walks  poulaine RMS mean / max (mm)  P1..P4 error (mm)  timing RMS (mm)  angles RMS (deg)\n",
+    );
+    for m in &v.summary {
+        s.push_str(&format!(
+            "{:<10} {:>5}  {:>12.1} / {:<12.1}  {:>17.1}  {:>15.1}  {:>16}\n",
+            m.method,
+            m.walks,
+            m.poulaine_rms_mm_mean,
+            m.poulaine_rms_mm_max,
+            m.point_error_mm_mean,
+            m.timing_rms_mm_mean,
+            m.angle_rms_deg_mean
+                .map_or("-".to_string(), |a| format!("{a:.1}"))
+        ));
+    }
+    s
+}
