@@ -302,13 +302,12 @@ pub fn interpolate(
                     Some((i, d, w.posture_deg.1))
                 })
                 .collect();
-            let zs = pick(
+            pick(
                 values,
                 knee_deg,
                 "knee angle at P3 (degrees)",
                 &mut warnings,
-            )?;
-            zs
+            )?
         }
         Posture::Distance(d) => {
             if !(d.is_finite() && d > 0.0) {
