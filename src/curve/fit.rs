@@ -28,6 +28,10 @@ pub struct CoonsFit {
     /// Per sample: its segment (0..4, segment k from P(k+1) to P(k+2))
     /// and its parameter on it.
     pub params: Vec<(usize, f64)>,
+    /// The largest distance of the curve from the captured path (the
+    /// polyline through the samples), mm: what the samples' distances do
+    /// not see, a swing of the curve between two samples.
+    pub excursion_mm: f64,
 }
 
 /// Why a cycle cannot be fitted.
@@ -127,20 +131,37 @@ fn solve_tangents(
     spans: &[f64; 4],
     params: &[(usize, f64)],
 ) -> Option<[P3; 4]> {
+    solve_weighted(
+        samples
+            .iter()
+            .zip(params)
+            .map(|(s, &(k, u))| (k, u, *s, 1.0)),
+        points,
+        spans,
+    )
+}
+
+/// The tangents minimising Σ weight · |C_k(u) − target|² over `rows`
+/// (segment, parameter, target, weight).
+fn solve_weighted(
+    rows: impl Iterator<Item = (usize, f64, P3, f64)>,
+    points: &[P3; 4],
+    spans: &[f64; 4],
+) -> Option<[P3; 4]> {
     let mut m = Matrix4::<f64>::zeros();
     let mut rhs = Matrix4x3::<f64>::zeros();
-    for (s, &(k, u)) in samples.iter().zip(params) {
+    for (k, u, s, weight) in rows {
         let next = (k + 1) % 4;
         let w = basis(u);
         let (a, b) = (w[1] * spans[k], w[3] * spans[k]);
-        m[(k, k)] += a * a;
-        m[(k, next)] += a * b;
-        m[(next, k)] += a * b;
-        m[(next, next)] += b * b;
+        m[(k, k)] += weight * a * a;
+        m[(k, next)] += weight * a * b;
+        m[(next, k)] += weight * a * b;
+        m[(next, next)] += weight * b * b;
         for ax in 0..3 {
             let r = s[ax] - w[0] * points[k][ax] - w[2] * points[next][ax];
-            rhs[(k, ax)] += a * r;
-            rhs[(next, ax)] += b * r;
+            rhs[(k, ax)] += weight * a * r;
+            rhs[(next, ax)] += weight * b * r;
         }
     }
     // A segment without interior samples leaves its tangents free: a
@@ -151,6 +172,22 @@ fn solve_tangents(
     }
     let t = m.cholesky()?.solve(&rhs);
     Some(std::array::from_fn(|k| [t[(k, 0)], t[(k, 1)], t[(k, 2)]]))
+}
+
+/// Re-projects every sample from its current parameter by Newton's
+/// method alone (inside the iterations, where the curve moves little);
+/// returns the RMS and max distances.
+fn reproject(model: &HermiteLoop, samples: &[P3], params: &mut [(usize, f64)]) -> (f64, f64) {
+    let (mut sum, mut max) = (0.0f64, 0.0f64);
+    for (s, p) in samples.iter().zip(params.iter_mut()) {
+        if p.1 > 0.0 {
+            p.1 = model.newton(p.0, s, p.1);
+        }
+        let d = dist2(&model.point(p.0, p.1), s);
+        sum += d;
+        max = max.max(d);
+    }
+    ((sum / samples.len() as f64).sqrt(), max.sqrt())
 }
 
 /// Projects every sample onto its segment, from its current parameter;
@@ -242,6 +279,7 @@ fn refine(
         max_mm: max,
         iterations: 1,
         params: params.clone(),
+        excursion_mm: f64::NAN,
     };
     for it in 2..=MAX_ITERATIONS {
         let Some(full) = tangent_distance_step(&model, samples, &params) else {
@@ -261,7 +299,7 @@ fn refine(
                 spans,
             };
             let mut trial_params = params.clone();
-            let (rms, max) = project_all(&trial, samples, &mut trial_params);
+            let (rms, max) = reproject(&trial, samples, &mut trial_params);
             if rms < best.rms_mm * (1.0 - 1e-9) {
                 accepted = Some((trial, trial_params, rms, max));
                 break;
@@ -277,6 +315,7 @@ fn refine(
             max_mm: max,
             iterations: it,
             params: params.clone(),
+            excursion_mm: f64::NAN,
         };
         if rms < 1e-9 {
             break;
@@ -295,10 +334,12 @@ fn refine(
 /// chord-length parameters and from the samples' projections onto the
 /// Catmull–Rom loop, and keeps the best; `iterations` counts all runs.
 pub fn fit_coons(samples: &[P3], idx: [usize; 4]) -> Result<CoonsFit, FitError> {
-    let layout = Layout::new(samples, idx)?;
-    let points = points_of(samples, idx);
-    let spans = layout.spans();
-    let mut best: Option<CoonsFit> = None;
+    let real_layout = Layout::new(samples, idx)?;
+    // Spans are the segments' real durations.
+    let spans = real_layout.spans();
+    let (aug, aug_idx, origin) = densify(samples, &real_layout);
+    let layout = Layout::new(&aug, aug_idx)?;
+    let points = points_of(&aug, aug_idx);
     let mut iterations = 0;
     // The third start: the samples projected onto the Catmull–Rom loop
     // (the paper's search starts there).
@@ -308,24 +349,358 @@ pub fn fit_coons(samples: &[P3], idx: [usize; 4]) -> Result<CoonsFit, FitError> 
         spans,
     };
     let mut projected = layout.time_parameters();
-    project_all(&catmull_rom, samples, &mut projected);
+    project_all(&catmull_rom, &aug, &mut projected);
+    // Candidates: the three refined starts, and the tangents of the
+    // samples at their own times (no parameter correction: the curve then
+    // follows the path in time and cannot swing between samples).
+    let mut candidates = Vec::new();
     for params in [
         layout.time_parameters(),
-        layout.chord_parameters(samples),
+        layout.chord_parameters(&aug),
         projected,
     ] {
-        if let Some(f) = refine(samples, points, spans, params) {
+        if let Some(f) = refine(&aug, points, spans, params) {
             iterations += f.iterations;
-            if best.as_ref().is_none_or(|b| f.rms_mm < b.rms_mm) {
-                best = Some(f);
-            }
+            candidates.push(f);
         }
     }
+    let timed = layout.time_parameters();
+    if let Some(tangents) = solve_tangents(&aug, &points, &spans, &timed) {
+        iterations += 1;
+        let model = HermiteLoop {
+            points,
+            tangents,
+            spans,
+        };
+        let mut params = timed;
+        let (rms, max) = project_all(&model, &aug, &mut params);
+        candidates.push(CoonsFit {
+            model,
+            rms_mm: rms,
+            max_mm: max,
+            iterations: 1,
+            params,
+            excursion_mm: 0.0,
+        });
+    }
+    // Each candidate refined on the two-sided distance (the samples' to
+    // the curve and the curve's to the path): the samples' distances alone
+    // reward a curve that swings far from the path between two samples.
+    // Every candidate refined on the two-sided distance; the best kept
+    // (the distance has local minima: on the corpus's cycles no single
+    // start is always best).
+    let best = candidates
+        .iter()
+        .map(|c| {
+            let r = refine_two_sided(&aug, c);
+            iterations += r.iterations - c.iterations;
+            (two_sided_score(&r.model, &aug, &r.params), r)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, mut r)| {
+            r.excursion_mm = excursion(&r.model, &aug);
+            r
+        });
     let mut best = best.ok_or_else(|| {
         FitError::Samples("the tangents' least-squares system is singular".into())
     })?;
-    best.iterations = iterations;
-    Ok(best)
+    // A last robust projection of every sample.
+    project_all(&best.model, &aug, &mut best.params);
+    // Report over the real samples only, in their own order.
+    let mut params = vec![(0, 0.0); samples.len()];
+    let (mut sum, mut max) = (0.0f64, 0.0f64);
+    for (a, o) in origin.iter().enumerate() {
+        if let Some(i) = *o {
+            params[i] = best.params[a];
+            let d = dist2(&best.model.point(params[i].0, params[i].1), &samples[i]);
+            sum += d;
+            max = max.max(d);
+        }
+    }
+    Ok(CoonsFit {
+        model: best.model,
+        rms_mm: (sum / samples.len() as f64).sqrt(),
+        max_mm: max.sqrt(),
+        iterations,
+        params,
+        excursion_mm: best.excursion_mm,
+    })
+}
+
+/// The largest distance from the curve (40 points a segment) to the
+/// closed polyline through `samples`, mm.
+pub fn excursion(model: &HermiteLoop, samples: &[P3]) -> f64 {
+    let n = samples.len();
+    let to_segment = |p: &P3, a: &P3, b: &P3| {
+        let ab: P3 = std::array::from_fn(|k| b[k] - a[k]);
+        let ap: P3 = std::array::from_fn(|k| p[k] - a[k]);
+        let len2: f64 = ab.iter().map(|x| x * x).sum();
+        let t = if len2 > 0.0 {
+            (ab.iter().zip(&ap).map(|(x, y)| x * y).sum::<f64>() / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let q: P3 = std::array::from_fn(|k| a[k] + t * ab[k]);
+        dist2(p, &q)
+    };
+    let mut worst = 0.0f64;
+    for k in 0..4 {
+        for j in 0..40 {
+            let p = model.point(k, j as f64 / 40.0);
+            let d = (0..n)
+                .map(|i| to_segment(&p, &samples[i], &samples[(i + 1) % n]))
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+        }
+    }
+    worst.sqrt()
+}
+
+/// Two-sided refinement iterations, at most.
+const TWO_SIDED_ITERATIONS: usize = 100;
+
+/// Points per segment at which the curve's distance to the path is
+/// measured.
+const CURVE_POINTS: usize = 16;
+
+/// How far the curve may stray from the polyline through the samples
+/// before it is pulled back, mm: a smooth curve through the samples lies
+/// off their chords by the sagitta (a fraction of a millimetre at 100 Hz),
+/// which must not count.
+const PATH_TOLERANCE_MM: f64 = 2.0;
+
+/// The curve's point `c` at distance² `d2` from its nearest path point
+/// `q`: the distance beyond the tolerance, and the target that removes it.
+fn beyond(c: &P3, q: &P3, d2: f64) -> (f64, P3) {
+    let d = d2.sqrt();
+    if d <= PATH_TOLERANCE_MM {
+        return (0.0, *c);
+    }
+    let f = 1.0 - PATH_TOLERANCE_MM / d;
+    (
+        d - PATH_TOLERANCE_MM,
+        std::array::from_fn(|k| c[k] + f * (q[k] - c[k])),
+    )
+}
+
+/// The nearest point of the closed polyline through `path` to `p`, and
+/// the squared distance.
+fn nearest_on_path(p: &P3, path: &[P3]) -> (P3, f64) {
+    nearest_in(p, path, 0, path.len())
+}
+
+/// The same over the `count` polyline steps from sample `first` (cyclic).
+fn nearest_in(p: &P3, path: &[P3], first: usize, count: usize) -> (P3, f64) {
+    let n = path.len();
+    let mut best = (path[first % n], f64::INFINITY);
+    for s in 0..count.min(n) {
+        let i = (first + s) % n;
+        let (a, b) = (&path[i], &path[(i + 1) % n]);
+        let ab: P3 = std::array::from_fn(|k| b[k] - a[k]);
+        let len2: f64 = ab.iter().map(|x| x * x).sum();
+        let t = if len2 > 0.0 {
+            (0..3).map(|k| (p[k] - a[k]) * ab[k]).sum::<f64>() / len2
+        } else {
+            0.0
+        }
+        .clamp(0.0, 1.0);
+        let q: P3 = std::array::from_fn(|k| a[k] + t * ab[k]);
+        let d = dist2(p, &q);
+        if d < best.1 {
+            best = (q, d);
+        }
+    }
+    best
+}
+
+/// The two-sided distance of `model` to the captured `path`: the RMS of
+/// the samples' distances to the curve and of the curve's distances to
+/// the path beyond [`PATH_TOLERANCE_MM`] (16 points a segment), each side
+/// weighted equally, mm.
+pub fn symmetric_rms(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
+    let samples: f64 = path
+        .iter()
+        .zip(params)
+        .map(|(s, &(k, u))| dist2(&model.point(k, u), s))
+        .sum::<f64>()
+        / path.len() as f64;
+    let curve: f64 = (0..4)
+        .flat_map(|k| (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64)))
+        .map(|(k, u)| {
+            let c = model.point(k, u);
+            let (q, d2) = nearest_on_path(&c, path);
+            beyond(&c, &q, d2).0.powi(2)
+        })
+        .sum::<f64>()
+        / (4 * CURVE_POINTS) as f64;
+    ((samples + curve) / 2.0).sqrt()
+}
+
+/// Where each segment's samples start in `params` (ordered by segment,
+/// as [`densify`] lays them out) and how many there are.
+fn segment_ranges(params: &[(usize, f64)]) -> [(usize, usize); 4] {
+    let mut count = [0usize; 4];
+    for &(k, _) in params {
+        count[k.min(3)] += 1;
+    }
+    let mut start = 0;
+    std::array::from_fn(|k| {
+        let r = (start, count[k]);
+        start += count[k];
+        r
+    })
+}
+
+/// Steps of the path searched either side of a curve point's expected
+/// place (its segment's share of time): the nearest step lies within a
+/// few samples unless the curve swings away, and then the distance found
+/// is an upper bound, which only penalises the swing more.
+const SEARCH_WINDOW: usize = 8;
+
+/// The curve's point (k, u) and the target pulling it back to the path,
+/// with its distance beyond the tolerance, searching near its place.
+fn curve_pair(
+    model: &HermiteLoop,
+    path: &[P3],
+    ranges: &[(usize, usize); 4],
+    k: usize,
+    u: f64,
+) -> (f64, P3) {
+    let c = model.point(k, u);
+    let (start, len) = ranges[k];
+    let n = path.len();
+    let centre = start + (u * len as f64).round() as usize;
+    let first = (centre + n - SEARCH_WINDOW) % n;
+    let (q, d2) = nearest_in(&c, path, first, 2 * SEARCH_WINDOW + 1);
+    beyond(&c, &q, d2)
+}
+
+/// [`symmetric_rms`] with the path searched near each curve point.
+fn two_sided_score(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
+    let ranges = segment_ranges(params);
+    let samples: f64 = path
+        .iter()
+        .zip(params)
+        .map(|(s, &(k, u))| dist2(&model.point(k, u), s))
+        .sum::<f64>()
+        / path.len() as f64;
+    let curve: f64 = (0..4)
+        .flat_map(|k| (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64)))
+        .map(|(k, u)| curve_pair(model, path, &ranges, k, u).0.powi(2))
+        .sum::<f64>()
+        / (4 * CURVE_POINTS) as f64;
+    ((samples + curve) / 2.0).sqrt()
+}
+
+/// A trial step: the model, the samples' parameters, its two-sided score,
+/// the samples' RMS and max distances.
+type Trial = (HermiteLoop, Vec<(usize, f64)>, f64, f64, f64);
+
+/// Refines `start` on the two-sided distance: each iteration projects the
+/// samples onto the curve and the curve's points farther than the
+/// tolerance onto the path, then solves the tangents by linear least
+/// squares on both sets of pairs (weighted so that each side counts
+/// equally), until the two-sided RMS falls by less than a millionth.
+fn refine_two_sided(path: &[P3], start: &CoonsFit) -> CoonsFit {
+    let mut best = start.clone();
+    let mut model = start.model;
+    let mut params = start.params.clone();
+    project_all(&model, path, &mut params);
+    let mut score = two_sided_score(&model, path, &params);
+    let weight = path.len() as f64 / (4 * CURVE_POINTS) as f64;
+    let ranges = segment_ranges(&params);
+    for _ in 0..TWO_SIDED_ITERATIONS {
+        let curve_pairs: Vec<(usize, f64, P3, f64)> = (0..4)
+            .flat_map(|k| {
+                (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64))
+            })
+            .filter_map(|(k, u)| {
+                let (over, target) = curve_pair(&model, path, &ranges, k, u);
+                (over > 0.0).then_some((k, u, target, weight))
+            })
+            .collect();
+        let rows = path
+            .iter()
+            .zip(&params)
+            .map(|(s, &(k, u))| (k, u, *s, 1.0))
+            .chain(curve_pairs);
+        let Some(tangents) = solve_weighted(rows, &model.points, &model.spans) else {
+            break;
+        };
+        // The alternation converges linearly along a valley: the step
+        // doubled (over-relaxation) is tried too, and the better kept.
+        let mut pick: Option<Trial> = None;
+        for omega in [2.0, 1.0] {
+            let t: [P3; 4] = std::array::from_fn(|k| {
+                std::array::from_fn(|a| {
+                    model.tangents[k][a] + omega * (tangents[k][a] - model.tangents[k][a])
+                })
+            });
+            let trial = HermiteLoop {
+                tangents: t,
+                ..model
+            };
+            let mut trial_params = params.clone();
+            let (rms, max) = reproject(&trial, path, &mut trial_params);
+            let trial_score = two_sided_score(&trial, path, &trial_params);
+            if pick.as_ref().is_none_or(|p| trial_score < p.2) {
+                pick = Some((trial, trial_params, trial_score, rms, max));
+            }
+        }
+        let Some((trial, trial_params, trial_score, rms, max)) = pick else {
+            break;
+        };
+        if trial_score.is_nan() || trial_score >= score * (1.0 - 1e-6) {
+            break;
+        }
+        (model, params, score) = (trial, trial_params, trial_score);
+        best = CoonsFit {
+            model,
+            rms_mm: rms,
+            max_mm: max,
+            iterations: best.iterations + 1,
+            params: params.clone(),
+            excursion_mm: f64::NAN,
+        };
+    }
+    best
+}
+
+/// The fewest steps a segment is fitted on: a shorter segment (P4 a
+/// sample or two before P1) leaves the curve free between its ends, and
+/// it can swing far from the path without any sample seeing it.
+const MIN_SEGMENT_STEPS: usize = 8;
+
+/// The samples from P1 round the loop, each step of a segment shorter than
+/// [`MIN_SEGMENT_STEPS`] divided by points on the chord, with the new
+/// indices of P1..P4 and, per point, the real sample it is (None for an
+/// added one).
+fn densify(samples: &[P3], l: &Layout) -> (Vec<P3>, [usize; 4], Vec<Option<usize>>) {
+    let n = l.n;
+    let mut aug = Vec::with_capacity(n + 4 * MIN_SEGMENT_STEPS);
+    let mut origin = Vec::with_capacity(aug.capacity());
+    let mut idx = [0; 4];
+    for (k, start) in idx.iter_mut().enumerate() {
+        *start = aug.len();
+        let m = l.lengths[k];
+        let sub = if m < MIN_SEGMENT_STEPS {
+            MIN_SEGMENT_STEPS.div_ceil(m)
+        } else {
+            1
+        };
+        for j in 0..m {
+            let i = (l.idx[k] + j) % n;
+            let (a, b) = (samples[i], samples[(i + 1) % n]);
+            aug.push(a);
+            origin.push(Some(i));
+            for t in 1..sub {
+                let f = t as f64 / sub as f64;
+                aug.push(std::array::from_fn(|c| a[c] + f * (b[c] - a[c])));
+                origin.push(None);
+            }
+        }
+    }
+    (aug, idx, origin)
 }
 
 /// Tangents from the neighbouring points: (P(k+1) − P(k−1)) over the
@@ -339,9 +714,12 @@ fn catmull_rom_tangents(points: &[P3; 4], spans: &[f64; 4]) -> [P3; 4] {
 }
 
 /// The paper's scheme: a direct (compass) search of the twelve tangent
-/// components minimising the RMS distance of the samples to the curve,
-/// each sample projected onto its segment; from Catmull–Rom tangents,
-/// the step halved when no move helps, down to 1 µm or `max_evaluations`.
+/// components minimising the distance between the captured and the
+/// computed curve — the same two-sided distance as [`fit_coons`]
+/// ([`symmetric_rms`], the samples projected onto their segments); from
+/// Catmull–Rom tangents, the step halved when no move helps, down to
+/// 1 µm or `max_evaluations`. `rms_mm` and `max_mm` are the samples'
+/// distances, as for [`fit_coons`].
 pub fn fit_coons_by_search(
     samples: &[P3],
     idx: [usize; 4],
@@ -364,9 +742,10 @@ pub fn fit_coons_by_search(
         };
         let mut trial = params.to_vec();
         let (rms, max) = project_all(&model, samples, &mut trial);
-        (rms, max, trial)
+        let score = symmetric_rms(&model, samples, &trial);
+        (score, rms, max, trial)
     };
-    let (mut rms, mut max, p) = evaluate(&tangents, &params);
+    let (mut score, mut rms, mut max, p) = evaluate(&tangents, &params);
     params = p;
     let mut evaluations = 1;
     let mut step = chord;
@@ -376,10 +755,10 @@ pub fn fit_coons_by_search(
             for sign in [1.0, -1.0] {
                 let mut t = tangents;
                 t[c / 3][c % 3] += sign * step;
-                let (r, m, p) = evaluate(&t, &params);
+                let (sc, r, m, p) = evaluate(&t, &params);
                 evaluations += 1;
-                if r < rms {
-                    (tangents, rms, max, params, moved) = (t, r, m, p, true);
+                if sc < score {
+                    (tangents, score, rms, max, params, moved) = (t, sc, r, m, p, true);
                     break;
                 }
             }
@@ -388,12 +767,14 @@ pub fn fit_coons_by_search(
             step /= 2.0;
         }
     }
+    let model = HermiteLoop {
+        points,
+        tangents,
+        spans,
+    };
     Ok(CoonsFit {
-        model: HermiteLoop {
-            points,
-            tangents,
-            spans,
-        },
+        excursion_mm: excursion(&model, samples),
+        model,
         rms_mm: rms,
         max_mm: max,
         iterations: evaluations,
@@ -480,11 +861,15 @@ mod tests {
         }
         let a = fit_coons(&s, idx).unwrap();
         let b = fit_coons_by_search(&s, idx, 20_000).unwrap();
+        let (sa, sb) = (
+            symmetric_rms(&a.model, &s, &a.params),
+            symmetric_rms(&b.model, &s, &b.params),
+        );
         eprintln!(
-            "lsq {} mm in {} iterations, search {} mm in {} evaluations",
+            "lsq {} mm (two-sided {sa}) in {} iterations, search {} mm (two-sided {sb}) in {} evaluations",
             a.rms_mm, a.iterations, b.rms_mm, b.iterations
         );
-        assert!(a.rms_mm <= b.rms_mm * 1.001, "{} {}", a.rms_mm, b.rms_mm);
+        assert!(sa <= sb * 1.001, "{sa} {sb}");
         assert!(a.rms_mm > 1.0, "the perturbation is not a Hermite loop");
     }
 

@@ -113,7 +113,9 @@ impl HermiteLoop {
         best.1
     }
 
-    fn newton(&self, segment: usize, s: &P3, u0: f64) -> f64 {
+    /// Newton's method alone from `u0` (a warm start: the parameter of
+    /// the previous iteration), clamped to [0, 1].
+    pub fn newton(&self, segment: usize, s: &P3, u0: f64) -> f64 {
         let mut u = u0.clamp(0.0, 1.0);
         for _ in 0..8 {
             let c = self.point(segment, u);

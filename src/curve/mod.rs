@@ -8,5 +8,5 @@ pub mod fit;
 pub mod hermite;
 
 pub use closure::{ClosedCycle, close_cycle};
-pub use fit::{CoonsFit, FitError, fit_coons, fit_coons_by_search};
+pub use fit::{CoonsFit, FitError, excursion, fit_coons, fit_coons_by_search, symmetric_rms};
 pub use hermite::HermiteLoop;

@@ -239,6 +239,7 @@ pub fn models_table(models: &[WalkModel]) -> Table {
     cols.extend([
         ("fit_rms_mm", f(&|m| m.fit.rms_mm)),
         ("fit_max_mm", f(&|m| m.fit.max_mm)),
+        ("fit_excursion_mm", f(&|m| m.fit.excursion_mm)),
         (
             "fit_iterations",
             Values::I64(models.iter().map(|m| m.fit.iterations as i64).collect()),

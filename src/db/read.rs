@@ -174,6 +174,7 @@ pub fn show(db: &Db, version: Option<u32>) -> Result<serde_json::Value, DbError>
     let rms = models.f64s("fit_rms_mm").unwrap_or_default();
     let max = models.f64s("fit_max_mm").unwrap_or_default();
     let gap = models.f64s("closure_gap_mm").unwrap_or_default();
+    let excursion = models.f64s("fit_excursion_mm").unwrap_or_default();
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let worst = |v: &[f64]| v.iter().copied().reduce(f64::max);
     let profile = read_table(db, &m, "speed_profile")?;
@@ -223,6 +224,8 @@ pub fn show(db: &Db, version: Option<u32>) -> Result<serde_json::Value, DbError>
             "mean_rms_mm": mean(&rms),
             "worst_rms_mm": worst(&rms),
             "worst_max_mm": worst(&max),
+            "mean_excursion_mm": mean(&excursion),
+            "worst_excursion_mm": worst(&excursion),
             "mean_closure_gap_mm": mean(&gap),
         },
         "speed_profile": profiles,
@@ -268,11 +271,13 @@ pub fn render_show(s: &serde_json::Value) -> String {
     let fit = &s["fit"];
     let _ = writeln!(
         o,
-        "Coons fit over {} walks: RMS mean {} mm, worst {} mm; largest distance {} mm; mean closure gap {} mm",
+        "Coons fit over {} walks: RMS mean {} mm, worst {} mm; largest distance {} mm; curve off the path by {} mm on average, {} at worst; mean closure gap {} mm",
         fit["walks"],
         f(&fit["mean_rms_mm"]),
         f(&fit["worst_rms_mm"]),
         f(&fit["worst_max_mm"]),
+        f(&fit["mean_excursion_mm"]),
+        f(&fit["worst_excursion_mm"]),
         f(&fit["mean_closure_gap_mm"])
     );
     if let Some(ps) = s["speed_profile"].as_array() {

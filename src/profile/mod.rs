@@ -22,6 +22,48 @@ pub fn grid() -> Vec<f64> {
     (0..GRID).map(|j| j as f64 / (GRID - 1) as f64).collect()
 }
 
+/// The cutoff of the low-pass applied before differentiating, Hz: what
+/// labs use for walking marker data (Winter, Biomechanics and Motor
+/// Control of Human Movement, 6 Hz).
+pub const CUTOFF_HZ: f64 = 6.0;
+
+/// `samples` (a closed cycle sampled at `rate`) low-passed at `cutoff_hz`:
+/// its Fourier series truncated to the harmonics at or below the cutoff.
+/// The cycle is periodic, so the truncation has no edge effects; marker
+/// noise (0.5 mm per coordinate) would otherwise lengthen the path by a
+/// few per cent, most where the ankle is slowest, and distort v* there.
+pub fn lowpass_periodic(samples: &[P3], rate: f64, cutoff_hz: f64) -> Vec<P3> {
+    let n = samples.len();
+    if n < 3 {
+        return samples.to_vec();
+    }
+    let harmonics = ((cutoff_hz * n as f64 / rate).floor() as usize).min((n - 1) / 2);
+    let w = 2.0 * std::f64::consts::PI / n as f64;
+    // Coefficients a_k, b_k per axis.
+    let mut coef = vec![[[0.0; 2]; 3]; harmonics + 1];
+    for (k, c) in coef.iter_mut().enumerate() {
+        for (i, p) in samples.iter().enumerate() {
+            let (sn, cs) = (w * (k * i) as f64).sin_cos();
+            for a in 0..3 {
+                c[a][0] += p[a] * cs;
+                c[a][1] += p[a] * sn;
+            }
+        }
+    }
+    (0..n)
+        .map(|i| {
+            std::array::from_fn(|a| {
+                let mut v = coef[0][a][0] / n as f64;
+                for (k, c) in coef.iter().enumerate().skip(1) {
+                    let (sn, cs) = (w * (k * i) as f64).sin_cos();
+                    v += 2.0 / n as f64 * (c[a][0] * cs + c[a][1] * sn);
+                }
+                v
+            })
+        })
+        .collect()
+}
+
 /// Speed at every sample of a closed cycle (central differences around
 /// the loop), mm/s.
 fn speeds(samples: &[P3], rate: f64) -> Vec<f64> {
@@ -53,7 +95,7 @@ pub struct CycleProfile {
 }
 
 /// The profiles of the closed cycle `samples` (in time order, sampled at
-/// `rate` Hz) whose characteristic points are the samples `idx` (P1..P4,
+/// `rate` Hz, low-passed at [`CUTOFF_HZ`] first) whose characteristic points are the samples `idx` (P1..P4,
 /// in this order along the cycle). None if the cycle does not move or its
 /// points are not in order.
 pub fn cycle_profile(samples: &[P3], rate: f64, idx: [usize; 4]) -> Option<CycleProfile> {
@@ -65,6 +107,8 @@ pub fn cycle_profile(samples: &[P3], rate: f64, idx: [usize; 4]) -> Option<Cycle
     if lengths.contains(&0) || lengths.iter().sum::<usize>() != n {
         return None;
     }
+    let smooth = lowpass_periodic(samples, rate, CUTOFF_HZ);
+    let samples = smooth.as_slice();
     let v = speeds(samples, rate);
     let total_t = n as f64 / rate;
     let path: f64 = (0..n)
@@ -289,6 +333,27 @@ mod tests {
             })
             .collect();
         (s, [0, n / 4, n / 2, 3 * n / 4])
+    }
+
+    #[test]
+    fn the_low_pass_keeps_slow_harmonics_and_removes_fast_ones() {
+        let n = 120;
+        let rate = 100.0;
+        let s: Vec<P3> = (0..n)
+            .map(|i| {
+                let t = i as f64 / rate;
+                let slow = 50.0 * (2.0 * std::f64::consts::PI * (rate / n as f64) * 2.0 * t).sin();
+                let fast = 3.0 * (2.0 * std::f64::consts::PI * 20.0 * t).sin();
+                [slow + fast, 7.0, -slow]
+            })
+            .collect();
+        let f = lowpass_periodic(&s, rate, CUTOFF_HZ);
+        for (i, (a, b)) in f.iter().zip(&s).enumerate() {
+            let t = i as f64 / rate;
+            let fast = 3.0 * (2.0 * std::f64::consts::PI * 20.0 * t).sin();
+            assert!((a[0] - (b[0] - fast)).abs() < 1e-9, "{i}");
+            assert!((a[1] - 7.0).abs() < 1e-9 && (a[2] - b[2]).abs() < 1e-9);
+        }
     }
 
     #[test]
