@@ -178,25 +178,29 @@ fn solve_weighted(
 /// method alone (inside the iterations, where the curve moves little);
 /// returns the RMS and max distances.
 fn reproject(model: &HermiteLoop, samples: &[P3], params: &mut [(usize, f64)]) -> (f64, f64) {
-    let (mut sum, mut max) = (0.0f64, 0.0f64);
-    for (s, p) in samples.iter().zip(params.iter_mut()) {
-        if p.1 > 0.0 {
-            p.1 = model.newton(p.0, s, p.1);
-        }
-        let d = dist2(&model.point(p.0, p.1), s);
-        sum += d;
-        max = max.max(d);
-    }
-    ((sum / samples.len() as f64).sqrt(), max.sqrt())
+    project_with(model, samples, params, HermiteLoop::newton)
 }
 
-/// Projects every sample onto its segment, from its current parameter;
-/// returns the RMS and max distances.
+/// Projects every sample onto its segment, from its current parameter
+/// (the robust projection: several starts); returns the RMS and max
+/// distances.
 fn project_all(model: &HermiteLoop, samples: &[P3], params: &mut [(usize, f64)]) -> (f64, f64) {
+    project_with(model, samples, params, HermiteLoop::project)
+}
+
+/// Moves each sample's parameter by `project` (the ends of the segments,
+/// the characteristic points, stay), and returns the RMS and max
+/// distances.
+fn project_with(
+    model: &HermiteLoop,
+    samples: &[P3],
+    params: &mut [(usize, f64)],
+    project: fn(&HermiteLoop, usize, &P3, f64) -> f64,
+) -> (f64, f64) {
     let (mut sum, mut max) = (0.0f64, 0.0f64);
     for (s, p) in samples.iter().zip(params.iter_mut()) {
         if p.1 > 0.0 {
-            p.1 = model.project(p.0, s, p.1);
+            p.1 = project(model, p.0, s, p.1);
         }
         let d = dist2(&model.point(p.0, p.1), s);
         sum += d;

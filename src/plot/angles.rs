@@ -81,13 +81,7 @@ impl super::Figure for Angles<'_> {
                         PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                     });
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(|x| e(&x))?;
+            super::legend(&mut chart, 12)?;
         }
         Ok(())
     }

@@ -8,7 +8,11 @@ pub mod profile;
 
 use std::path::Path;
 
-use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::{
+    BLACK, BitMapBackend, Cartesian2d, ChartContext, Color, DrawingArea, DrawingBackend,
+    IntoDrawingArea, SVGBackend, WHITE,
+};
 
 /// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans-LICENSE.txt`).
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -65,4 +69,18 @@ pub fn save(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), S
             Err(m)
         }
     }
+}
+
+/// Draws the series labels of `chart` in the figures' style (`size` pt).
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    size: u32,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", size))
+        .draw()
+        .map_err(|e| e.to_string())
 }

@@ -245,13 +245,7 @@ fn render<DB: DrawingBackend>(
                     .map_err(|x| e(&x))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|x| e(&x))?;
+        super::legend(&mut chart, 13)?;
     }
     Ok(())
 }

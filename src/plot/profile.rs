@@ -156,13 +156,7 @@ impl super::Figure for Profile {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|x| e(&x))?;
+        super::legend(&mut chart, 13)?;
         Ok(())
     }
 }

@@ -102,21 +102,15 @@ pub fn angles_csv(walk: &Walk) -> String {
     s
 }
 
-/// OpenSim's coordinate names (gait2392) for our DOF: the same
+/// OpenSim's coordinate name (gait2392) of DOF `name`: the same names and
 /// conventions, obliquity being OpenSim's pelvis list.
-const OPENSIM: [&str; DOF] = [
-    "pelvis_tilt",
-    "pelvis_list",
-    "pelvis_rotation",
-    "hip_flexion_l",
-    "hip_adduction_l",
-    "hip_rotation_l",
-    "knee_angle_l",
-    "hip_flexion_r",
-    "hip_adduction_r",
-    "hip_rotation_r",
-    "knee_angle_r",
-];
+fn opensim_name(name: &str) -> &str {
+    if name == "pelvis_obliquity" {
+        "pelvis_list"
+    } else {
+        name
+    }
+}
 
 /// `motion.mot`: OpenSim's Storage format, angles in degrees.
 pub fn motion_mot(walk: &Walk) -> String {
@@ -125,9 +119,9 @@ pub fn motion_mot(walk: &Walk) -> String {
         "poulaine synth\nversion=1\nnRows={n}\nnColumns={}\ninDegrees=yes\nendheader\ntime",
         DOF + 1
     );
-    for c in OPENSIM {
+    for c in DOF_NAMES {
         s.push('\t');
-        s.push_str(c);
+        s.push_str(opensim_name(c));
     }
     s.push('\n');
     for (i, q) in walk.angles.iter().enumerate() {
