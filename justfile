@@ -42,6 +42,18 @@ bench-db:
     /usr/bin/time -v ./target/release/poulaine db build target/bench-db/db target/bench-db/c3d 2>&1 | grep -E "v0001|captures read|Elapsed|Maximum resident"
     du -sh target/bench-db/db
 
+# Synthesise a walk from a database (e.g. just synth walks.db out/s3 --femur 479 --tibia 458 --step-length 477 --step-width 105 --posture-angles 22.2,-45.5).
+synth DB OUT *ARGS:
+    cargo run --release -- synth --db "{{DB}}" -o "{{OUT}}" {{ARGS}}
+
+# Leave-one-out validation of a database (--json, --leave-subject-out, --keep-walk).
+validate DB *ARGS:
+    cargo run --release -- validate "{{DB}}" {{ARGS}}
+
+# Inverse-kinematics speed on one core.
+bench-ik:
+    cargo run --release -- bench ik
+
 # Install the interop readers and run every test.
 test:
     python3 -m pip install -q -r tests/python-requirements.txt
