@@ -147,7 +147,7 @@ pub fn commit(
             out.notes.push(format!(
                 "{}: already in the database (sha256 {}…, added in v{v:04}), skipped",
                 paths[i],
-                &shas[i][..12.min(shas[i].len())]
+                shas[i].get(..12).unwrap_or(&shas[i])
             ));
         } else if !seen.insert(shas[i].as_str()) {
             out.notes.push(format!(
