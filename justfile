@@ -46,6 +46,10 @@ bench-db:
 synth DB OUT *ARGS:
     cargo run --release -- synth --db "{{DB}}" -o "{{OUT}}" {{ARGS}}
 
+# A grid of hypotheses (e.g. just sweep walks.db out/sweep --femur 479 --tibia 458 --step-length 500:1200:8 --step-width 60:160:5 --posture-angles 22.2,-45.5).
+sweep DB OUT *ARGS:
+    cargo run --release -- sweep --db "{{DB}}" -o "{{OUT}}" {{ARGS}}
+
 # Leave-one-out validation of a database (--json, --leave-subject-out, --keep-walk).
 validate DB *ARGS:
     cargo run --release -- validate "{{DB}}" {{ARGS}}

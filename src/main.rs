@@ -132,56 +132,32 @@ enum Command {
     /// Synthesise a walk for a skeleton and locomotor hypotheses: a poulaine interpolated from
     /// the database, timed by its speed profile, solved by 11-DOF inverse kinematics.
     Synth {
-        /// The database.
-        #[arg(long)]
-        db: PathBuf,
-        /// Femur length (hip to knee joint centre), mm.
-        #[arg(long)]
-        femur: f64,
-        /// Tibia length (knee to ankle joint centre), mm.
-        #[arg(long)]
-        tibia: f64,
-        /// Distance between the hip joint centres, mm (default: 19 % of femur + tibia).
-        #[arg(long)]
-        hip_width: Option<f64>,
+        #[command(flatten)]
+        walk: WalkArgs,
         /// Step length, mm.
         #[arg(long)]
         step_length: f64,
         /// Step width, mm.
         #[arg(long)]
         step_width: f64,
-        /// Reference posture as hip and knee angles at P3, degrees (knee negative when flexed),
-        /// e.g. 22.2,-45.5.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_hyphen_values = true,
-            conflicts_with = "posture_distance",
-            required_unless_present = "posture_distance"
-        )]
-        posture_angles: Option<Vec<f64>>,
-        /// Reference posture as the mid-hip to ankle distance at P3, mm.
-        #[arg(long)]
-        posture_distance: Option<f64>,
-        /// Steps per minute (default: the interpolated walks' own pace).
-        #[arg(long, conflicts_with = "speed")]
-        cadence: Option<f64>,
-        /// Walking speed, m/s.
-        #[arg(long)]
-        speed: Option<f64>,
-        /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
-        #[arg(long, value_enum, default_value_t = MethodArg::Nearest)]
-        method: MethodArg,
-        /// k of --method knn.
-        #[arg(long, default_value_t = 4)]
-        k: usize,
         /// Cycles to synthesise.
         #[arg(long, default_value_t = 1)]
         cycles: usize,
-        /// Joint limits, rest posture, task weights, body mass and normative ranges: human
-        /// (built in) or a species file (species/hominin-template.json to edit).
-        #[arg(long, default_value = "human")]
-        species: String,
+        /// Output folder.
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
+    /// Synthesise every hypothesis of a grid of step lengths and widths, in parallel:
+    /// OUT_DIR/sweep.parquet, sweep.csv and heat maps of C3 and C1.
+    Sweep {
+        #[command(flatten)]
+        walk: WalkArgs,
+        /// Step lengths, mm: A:B:N (N values from A to B) or one value.
+        #[arg(long)]
+        step_length: String,
+        /// Step widths, mm: A:B:N or one value.
+        #[arg(long)]
+        step_width: String,
         /// Output folder.
         #[arg(short = 'o', long = "out")]
         output: PathBuf,
@@ -224,6 +200,104 @@ enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
+}
+
+/// The database, skeleton, posture, pace, method and species of a synthesis
+/// (synth, sweep).
+#[derive(clap::Args)]
+struct WalkArgs {
+    /// The database.
+    #[arg(long)]
+    db: PathBuf,
+    /// Femur length (hip to knee joint centre), mm.
+    #[arg(long)]
+    femur: f64,
+    /// Tibia length (knee to ankle joint centre), mm.
+    #[arg(long)]
+    tibia: f64,
+    /// Distance between the hip joint centres, mm (default: 19 % of femur + tibia).
+    #[arg(long)]
+    hip_width: Option<f64>,
+    /// Reference posture as hip and knee angles at P3, degrees (knee negative when flexed),
+    /// e.g. 22.2,-45.5.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "posture_distance",
+        required_unless_present = "posture_distance"
+    )]
+    posture_angles: Option<Vec<f64>>,
+    /// Reference posture as the mid-hip to ankle distance at P3, mm.
+    #[arg(long)]
+    posture_distance: Option<f64>,
+    /// Steps per minute (default: the interpolated walks' own pace).
+    #[arg(long, conflicts_with = "speed")]
+    cadence: Option<f64>,
+    /// Walking speed, m/s.
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
+    #[arg(long, value_enum, default_value_t = MethodArg::Nearest)]
+    method: MethodArg,
+    /// k of --method knn.
+    #[arg(long, default_value_t = 4)]
+    k: usize,
+    /// Joint limits, rest posture, task weights, body mass and normative ranges: human
+    /// (built in) or a species file (species/hominin-template.json to edit).
+    #[arg(long, default_value = "human")]
+    species: String,
+}
+
+impl WalkArgs {
+    /// The request for `step_length` and `step_width` over `cycles` cycles.
+    fn request(
+        &self,
+        step_length: f64,
+        step_width: f64,
+        cycles: usize,
+    ) -> anyhow::Result<poulaine::synth::Request> {
+        use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
+        use poulaine::synth::{Pace, Request};
+        let posture = match (&self.posture_angles, self.posture_distance) {
+            (Some(a), _) if a.len() == 2 => Posture::Angles {
+                hip_deg: a[0],
+                knee_deg: a[1],
+            },
+            (Some(a), _) => anyhow::bail!(
+                "--posture-angles takes two angles, HIP,KNEE in degrees (e.g. 22.2,-45.5), not {} values",
+                a.len()
+            ),
+            (None, Some(d)) => Posture::Distance(d),
+            (None, None) => {
+                anyhow::bail!("give --posture-angles HIP,KNEE or --posture-distance MM")
+            }
+        };
+        let species = poulaine::synth::species::Species::load(&self.species)
+            .map_err(|e| anyhow::anyhow!("--species: {e}"))?;
+        Ok(Request {
+            species,
+            hypotheses: Hypotheses {
+                femur_mm: self.femur,
+                tibia_mm: self.tibia,
+                step_length_mm: step_length,
+                step_width_mm: step_width,
+                posture,
+            },
+            hip_width_mm: self.hip_width,
+            pace: match (self.cadence, self.speed) {
+                (Some(c), _) => Pace::Cadence(c),
+                (None, Some(v)) => Pace::Speed(v),
+                _ => Pace::FromDatabase,
+            },
+            method: match self.method {
+                MethodArg::Nearest => Method::Nearest,
+                MethodArg::Knn => Method::Knn(self.k),
+            },
+            cycles,
+            rate: 100.0,
+        })
+    }
 }
 
 /// How poulaines are extracted (extract, db build).
@@ -652,6 +726,40 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run_extract(&io.inputs, &io.output, &io.markerset, x.options()?)?
         }
         Command::Db { what } => run_db(what)?,
+        Command::Sweep {
+            walk,
+            step_length,
+            step_width,
+            output,
+        } => {
+            use poulaine::synth::sweep;
+            let lengths = sweep::parse_range(&step_length)
+                .map_err(|e| anyhow::anyhow!("--step-length: {e}"))?;
+            let widths = sweep::parse_range(&step_width)
+                .map_err(|e| anyhow::anyhow!("--step-width: {e}"))?;
+            let base = walk.request(lengths[0], widths[0], 1)?;
+            let prepared = poulaine::synth::prepare(&poulaine::db::Db::at(&walk.db))?;
+            let bar = indicatif::ProgressBar::new((lengths.len() * widths.len()) as u64);
+            let t = std::time::Instant::now();
+            let rows = sweep::sweep(
+                &prepared,
+                &base,
+                &lengths,
+                &widths,
+                poulaine::parallel::threads(),
+                &|| bar.inc(1),
+            );
+            let seconds = t.elapsed().as_secs_f64();
+            bar.finish_and_clear();
+            sweep::write_sweep(&output, &rows, &lengths, &widths).map_err(anyhow::Error::msg)?;
+            let failed = rows.iter().filter(|r| r.error.is_some()).count();
+            let reachable = rows.iter().filter(|r| r.reachable).count();
+            emitln!(
+                "{} hypotheses in {seconds:.2} s into {}: {reachable} reachable, {failed} failed",
+                rows.len(),
+                output.display()
+            );
+        }
         Command::Validate {
             db,
             method,
@@ -696,63 +804,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
         Command::Synth {
-            db,
-            femur,
-            tibia,
-            hip_width,
+            walk,
             step_length,
             step_width,
-            posture_angles,
-            posture_distance,
-            cadence,
-            speed,
-            method,
-            k,
             cycles,
-            species,
             output,
         } => {
-            use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
-            use poulaine::synth::{Pace, Request};
-            let posture = match (posture_angles, posture_distance) {
-                (Some(a), _) if a.len() == 2 => Posture::Angles {
-                    hip_deg: a[0],
-                    knee_deg: a[1],
-                },
-                (Some(a), _) => anyhow::bail!(
-                    "--posture-angles takes two angles, HIP,KNEE in degrees (e.g. 22.2,-45.5), not {} values",
-                    a.len()
-                ),
-                (None, Some(d)) => Posture::Distance(d),
-                (None, None) => {
-                    anyhow::bail!("give --posture-angles HIP,KNEE or --posture-distance MM")
-                }
-            };
-            let store = poulaine::db::Db::at(&db);
-            let species = poulaine::synth::species::Species::load(&species)
-                .map_err(|e| anyhow::anyhow!("--species: {e}"))?;
-            let request = Request {
-                species,
-                hypotheses: Hypotheses {
-                    femur_mm: femur,
-                    tibia_mm: tibia,
-                    step_length_mm: step_length,
-                    step_width_mm: step_width,
-                    posture,
-                },
-                hip_width_mm: hip_width,
-                pace: match (cadence, speed) {
-                    (Some(c), _) => Pace::Cadence(c),
-                    (None, Some(v)) => Pace::Speed(v),
-                    _ => Pace::FromDatabase,
-                },
-                method: match method {
-                    MethodArg::Nearest => Method::Nearest,
-                    MethodArg::Knn => Method::Knn(k),
-                },
-                cycles,
-                rate: 100.0,
-            };
+            let request = walk.request(step_length, step_width, cycles)?;
+            let store = poulaine::db::Db::at(&walk.db);
             let m = poulaine::synth::synthesise(&store, &request, &output)?;
             for w in m["warnings"].as_array().into_iter().flatten() {
                 eprintln!("warning: {}", w.as_str().unwrap_or(""));

@@ -33,7 +33,7 @@ pub struct TableSchema {
 }
 
 /// Every table schema's name.
-pub const SCHEMAS: [&str; 11] = [
+pub const SCHEMAS: [&str; 12] = [
     "trials",
     "markers",
     "events",
@@ -45,6 +45,7 @@ pub const SCHEMAS: [&str; 11] = [
     "speed_profile",
     "angles",
     "synth_poulaine",
+    "sweep",
 ];
 
 /// The schema of table `name`, embedded from `schemas/tables/`.
@@ -77,6 +78,7 @@ fn schema_text(name: &str) -> Option<&'static str> {
         "speed_profile" => include_str!("../schemas/tables/speed_profile.json"),
         "angles" => include_str!("../schemas/tables/angles.json"),
         "synth_poulaine" => include_str!("../schemas/tables/synth_poulaine.json"),
+        "sweep" => include_str!("../schemas/tables/sweep.json"),
         _ => return None,
     })
 }

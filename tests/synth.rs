@@ -357,3 +357,82 @@ fn validation_leaves_the_walk_out_and_reports_every_measure() {
         assert!(w["angle_rms_deg"].is_null());
     }
 }
+
+#[test]
+fn sweep_writes_its_grid_tables_and_heat_maps() {
+    let db = database("sweep");
+    let out = tmp("sweep-out");
+    let args = |lengths: &str| {
+        vec![
+            "sweep".to_string(),
+            "--db".into(),
+            db.to_str().unwrap().into(),
+            "--femur".into(),
+            "479".into(),
+            "--tibia".into(),
+            "458".into(),
+            "--step-length".into(),
+            lengths.into(),
+            "--step-width".into(),
+            "80:130:2".into(),
+            "--posture-angles".into(),
+            "22.2,-45.5".into(),
+            "-o".into(),
+            out.to_str().unwrap().into(),
+        ]
+    };
+    let a = args("600:900:3");
+    let o = poulaine(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("6 hypotheses"));
+    let py = std::process::Command::new("python3")
+        .arg(root().join("tests/interop/read_parquet.py"))
+        .arg(out.join("sweep.parquet"))
+        .arg("step_length_mm")
+        .arg("c3")
+        .arg("reachable")
+        .output()
+        .unwrap();
+    let t: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    assert_eq!(t["rows"], 6);
+    assert_eq!(t["columns"].as_array().unwrap().len(), 11);
+    let lengths: Vec<f64> = t["values"]["step_length_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(lengths, [600.0, 600.0, 750.0, 750.0, 900.0, 900.0]);
+    assert!(
+        t["values"]["c3"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.as_f64().unwrap() > 0.0)
+    );
+    assert!(
+        t["values"]["reachable"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v == true)
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    for f in ["sweep_c3.svg", "sweep_c1.svg"] {
+        assert!(
+            std::fs::read_to_string(out.join(f))
+                .unwrap()
+                .contains("<svg")
+        );
+    }
+    assert!(
+        std::fs::read(out.join("sweep_c3.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+    let bad = args("600:900");
+    let o = poulaine(&bad.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--step-length"));
+}

@@ -5,6 +5,7 @@ pub mod angles;
 pub mod fit;
 pub mod poulaine;
 pub mod profile;
+pub mod sweep;
 
 use std::path::Path;
 

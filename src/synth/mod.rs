@@ -8,6 +8,7 @@ pub mod interpolate;
 pub mod metrics;
 pub mod output;
 pub mod species;
+pub mod sweep;
 pub mod timing;
 pub mod walk;
 
@@ -63,16 +64,23 @@ pub enum SynthError {
     Request(String),
 }
 
-/// Synthesises the walk of `request` from the database `db` and writes
-/// its outputs into `out`; returns `metrics.json`'s content.
-pub fn synthesise(
-    db: &crate::db::Db,
-    request: &Request,
-    out: &Path,
-) -> Result<serde_json::Value, SynthError> {
-    let h = &request.hypotheses;
+/// What every synthesis from one database version shares: its walks and
+/// its speed profile, read once.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The walks to interpolate from.
+    pub walks: Vec<interpolate::StoredWalk>,
+    /// The whole-cycle speed profile's Chebyshev coefficients.
+    pub coefficients: Vec<f64>,
+    /// The version read.
+    pub version: u32,
+    /// The database's folder, for the record.
+    pub database: String,
+}
+
+/// Reads what syntheses from `db`'s current version need.
+pub fn prepare(db: &crate::db::Db) -> Result<Prepared, SynthError> {
     let walks = interpolate::load_walks(db, None)?;
-    let interp = interpolate::interpolate(&walks, h, request.method)?;
     let m = db.manifest(db.current()?)?;
     let profile = crate::db::read_table(db, &m, "speed_profile")?;
     let names = profile
@@ -85,6 +93,51 @@ pub fn synthesise(
         .lists("coefficients")
         .map_err(|e| SynthError::Request(e.to_string()))?[row]
         .clone();
+    Ok(Prepared {
+        walks,
+        coefficients,
+        version: m.version,
+        database: db.root.display().to_string(),
+    })
+}
+
+/// A synthesised walk and its criteria.
+#[derive(Clone, Debug)]
+pub struct Synthesis {
+    /// The chain it was solved on.
+    pub model: ik::Model,
+    /// The walk.
+    pub walk: walk::Walk,
+    /// `metrics.json`'s content.
+    pub json: serde_json::Value,
+    /// Walking speed, mm/s.
+    pub speed_mm_s: f64,
+    /// The smallest distance of any DOF to its limits over the walk, deg
+    /// (negative: beyond a limit).
+    pub limit_margin_deg: f64,
+    /// Whether the ankle paths are within the legs' reach and followed.
+    pub reachable: bool,
+}
+
+/// Synthesises the walk of `request` from the database `db` and writes
+/// its outputs into `out`; returns `metrics.json`'s content.
+pub fn synthesise(
+    db: &crate::db::Db,
+    request: &Request,
+    out: &Path,
+) -> Result<serde_json::Value, SynthError> {
+    let p = prepare(db)?;
+    let s = synthesise_prepared(&p, request)?;
+    output::write_all(out, &s.model, &s.walk, s.speed_mm_s, &s.json)?;
+    plot_angles(out, &s.walk, &request.species)?;
+    Ok(s.json)
+}
+
+/// Synthesises the walk of `request` from `p` (no file written).
+pub fn synthesise_prepared(p: &Prepared, request: &Request) -> Result<Synthesis, SynthError> {
+    let h = &request.hypotheses;
+    let interp = interpolate::interpolate(&p.walks, h, request.method)?;
+    let coefficients = &p.coefficients;
     let stride_mm = 2.0 * h.step_length_mm;
     let duration = match request.pace {
         Pace::Cadence(c) if c.is_finite() && c > 0.0 => 120.0 / c,
@@ -118,7 +171,7 @@ pub fn synthesise(
     }
     let model = request.species.model(h.femur_mm, h.tibia_mm, hip_width);
     let cycles = request.cycles.max(1);
-    let targets = walk::ankle_targets(&interp.model, &coefficients, frames, cycles);
+    let targets = walk::ankle_targets(&interp.model, coefficients, frames, cycles);
     let o = ik::solve::SolveOptions {
         alpha: request.species.alpha,
         ..ik::solve::SolveOptions::default()
@@ -206,13 +259,24 @@ pub fn synthesise(
         "sources": {
             "x": interp.sources[0], "y": interp.sources[1], "z": interp.sources[2],
         },
-        "database": db.root.display().to_string(),
-        "database_version": m.version,
+        "database": p.database,
+        "database_version": p.version,
         "criteria": "c1: mean over the 11 DOF of the time-mean |d3theta/dt3| (rad/s^3, central differences around the cycle); c2: |theta(end) - theta(start)| (rad); c3: sum |dEk + m g dh| / (m T) (J/kg/s); c3_willems: sum of positive segment kinetic-energy increments / (m T)",
     });
-    output::write_all(out, &model, &w, stride_mm / duration, &json)?;
-    plot_angles(out, &w, &request.species)?;
-    Ok(json)
+    let limit_margin_deg = w
+        .angles
+        .iter()
+        .flat_map(|q| (0..ik::DOF).map(move |k| (q[k] - model.lower[k]).min(model.upper[k] - q[k])))
+        .fold(f64::INFINITY, f64::min)
+        .to_degrees();
+    Ok(Synthesis {
+        speed_mm_s: stride_mm / duration,
+        limit_margin_deg,
+        reachable: far <= 0.0 && error_max <= 0.01,
+        json,
+        walk: w,
+        model,
+    })
 }
 
 fn plot_angles(out: &Path, w: &walk::Walk, species: &species::Species) -> Result<(), SynthError> {

@@ -1,0 +1,224 @@
+//! `poulaine sweep`: one synthesis per hypothesis of a grid (step length
+//! × step width, the rest of the request fixed), in parallel, and the
+//! criteria over the grid.
+
+use std::path::Path;
+
+use super::{Prepared, Request, synthesise_prepared};
+use crate::tables::{Table, Values};
+
+/// One hypothesis of the grid and what its synthesis gave.
+#[derive(Clone, Debug)]
+pub struct SweepRow {
+    /// Step length, mm.
+    pub step_length_mm: f64,
+    /// Step width, mm.
+    pub step_width_mm: f64,
+    /// C1, C2, C3, Willems' C3 (None when it failed).
+    pub criteria: Option<[f64; 4]>,
+    /// Smallest distance to a joint limit, deg.
+    pub limit_margin_deg: Option<f64>,
+    /// Largest ankle error, mm.
+    pub ankle_error_max_mm: Option<f64>,
+    /// Reachable and followed.
+    pub reachable: bool,
+    /// Warnings of the synthesis.
+    pub warnings: usize,
+    /// Why it failed.
+    pub error: Option<String>,
+}
+
+/// The values of `A:B:N` (N ≥ 1 evenly spaced values from A to B).
+pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let bad = || format!("{text:?} is not A:B:N (from A to B in N values) nor a single value");
+    match parts.as_slice() {
+        [v] => Ok(vec![v.trim().parse().map_err(|_| bad())?]),
+        [a, b, n] => {
+            let (a, b): (f64, f64) = (
+                a.trim().parse().map_err(|_| bad())?,
+                b.trim().parse().map_err(|_| bad())?,
+            );
+            let n: usize = n.trim().parse().map_err(|_| bad())?;
+            if n == 0 || n > 10_000 || !a.is_finite() || !b.is_finite() {
+                return Err(bad());
+            }
+            Ok((0..n)
+                .map(|i| {
+                    if n == 1 {
+                        a
+                    } else {
+                        a + (b - a) * i as f64 / (n - 1) as f64
+                    }
+                })
+                .collect())
+        }
+        _ => Err(bad()),
+    }
+}
+
+/// Synthesises `base` with every (step length, step width) of the grid,
+/// on `threads` threads, calling `progress` after each.
+pub fn sweep(
+    p: &Prepared,
+    base: &Request,
+    lengths: &[f64],
+    widths: &[f64],
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<SweepRow> {
+    let grid: Vec<(f64, f64)> = lengths
+        .iter()
+        .flat_map(|&l| widths.iter().map(move |&w| (l, w)))
+        .collect();
+    crate::parallel::map(
+        &grid,
+        threads,
+        &|&(l, w): &(f64, f64)| {
+            let mut r = base.clone();
+            r.hypotheses.step_length_mm = l;
+            r.hypotheses.step_width_mm = w;
+            match synthesise_prepared(p, &r) {
+                Ok(s) => {
+                    let f = |k: &str| s.json[k].as_f64().unwrap_or(f64::NAN);
+                    SweepRow {
+                        step_length_mm: l,
+                        step_width_mm: w,
+                        criteria: Some([f("c1"), f("c2"), f("c3"), f("c3_willems")]),
+                        limit_margin_deg: Some(s.limit_margin_deg),
+                        ankle_error_max_mm: Some(f("ankle_error_max_mm")),
+                        reachable: s.reachable,
+                        warnings: s.json["warnings"].as_array().map_or(0, Vec::len),
+                        error: None,
+                    }
+                }
+                Err(e) => SweepRow {
+                    step_length_mm: l,
+                    step_width_mm: w,
+                    criteria: None,
+                    limit_margin_deg: None,
+                    ankle_error_max_mm: None,
+                    reachable: false,
+                    warnings: 0,
+                    error: Some(e.to_string()),
+                },
+            }
+        },
+        progress,
+    )
+}
+
+/// The `sweep` table of `rows`.
+pub fn sweep_table(rows: &[SweepRow]) -> Table {
+    let c = |k: usize| Values::OptF64(rows.iter().map(|r| r.criteria.map(|c| c[k])).collect());
+    Table {
+        name: "sweep",
+        columns: vec![
+            (
+                "step_length_mm",
+                Values::F64(rows.iter().map(|r| r.step_length_mm).collect()),
+            ),
+            (
+                "step_width_mm",
+                Values::F64(rows.iter().map(|r| r.step_width_mm).collect()),
+            ),
+            ("c1", c(0)),
+            ("c2", c(1)),
+            ("c3", c(2)),
+            ("c3_willems", c(3)),
+            (
+                "limit_margin_deg",
+                Values::OptF64(rows.iter().map(|r| r.limit_margin_deg).collect()),
+            ),
+            (
+                "ankle_error_max_mm",
+                Values::OptF64(rows.iter().map(|r| r.ankle_error_max_mm).collect()),
+            ),
+            (
+                "reachable",
+                Values::Bool(rows.iter().map(|r| r.reachable).collect()),
+            ),
+            (
+                "warnings",
+                Values::I64(rows.iter().map(|r| r.warnings as i64).collect()),
+            ),
+            (
+                "error",
+                Values::OptStr(rows.iter().map(|r| r.error.clone()).collect()),
+            ),
+        ],
+    }
+}
+
+/// `sweep.csv`.
+pub fn sweep_csv(rows: &[SweepRow]) -> String {
+    let mut s = String::from(
+        "step_length_mm,step_width_mm,c1,c2,c3,c3_willems,limit_margin_deg,ankle_error_max_mm,reachable,warnings,error\n",
+    );
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    for r in rows {
+        let c = |k: usize| o(r.criteria.map(|c| c[k]));
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.step_length_mm,
+            r.step_width_mm,
+            c(0),
+            c(1),
+            c(2),
+            c(3),
+            o(r.limit_margin_deg),
+            o(r.ankle_error_max_mm),
+            r.reachable,
+            r.warnings,
+            r.error.as_deref().unwrap_or("").replace([',', '\n'], ";")
+        ));
+    }
+    s
+}
+
+/// Writes `sweep.parquet`, `sweep.csv` and the heat maps of C3 and C1
+/// into `dir`.
+pub fn write_sweep(
+    dir: &Path,
+    rows: &[SweepRow],
+    lengths: &[f64],
+    widths: &[f64],
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{}: cannot create the folder: {e}", dir.display()))?;
+    crate::tables::write_parquet(&sweep_table(rows), &dir.join("sweep.parquet"))
+        .map_err(|e| e.to_string())?;
+    let p = dir.join("sweep.csv");
+    crate::atomic::write_atomic(&p, sweep_csv(rows).as_bytes())
+        .map_err(|e| format!("{}: {e}", p.display()))?;
+    for (k, name, unit) in [(2usize, "c3", "J/(kg s)"), (0, "c1", "rad/s^3")] {
+        for ext in ["svg", "png"] {
+            let p = dir.join(format!("sweep_{name}.{ext}"));
+            crate::plot::sweep::draw_heat_map(
+                rows,
+                lengths,
+                widths,
+                k,
+                &format!("{} ({unit})", name.to_uppercase()),
+                &p,
+            )
+            .map_err(|m| format!("{}: {m}", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_parse() {
+        assert_eq!(parse_range("400:600:3").unwrap(), vec![400.0, 500.0, 600.0]);
+        assert_eq!(parse_range("105").unwrap(), vec![105.0]);
+        assert_eq!(parse_range("1:2:1").unwrap(), vec![1.0]);
+        assert!(parse_range("1:2").is_err());
+        assert!(parse_range("1:2:0").is_err());
+        assert!(parse_range("a:2:3").is_err());
+    }
+}
