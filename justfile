@@ -2,9 +2,17 @@
 
 corpus := "../shared/data/c3d"
 
-# The main job on the embedded default data: the walk database of the fixtures.
+# The main job on the embedded default data: out/report.md.
 default:
-    cargo run -- db build walks.db fixtures/walks
+    cargo run -- pipeline -o out
+
+# The pipeline on a lab's folder of captures.
+pipeline DIR OUT="out":
+    cargo run --release -- pipeline "{{DIR}}" -o "{{OUT}}"
+
+# Add a folder of captures to a database (a new version; captures already in it skipped).
+db-add DB DIR:
+    cargo run --release -- db build "{{DB}}" "{{DIR}}"
 
 # Summarise a capture (add --json for scripts).
 inspect FILE *ARGS:

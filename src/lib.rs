@@ -18,6 +18,7 @@ pub mod ingest;
 pub mod inspect;
 pub mod markerset;
 pub mod parallel;
+pub mod pipeline;
 pub mod plot;
 pub mod profile;
 pub mod synth;

@@ -190,6 +190,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The main job: fill, extract and build a database from captures (default: the embedded
+    /// fixtures/walks-gapped), validate it, synthesise the paper's subject 3 and an
+    /// Australopithecus-like skeleton, sweep a small grid, and write OUT_DIR/report.md.
+    Pipeline {
+        /// C3D files or folders (default: fixtures/walks-gapped).
+        inputs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
     /// Figures.
     Plot {
         #[command(subcommand)]
@@ -726,6 +736,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             run_extract(&io.inputs, &io.output, &io.markerset, x.options()?)?
         }
         Command::Db { what } => run_db(what)?,
+        Command::Pipeline { inputs, output } => {
+            let root = std::env::current_dir()?;
+            let inputs = if inputs.is_empty() {
+                let d = root.join("fixtures/walks-gapped");
+                anyhow::ensure!(
+                    d.is_dir(),
+                    "{}: no such folder (run the pipeline from the poulaine checkout, or name captures)",
+                    d.display()
+                );
+                vec![d]
+            } else {
+                inputs
+            };
+            let t = std::time::Instant::now();
+            let report = poulaine::pipeline::run(&inputs, &output, &root, &|s| {
+                eprintln!("[{:6.1} s] {s}", t.elapsed().as_secs_f64())
+            })?;
+            emitln!(
+                "report: {} ({:.1} s)",
+                report.display(),
+                t.elapsed().as_secs_f64()
+            );
+        }
         Command::Sweep {
             walk,
             step_length,

@@ -436,3 +436,44 @@ fn sweep_writes_its_grid_tables_and_heat_maps() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--step-length"));
 }
+
+#[test]
+fn the_pipeline_writes_a_report_with_every_stage() {
+    let out = tmp("pipeline");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_poulaine"))
+        .current_dir(root())
+        .args(["pipeline", "-o", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for section in [
+        "## The database",
+        "## Validation",
+        "## Syntheses",
+        "## Sweep",
+        "gaps filled",
+    ] {
+        assert!(report.contains(section), "{section} missing");
+    }
+    for name in [
+        "subject3",
+        "australopithecus-bent",
+        "australopithecus-upright",
+    ] {
+        assert!(report.contains(&format!("| {name} |")));
+        assert!(out.join("synth").join(name).join("metrics.json").is_file());
+    }
+    // Every figure the report shows exists.
+    for line in report.lines().filter(|l| l.starts_with("![")) {
+        let path = &line[line.find('(').unwrap() + 1..line.len() - 1];
+        assert!(out.join(path).is_file(), "{path}");
+    }
+    // The database it built is sound, and the captures' gaps were filled.
+    assert!(
+        poulaine(&["db", "verify", out.join("db").to_str().unwrap()])
+            .status
+            .success()
+    );
+    assert!(!report.contains(" 0 gaps filled"));
+}
