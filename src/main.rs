@@ -253,8 +253,9 @@ struct WalkArgs {
     /// k of --method knn.
     #[arg(long, default_value_t = 4)]
     k: usize,
-    /// Joint limits, rest posture, task weights, body mass and normative ranges: human
-    /// (built in) or a species file (species/hominin-template.json to edit).
+    /// Joint limits, rest posture, task weights, body mass and normative ranges: human or
+    /// hominin-template (built in), or a species file (copy species/hominin-template.json
+    /// to edit).
     #[arg(long, default_value = "human")]
     species: String,
 }
@@ -750,7 +751,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 inputs
             };
             let t = std::time::Instant::now();
-            let report = poulaine::pipeline::run(&inputs, &output, &root, &|s| {
+            let report = poulaine::pipeline::run(&inputs, &output, &|s| {
                 eprintln!("[{:6.1} s] {s}", t.elapsed().as_secs_f64())
             })?;
             emitln!(

@@ -34,12 +34,7 @@ const SYNTHESES: [(&str, &str, [f64; 6]); 3] = [
 /// Runs the pipeline on `inputs` (files or folders of C3D) into `out`,
 /// calling `stage` with the name of each stage as it starts; returns the
 /// report's path.
-pub fn run(
-    inputs: &[PathBuf],
-    out: &Path,
-    root: &Path,
-    stage: &dyn Fn(&str),
-) -> anyhow::Result<PathBuf> {
+pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Result<PathBuf> {
     std::fs::create_dir_all(out)?;
     let t0 = std::time::Instant::now();
     let mut md = String::new();
@@ -119,8 +114,7 @@ pub fn run(
     stage("syntheses");
     let prepared = crate::synth::prepare(&db)?;
     let human = Species::load("human").map_err(anyhow::Error::msg)?;
-    let hominin_path = root.join("species/hominin-template.json");
-    let hominin = Species::load(&hominin_path.display().to_string()).map_err(anyhow::Error::msg)?;
+    let hominin = Species::load("hominin-template").map_err(anyhow::Error::msg)?;
     let _ = writeln!(
         md,
         "## Syntheses\n\n| walk | femur / tibia (mm) | step length / width (mm) | hip / knee at P3 (deg) | ankle error max (mm) | limits | C1 (rad/s³) | C2 (rad) | C3 (J/kg/s) | warnings |\n|---|---|---|---|---|---|---|---|---|---|"

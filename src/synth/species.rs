@@ -34,13 +34,19 @@ pub struct Species {
 /// The built-in human file.
 const HUMAN: &str = include_str!("../../species/human.json");
 
+/// The built-in hominin template.
+const HOMININ: &str = include_str!("../../species/hominin-template.json");
+
 impl Species {
-    /// `human` (built in) or the JSON file at `name`, checked: every DOF
+    /// `human` or `hominin-template` (built in) or the JSON file at
+    /// `name`, checked: every DOF
     /// present, lower < upper, the rest posture within the limits, weights
     /// and mass positive numbers.
     pub fn load(name: &str) -> Result<Species, String> {
         let (text, source) = if name == "human" {
             (HUMAN.to_string(), "built-in human".to_string())
+        } else if name == "hominin-template" {
+            (HOMININ.to_string(), "built-in hominin-template".to_string())
         } else {
             (
                 std::fs::read_to_string(name).map_err(|e| format!("{name}: cannot read: {e}"))?,
