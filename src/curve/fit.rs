@@ -522,19 +522,36 @@ fn nearest_in(p: &P3, path: &[P3], first: usize, count: usize) -> (P3, f64) {
 /// the path beyond [`PATH_TOLERANCE_MM`] (16 points a segment), each side
 /// weighted equally, mm.
 pub fn symmetric_rms(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
+    two_sided(model, path, params, |k, u| {
+        let c = model.point(k, u);
+        let (q, d2) = nearest_on_path(&c, path);
+        beyond(&c, &q, d2).0
+    })
+}
+
+/// The (segment, parameter) of the curve points whose distance to the
+/// path is measured: [`CURVE_POINTS`] a segment, at the middles of equal
+/// parameter steps.
+fn curve_points() -> impl Iterator<Item = (usize, f64)> {
+    (0..4).flat_map(|k| (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64)))
+}
+
+/// The two-sided RMS of `model` to `path`, each curve point's distance
+/// beyond the tolerance given by `beyond_path`.
+fn two_sided(
+    model: &HermiteLoop,
+    path: &[P3],
+    params: &[(usize, f64)],
+    beyond_path: impl Fn(usize, f64) -> f64,
+) -> f64 {
     let samples: f64 = path
         .iter()
         .zip(params)
         .map(|(s, &(k, u))| dist2(&model.point(k, u), s))
         .sum::<f64>()
         / path.len() as f64;
-    let curve: f64 = (0..4)
-        .flat_map(|k| (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64)))
-        .map(|(k, u)| {
-            let c = model.point(k, u);
-            let (q, d2) = nearest_on_path(&c, path);
-            beyond(&c, &q, d2).0.powi(2)
-        })
+    let curve: f64 = curve_points()
+        .map(|(k, u)| beyond_path(k, u).powi(2))
         .sum::<f64>()
         / (4 * CURVE_POINTS) as f64;
     ((samples + curve) / 2.0).sqrt()
@@ -582,18 +599,9 @@ fn curve_pair(
 /// [`symmetric_rms`] with the path searched near each curve point.
 fn two_sided_score(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
     let ranges = segment_ranges(params);
-    let samples: f64 = path
-        .iter()
-        .zip(params)
-        .map(|(s, &(k, u))| dist2(&model.point(k, u), s))
-        .sum::<f64>()
-        / path.len() as f64;
-    let curve: f64 = (0..4)
-        .flat_map(|k| (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64)))
-        .map(|(k, u)| curve_pair(model, path, &ranges, k, u).0.powi(2))
-        .sum::<f64>()
-        / (4 * CURVE_POINTS) as f64;
-    ((samples + curve) / 2.0).sqrt()
+    two_sided(model, path, params, |k, u| {
+        curve_pair(model, path, &ranges, k, u).0
+    })
 }
 
 /// A trial step: the model, the samples' parameters, its two-sided score,
@@ -614,10 +622,7 @@ fn refine_two_sided(path: &[P3], start: &CoonsFit) -> CoonsFit {
     let weight = path.len() as f64 / (4 * CURVE_POINTS) as f64;
     let ranges = segment_ranges(&params);
     for _ in 0..TWO_SIDED_ITERATIONS {
-        let curve_pairs: Vec<(usize, f64, P3, f64)> = (0..4)
-            .flat_map(|k| {
-                (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64))
-            })
+        let curve_pairs: Vec<(usize, f64, P3, f64)> = curve_points()
             .filter_map(|(k, u)| {
                 let (over, target) = curve_pair(&model, path, &ranges, k, u);
                 (over > 0.0).then_some((k, u, target, weight))

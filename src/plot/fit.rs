@@ -96,29 +96,8 @@ impl super::Figure for Fit {
             .map_err(|x| e(&x))?;
         let curve = self.model.polyline(60);
         let all: Vec<[f64; 3]> = self.samples.iter().chain(&curve).copied().collect();
-        let range = |k: usize| {
-            let lo = all.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-            let hi = all.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
-            let pad = (hi - lo).max(1.0) * 0.08;
-            (lo - pad)..(hi + pad)
-        };
-        for (panel, (axis, name)) in root.split_evenly((1, 2)).iter().zip([
-            (2usize, "z (mm), sagittal plane"),
-            (1usize, "y (mm), horizontal plane"),
-        ]) {
-            let mut chart = ChartBuilder::on(panel)
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(range(0), range(axis))
-                .map_err(|x| e(&x))?;
-            chart
-                .configure_mesh()
-                .x_desc("x (mm), direction of travel")
-                .y_desc(name)
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|x| e(&x))?;
+        for (panel, (axis, name)) in root.split_evenly((1, 2)).iter().zip(super::PLANES) {
+            let mut chart = super::plane_chart(panel, &all, axis, name)?;
             let captured = RGBColor(60, 60, 60);
             chart
                 .draw_series(

@@ -11,8 +11,8 @@ use std::path::Path;
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::{
-    BLACK, BitMapBackend, Cartesian2d, ChartContext, Color, DrawingArea, DrawingBackend,
-    IntoDrawingArea, SVGBackend, WHITE,
+    BLACK, BitMapBackend, Cartesian2d, ChartBuilder, ChartContext, Color, DrawingArea,
+    DrawingBackend, IntoDrawingArea, SVGBackend, WHITE,
 };
 
 /// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans-LICENSE.txt`).
@@ -84,4 +84,42 @@ pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
         .label_font(("sans-serif", size))
         .draw()
         .map_err(|e| e.to_string())
+}
+
+/// The two planes of F a poulaine is drawn in: the ordinate's axis of F
+/// and its label (the abscissa is x, the direction of travel).
+pub(crate) const PLANES: [(usize, &str); 2] = [
+    (2, "z (mm), sagittal plane"),
+    (1, "y (mm), horizontal plane"),
+];
+
+/// A chart of the x–`axis` plane of F on `panel`, framing the finite
+/// `points` with 8 % margins, its mesh drawn.
+pub(crate) fn plane_chart<'a, DB: DrawingBackend + 'a>(
+    panel: &'a DrawingArea<DB, plotters::coord::Shift>,
+    points: &[[f64; 3]],
+    axis: usize,
+    y_desc: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let range = |k: usize| {
+        let finite = points.iter().map(|p| p[k]).filter(|v| v.is_finite());
+        let lo = finite.clone().fold(f64::INFINITY, f64::min);
+        let hi = finite.fold(f64::NEG_INFINITY, f64::max);
+        let pad = (hi - lo).max(1.0) * 0.08;
+        (lo - pad)..(hi + pad)
+    };
+    let mut chart = ChartBuilder::on(panel)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(range(0), range(axis))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("x (mm), direction of travel")
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
 }

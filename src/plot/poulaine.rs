@@ -192,29 +192,8 @@ fn render<DB: DrawingBackend>(
         .flat_map(|c| c.samples.iter().copied())
         .filter(|p| p.iter().all(|x| x.is_finite()))
         .collect();
-    let range = |k: usize| {
-        let lo = all.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-        let hi = all.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
-        let pad = (hi - lo).max(1.0) * 0.08;
-        (lo - pad)..(hi + pad)
-    };
-    for (panel, (axis, name)) in panels.iter().zip([
-        (2usize, "z (mm), sagittal plane"),
-        (1usize, "y (mm), horizontal plane"),
-    ]) {
-        let mut chart = ChartBuilder::on(panel)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(range(0), range(axis))
-            .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_desc("x (mm), direction of travel")
-            .y_desc(name)
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|x| e(&x))?;
+    for (panel, (axis, name)) in panels.iter().zip(super::PLANES) {
+        let mut chart = super::plane_chart(panel, &all, axis, name)?;
         for cy in cycles {
             let colour = if cy.side == "L" {
                 RGBColor(31, 119, 180)
