@@ -199,7 +199,6 @@ pub fn validate(
                             && !(o.leave_subject_out && subject_of(x) == subject_of(w)))
                 })
                 .collect();
-            let owned: Vec<StoredWalk> = pool.iter().map(|x| (*x).clone()).collect();
             let coefficients = mean_profile_without(&pool)?;
             let posture = match w.posture_deg {
                 (Some(hip), knee) => Posture::Angles {
@@ -215,7 +214,7 @@ pub fn validate(
                 step_width_mm: w.step_width_mm,
                 posture,
             };
-            let interp = interpolate::interpolate(&owned, &h, method).ok()?;
+            let interp = interpolate::interpolate(&pool, &h, method).ok()?;
             let (cap, idx) = captured(w, samples.get(&w.walk)?)?;
             let n = cap.len();
             let syn = timed_loop(&interp.model, &coefficients, n);

@@ -5,7 +5,9 @@ mod common;
 
 use common::{poulaine, root, tmp};
 use poulaine::db::{Db, read_table};
-use poulaine::synth::interpolate::{Hypotheses, Method, Posture, interpolate, load_walks};
+use poulaine::synth::interpolate::{
+    Hypotheses, Method, Posture, StoredWalk, interpolate, load_walks,
+};
 
 /// The fixtures' database, built into a folder of its own for `tag` (the
 /// tests run in parallel).
@@ -139,7 +141,7 @@ fn a_stored_walks_own_hypotheses_give_back_its_model_and_timing_follows_the_prof
         .fold(0.0, f64::max);
     assert!(worst < 0.005, "{worst}");
     // No database walk: a clear error.
-    assert!(interpolate(&[], &h, Method::Nearest).is_err());
+    assert!(interpolate::<StoredWalk>(&[], &h, Method::Nearest).is_err());
     let bad = Hypotheses {
         femur_mm: f64::NAN,
         ..h

@@ -206,11 +206,14 @@ pub fn p3_depth_mm(femur: f64, tibia: f64, hip_deg: f64, knee_deg: f64) -> f64 {
 }
 
 /// Interpolates a poulaine for `h` from `walks`.
-pub fn interpolate(
-    walks: &[StoredWalk],
+/// `walks` may be the walks or references to them (a validation's pool
+/// without the walk left out), so no walk is copied.
+pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
+    walks: &[W],
     h: &Hypotheses,
     method: Method,
 ) -> Result<Interpolated, InterpolateError> {
+    let walks: Vec<&StoredWalk> = walks.iter().map(|w| w.borrow()).collect();
     for (name, v) in [
         ("femur", h.femur_mm),
         ("tibia", h.tibia_mm),
@@ -331,7 +334,7 @@ pub fn interpolate(
         let mut pts = [0.0; 4];
         let mut tan = [0.0; 4];
         for &(i, w, _) in sel {
-            let s = scale(&walks[i]);
+            let s = scale(walks[i]);
             for p in 0..4 {
                 pts[p] += w * s * walks[i].model.points[p][axis];
                 tan[p] += w * s * walks[i].model.tangents[p][axis];
@@ -363,7 +366,7 @@ pub fn interpolate(
             let source: f64 = zs
                 .iter()
                 .map(|&(i, w, _)| {
-                    let s = scale(&walks[i]);
+                    let s = scale(walks[i]);
                     let (hip, knee) = walks[i].posture_deg;
                     w * p3_depth_mm(
                         walks[i].femur_mm * s,
@@ -383,7 +386,7 @@ pub fn interpolate(
         Posture::Distance(d) => {
             let posture_now: f64 = zs
                 .iter()
-                .map(|&(i, w, _)| w * walks[i].posture_mm * scale(&walks[i]))
+                .map(|&(i, w, _)| w * walks[i].posture_mm * scale(walks[i]))
                 .sum();
             d / posture_now
         }
@@ -409,7 +412,7 @@ pub fn interpolate(
     };
     let duration_s = xs
         .iter()
-        .map(|&(i, w, _)| w * walks[i].duration_s * scale(&walks[i]).sqrt())
+        .map(|&(i, w, _)| w * walks[i].duration_s * scale(walks[i]).sqrt())
         .sum();
     let named = |sel: &[(usize, f64, f64)]| {
         sel.iter()
