@@ -182,6 +182,8 @@ pub fn validate(
         .take(o.limit.unwrap_or(usize::MAX))
         .collect();
     let subject_of = |w: &StoredWalk| w.subject.clone().unwrap_or_else(|| w.trial.clone());
+    // The chain's limits, rest posture and weights, read once.
+    let human = crate::synth::species::Species::load("human").ok();
     let jobs: Vec<(usize, Method)> = targets
         .iter()
         .flat_map(|&i| methods.iter().map(move |&m| (i, m)))
@@ -242,7 +244,7 @@ pub fn validate(
                     let truth =
                         truth_angles(Path::new(path), &w.side, w.frames.0, w.frames.1[0], n)?;
                     let hip_width = 0.19 * (w.femur_mm + w.tibia_mm);
-                    let species = crate::synth::species::Species::load("human").ok()?;
+                    let species = human.as_ref()?;
                     let chain = species.model(w.femur_mm, w.tibia_mm, hip_width);
                     let targets =
                         crate::synth::walk::ankle_targets(&interp.model, &coefficients, n, 1);
