@@ -62,6 +62,11 @@ sweep DB OUT *ARGS:
 validate DB *ARGS:
     cargo run --release -- validate "{{DB}}" {{ARGS}}
 
+# Sweep speed: 1,000 hypotheses from the fixtures' database on every core.
+bench-sweep:
+    cargo run --release -- db build target/bench-sweep.db fixtures/walks
+    cargo run --release -- bench sweep --db target/bench-sweep.db
+
 # Inverse-kinematics speed on one core.
 bench-ik:
     cargo run --release -- bench ik

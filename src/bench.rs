@@ -345,3 +345,80 @@ pub fn bench_ik(frames: usize) -> IkBench {
         evaluations_per_frame: evals as f64 / frames as f64,
     }
 }
+
+/// What `poulaine bench sweep` measures.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepBench {
+    /// Hypotheses synthesised (step lengths × widths).
+    pub hypotheses: usize,
+    /// Threads used.
+    pub threads: usize,
+    /// Wall time of the sweep, the database already read, s.
+    pub seconds: f64,
+    /// Hypotheses per second.
+    pub hypotheses_per_s: f64,
+    /// How many were reachable and tracked.
+    pub reachable: usize,
+    /// The largest C2 over the grid, rad.
+    pub c2_max: f64,
+}
+
+/// Sweeps issue 8's benchmark grid from `prepared`: the paper's subject 3
+/// (femur 479 mm, tibia 458 mm, hip/knee 22.2°/−45.5°, human species,
+/// 100 Hz, one cycle, the database's own pace), step lengths 500 to 1200
+/// mm in `lengths` steps and widths 60 to 160 mm in `widths` steps, on
+/// `threads` threads.
+pub fn bench_sweep(
+    prepared: &crate::synth::Prepared,
+    lengths: usize,
+    widths: usize,
+    threads: usize,
+) -> Result<SweepBench, String> {
+    use crate::synth::interpolate::{Hypotheses, Method, Posture};
+    use crate::synth::{Pace, Request, species::Species};
+    let grid = |a: f64, b: f64, n: usize| -> Vec<f64> {
+        let n = n.max(1);
+        (0..n)
+            .map(|i| {
+                if n == 1 {
+                    a
+                } else {
+                    a + (b - a) * i as f64 / (n - 1) as f64
+                }
+            })
+            .collect()
+    };
+    let (ls, ws) = (grid(500.0, 1200.0, lengths), grid(60.0, 160.0, widths));
+    let base = Request {
+        species: Species::load("human")?,
+        hypotheses: Hypotheses {
+            femur_mm: 479.0,
+            tibia_mm: 458.0,
+            step_length_mm: ls[0],
+            step_width_mm: ws[0],
+            posture: Posture::Angles {
+                hip_deg: 22.2,
+                knee_deg: -45.5,
+            },
+        },
+        hip_width_mm: None,
+        pace: Pace::FromDatabase,
+        method: Method::Nearest,
+        cycles: 1,
+        rate: 100.0,
+    };
+    let t = Instant::now();
+    let rows = crate::synth::sweep::sweep(prepared, &base, &ls, &ws, threads, &|| {});
+    let seconds = t.elapsed().as_secs_f64();
+    Ok(SweepBench {
+        hypotheses: rows.len(),
+        threads,
+        seconds,
+        hypotheses_per_s: rows.len() as f64 / seconds,
+        reachable: rows.iter().filter(|r| r.reachable).count(),
+        c2_max: rows
+            .iter()
+            .filter_map(|r| r.criteria.map(|c| c[1]))
+            .fold(0.0, f64::max),
+    })
+}

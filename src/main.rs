@@ -504,6 +504,22 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Sweep speed: issue 8's 1,000 hypotheses (subject 3's skeleton and posture, step lengths
+    /// 500 to 1200 mm, widths 60 to 160 mm) from a database, on every core.
+    Sweep {
+        /// The walk database (e.g. `poulaine db build DB fixtures/walks`).
+        #[arg(long)]
+        db: PathBuf,
+        /// Step lengths in the grid.
+        #[arg(long, default_value_t = 40)]
+        lengths: usize,
+        /// Step widths in the grid.
+        #[arg(long, default_value_t = 25)]
+        widths: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// C3D read throughput: each file read and decoded repeatedly in-process.
     Read {
         /// The C3D files.
@@ -910,6 +926,33 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 cycles.len(),
                 output.display()
             );
+        }
+        Command::Bench {
+            what:
+                BenchCommand::Sweep {
+                    db,
+                    lengths,
+                    widths,
+                    json,
+                },
+        } => {
+            let prepared = poulaine::synth::prepare(&poulaine::db::Db::at(&db))?;
+            let threads = poulaine::parallel::threads();
+            let r = bench::bench_sweep(&prepared, lengths, widths, threads)
+                .map_err(anyhow::Error::msg)?;
+            if json {
+                emitln!("{}", serde_json::to_string(&r)?);
+            } else {
+                emitln!(
+                    "{} hypotheses in {:.2} s on {} threads ({:.0} a second): {} reachable, largest C2 {:.4} rad",
+                    r.hypotheses,
+                    r.seconds,
+                    r.threads,
+                    r.hypotheses_per_s,
+                    r.reachable,
+                    r.c2_max
+                );
+            }
         }
         Command::Bench {
             what: BenchCommand::Ik { frames, json },

@@ -252,7 +252,7 @@ pub fn validate(
                         alpha: species.alpha,
                         ..Default::default()
                     };
-                    let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so);
+                    let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so, None);
                     let mut sq = 0.0;
                     for (q, t) in walk.angles.iter().zip(&truth) {
                         sq += (q[3].to_degrees() - t[0]).powi(2)

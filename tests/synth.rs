@@ -421,6 +421,45 @@ fn sweep_writes_its_grid_tables_and_heat_maps() {
     );
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
+    // Each width after the first starts its inverse kinematics from its
+    // neighbour's pose: its criteria are those `synth` finds from rest.
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    assert_eq!(&last[..2], ["900", "130"]);
+    let alone = tmp("sweep-alone");
+    let o = poulaine(&[
+        "synth",
+        "--db",
+        db.to_str().unwrap(),
+        "--femur",
+        "479",
+        "--tibia",
+        "458",
+        "--step-length",
+        "900",
+        "--step-width",
+        "130",
+        "--posture-angles",
+        "22.2,-45.5",
+        "-o",
+        alone.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(alone.join("metrics.json")).unwrap())
+            .unwrap();
+    let swept = |i: usize| last[i].parse::<f64>().unwrap();
+    let (c1, c2, c3) = (swept(2), swept(3), swept(4));
+    assert!(c2 <= 0.003, "c2 {c2}");
+    assert!(
+        (c3 - m["c3"].as_f64().unwrap()).abs() < 0.02 * c3,
+        "c3 swept {c3}, alone {}",
+        m["c3"]
+    );
+    assert!(
+        (c1 - m["c1"].as_f64().unwrap()).abs() < 0.05 * c1,
+        "c1 swept {c1}, alone {}",
+        m["c1"]
+    );
     for f in ["sweep_c3.svg", "sweep_c1.svg"] {
         assert!(
             std::fs::read_to_string(out.join(f))
@@ -433,6 +472,25 @@ fn sweep_writes_its_grid_tables_and_heat_maps() {
             .unwrap()
             .starts_with(b"\x89PNG")
     );
+    // The sweep benchmark on a small grid: one JSON object, every
+    // hypothesis solved and reachable.
+    let o = poulaine(&[
+        "bench",
+        "sweep",
+        "--db",
+        db.to_str().unwrap(),
+        "--lengths",
+        "3",
+        "--widths",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let b: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(b["hypotheses"], 6);
+    assert_eq!(b["reachable"], 6);
+    assert!(b["seconds"].as_f64().unwrap() > 0.0);
+    assert!(b["c2_max"].as_f64().unwrap() <= 0.003, "{b}");
     let bad = args("600:900");
     let o = poulaine(&bad.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(!o.status.success());

@@ -135,6 +135,18 @@ pub fn synthesise(
 
 /// Synthesises the walk of `request` from `p` (no file written).
 pub fn synthesise_prepared(p: &Prepared, request: &Request) -> Result<Synthesis, SynthError> {
+    synthesise_from(p, request, None)
+}
+
+/// As [`synthesise_prepared`], the inverse kinematics starting from the
+/// pose `start` instead of the rest posture: a sweep continues each
+/// hypothesis from its neighbour's first frame, so the warm-up starts
+/// near the steady state it converges to anyway.
+pub fn synthesise_from(
+    p: &Prepared,
+    request: &Request,
+    start: Option<&ik::Q>,
+) -> Result<Synthesis, SynthError> {
     let h = &request.hypotheses;
     let interp = interpolate::interpolate(&p.walks, h, request.method)?;
     let coefficients = &p.coefficients;
@@ -176,7 +188,7 @@ pub fn synthesise_prepared(p: &Prepared, request: &Request) -> Result<Synthesis,
         alpha: request.species.alpha,
         ..ik::solve::SolveOptions::default()
     };
-    let w = walk::solve_walk(&model, &targets, frames, rate, &o);
+    let w = walk::solve_walk(&model, &targets, frames, rate, &o, start);
     let mut warnings = interp.warnings.clone();
     let error_max = w.reports.iter().map(|r| r.error_mm).fold(0.0, f64::max);
     // Reach: a target farther from its hip than the leg is long.

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::{Prepared, Request, synthesise_prepared};
+use super::{Prepared, Request, synthesise_from};
 use crate::tables::{Table, Values};
 
 /// One hypothesis of the grid and what its synthesis gave.
@@ -58,7 +58,11 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
 }
 
 /// Synthesises `base` with every (step length, step width) of the grid,
-/// on `threads` threads, calling `progress` after each.
+/// on `threads` threads, calling `progress` after each. Each step length
+/// is one job that runs its widths in order, each hypothesis's inverse
+/// kinematics starting from its neighbour's first pose (continuation):
+/// the warm-up then starts near the steady state it converges to from
+/// rest anyway, and takes a few cycles instead of up to twenty.
 pub fn sweep(
     p: &Prepared,
     base: &Request,
@@ -67,45 +71,65 @@ pub fn sweep(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<SweepRow> {
-    let grid: Vec<(f64, f64)> = lengths
-        .iter()
-        .flat_map(|&l| widths.iter().map(move |&w| (l, w)))
-        .collect();
-    crate::parallel::map(
-        &grid,
+    let rows = crate::parallel::map(
+        lengths,
         threads,
-        &|&(l, w): &(f64, f64)| {
-            let mut r = base.clone();
-            r.hypotheses.step_length_mm = l;
-            r.hypotheses.step_width_mm = w;
-            match synthesise_prepared(p, &r) {
-                Ok(s) => {
-                    let f = |k: &str| s.json[k].as_f64().unwrap_or(f64::NAN);
-                    SweepRow {
-                        step_length_mm: l,
-                        step_width_mm: w,
-                        criteria: Some([f("c1"), f("c2"), f("c3"), f("c3_willems")]),
-                        limit_margin_deg: Some(s.limit_margin_deg),
-                        ankle_error_max_mm: Some(f("ankle_error_max_mm")),
-                        reachable: s.reachable,
-                        warnings: s.json["warnings"].as_array().map_or(0, Vec::len),
-                        error: None,
-                    }
-                }
-                Err(e) => SweepRow {
-                    step_length_mm: l,
-                    step_width_mm: w,
-                    criteria: None,
-                    limit_margin_deg: None,
-                    ankle_error_max_mm: None,
-                    reachable: false,
-                    warnings: 0,
-                    error: Some(e.to_string()),
-                },
-            }
+        &|&l: &f64| {
+            let mut start: Option<crate::synth::ik::Q> = None;
+            widths
+                .iter()
+                .map(|&w| {
+                    let row = sweep_one(p, base, l, w, &mut start);
+                    progress();
+                    row
+                })
+                .collect::<Vec<_>>()
         },
-        progress,
-    )
+        &|| {},
+    );
+    rows.into_iter().flatten().collect()
+}
+
+/// One hypothesis of the grid, from `start` (updated to its first pose
+/// when it solved).
+fn sweep_one(
+    p: &Prepared,
+    base: &Request,
+    l: f64,
+    w: f64,
+    start: &mut Option<crate::synth::ik::Q>,
+) -> SweepRow {
+    let mut r = base.clone();
+    r.hypotheses.step_length_mm = l;
+    r.hypotheses.step_width_mm = w;
+    match synthesise_from(p, &r, start.as_ref()) {
+        Ok(s) => {
+            if s.reachable {
+                *start = s.walk.angles.first().copied();
+            }
+            let f = |k: &str| s.json[k].as_f64().unwrap_or(f64::NAN);
+            SweepRow {
+                step_length_mm: l,
+                step_width_mm: w,
+                criteria: Some([f("c1"), f("c2"), f("c3"), f("c3_willems")]),
+                limit_margin_deg: Some(s.limit_margin_deg),
+                ankle_error_max_mm: Some(f("ankle_error_max_mm")),
+                reachable: s.reachable,
+                warnings: s.json["warnings"].as_array().map_or(0, Vec::len),
+                error: None,
+            }
+        }
+        Err(e) => SweepRow {
+            step_length_mm: l,
+            step_width_mm: w,
+            criteria: None,
+            limit_margin_deg: None,
+            ankle_error_max_mm: None,
+            reachable: false,
+            warnings: 0,
+            error: Some(e.to_string()),
+        },
+    }
 }
 
 /// The `sweep` table of `rows`.

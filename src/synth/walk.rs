@@ -7,9 +7,15 @@ use super::ik::{Data, Model, Q, X};
 use super::timing::timed_loop;
 use crate::curve::HermiteLoop;
 
-/// The warm-up stops when the pose at the cycle's start moves less than
-/// this from one cycle to the next, rad.
-pub const WARM_UP_TOLERANCE: f64 = 1e-4;
+/// The warm-up stops when the pose at the cycle's end moves less than
+/// this from one cycle to the next, rad: a third of issue 7's C2 goal
+/// (0.003 rad), and about the floor the per-frame null-space search's
+/// own resolution leaves (the change stops falling there).
+pub const WARM_UP_TOLERANCE: f64 = 1e-3;
+
+/// The warm-up also stops when the change has not reached a new low for
+/// this many cycles: it has hit that floor.
+pub const WARM_UP_STALL: usize = 3;
 
 /// At most this many warm-up cycles.
 pub const MAX_WARM_UP: usize = 20;
@@ -55,57 +61,60 @@ pub fn ankle_targets(
 }
 
 /// Solves the walk of `targets` at `rate` Hz for the skeleton `model`:
-/// warm-up cycles from the rest posture until the cycle's start settles
-/// ([`WARM_UP_TOLERANCE`], at most [`MAX_WARM_UP`]; their frames dropped),
-/// then every frame.
+/// from `start` (the rest posture when None; a neighbouring walk's pose
+/// at its last frame when a sweep continues from it) the first target is
+/// reached, then warm-up cycles run until the cycle settles
+/// ([`WARM_UP_TOLERANCE`], [`WARM_UP_STALL`], at most [`MAX_WARM_UP`];
+/// their frames dropped), then every frame is solved and kept.
 pub fn solve_walk(
     model: &Model,
     targets: &[X],
     frames_per_cycle: usize,
     rate: f64,
     o: &SolveOptions,
+    start: Option<&Q>,
 ) -> Walk {
     let t0 = std::time::Instant::now();
     let dt = 1.0 / rate;
     let mut data = Data::default();
-    // Reach the first target from rest with generous corrections.
+    // Reach the first target from the start with generous corrections.
     let first = SolveOptions {
         max_corrections: 200,
         mds: None,
         ..*o
     };
-    let mut q = model.rest;
+    let mut q = start.copied().unwrap_or(model.rest);
     if let Some(x) = targets.first() {
         q = solve_frame(model, &mut data, &q, x, dt, &first).0;
     }
-    // Warm-up cycles (frames 1 .. n − 1, then 0) until the pose at the
-    // cycle's start settles: the null-space solution depends on where it
-    // comes from, and a walk starts from its own steady state.
+    // Warm-up cycles (frames 1 .. n − 1, then 0 .. n − 1) until the pose
+    // at the cycle's last frame settles: the null-space solution depends
+    // on where it comes from, and a walk starts from its own steady
+    // state. The recorded frame 0 is then solved from frame n − 1, as
+    // every other frame from its predecessor.
+    let n = frames_per_cycle.max(1);
+    for x in targets.iter().skip(1).take(n.saturating_sub(1)) {
+        q = solve_frame(model, &mut data, &q, x, dt, o).0;
+    }
     let mut warm_up = 0;
+    let mut best = f64::INFINITY;
+    let mut since_best = 0;
     loop {
-        let start = q;
-        for x in targets
-            .iter()
-            .skip(1)
-            .take(frames_per_cycle.saturating_sub(1))
-        {
-            q = solve_frame(model, &mut data, &q, x, dt, o).0;
-        }
-        if let Some(x) = targets.first() {
+        let previous = q;
+        for x in targets.iter().take(n) {
             q = solve_frame(model, &mut data, &q, x, dt, o).0;
         }
         warm_up += 1;
-        if (q - start).norm() < WARM_UP_TOLERANCE || warm_up >= MAX_WARM_UP {
+        let change = (q - previous).norm();
+        if change < best {
+            best = change;
+            since_best = 0;
+        } else {
+            since_best += 1;
+        }
+        if change < WARM_UP_TOLERANCE || since_best >= WARM_UP_STALL || warm_up >= MAX_WARM_UP {
             break;
         }
-    }
-    // Frame 0 is the first recorded: start from the frame before it.
-    for x in targets
-        .iter()
-        .skip(1)
-        .take(frames_per_cycle.saturating_sub(1))
-    {
-        q = solve_frame(model, &mut data, &q, x, dt, o).0;
     }
     let mut angles = Vec::with_capacity(targets.len());
     let mut reports = Vec::with_capacity(targets.len());

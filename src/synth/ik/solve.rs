@@ -9,7 +9,10 @@ use super::chain::{
     null_space_basis,
 };
 use super::mds::{MdsOptions, multidirectional_search};
-use super::tasks::{joint_limit_cost, rest_posture_cost, rotational_kinetic_energy};
+use super::tasks::{
+    joint_limit_cost, joint_limit_derivatives, rest_posture_cost, rotational_inertia_matrix,
+    rotational_kinetic_energy,
+};
 
 /// How a frame is solved.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +43,7 @@ impl Default for SolveOptions {
             max_corrections: 12,
             max_step_mm: 25.0,
             mds: Some(MdsOptions {
-                initial_step: 0.01,
+                initial_step: 0.001,
                 tolerance: 1e-4,
                 max_iterations: 12,
             }),
@@ -105,6 +108,46 @@ pub fn secondary_cost(
         + alpha[2] * rest_posture_cost(model, q)
 }
 
+/// The minimiser in the null space (coordinates in `basis`) of the
+/// secondary cost's quadratic model at `q` (kinematics in `data`): f1's
+/// gradient and diagonal curvature, f2 = ½ θ̇ᵀ M θ̇ with M frozen at `q`,
+/// f3 exactly; a Newton step. The search starts from it: the cost is
+/// smooth, and f2's curvature (α2 M / Δt²) differs between null-space
+/// directions by orders of magnitude, a valley a simplex started at 0
+/// creeps along. Zero when the model's curvature is not positive.
+pub fn quadratic_model_minimiser(
+    model: &Model,
+    data: &Data,
+    q: &Q,
+    q_prev: &Q,
+    dt: f64,
+    alpha: &[f64; 3],
+    basis: &nalgebra::SMatrix<f64, { super::DOF }, 5>,
+) -> [f64; 5] {
+    let inertia = rotational_inertia_matrix(model, data);
+    let (g1, h1) = joint_limit_derivatives(model, q);
+    let rate = (q - q_prev) / dt;
+    let gradient =
+        alpha[0] * g1 + (alpha[1] / dt) * (inertia * rate) + 2.0 * alpha[2] * (q - model.rest);
+    let mut hessian = (alpha[1] / (dt * dt)) * inertia;
+    for i in 0..super::DOF {
+        hessian[(i, i)] += alpha[0] * h1[i] + 2.0 * alpha[2];
+    }
+    let g = basis.transpose() * gradient;
+    let h = basis.transpose() * hessian * basis;
+    match h.cholesky() {
+        Some(c) => {
+            let d = -c.solve(&g);
+            if d.iter().all(|v| v.is_finite()) {
+                [d[0], d[1], d[2], d[3], d[4]]
+            } else {
+                [0.0; 5]
+            }
+        }
+        None => [0.0; 5],
+    }
+}
+
 /// Solves one frame: from the previous frame's `q_prev`, the pose whose
 /// ankles are at `target` (F, mm) `dt` seconds later, the null space spent
 /// on the secondary cost.
@@ -130,8 +173,14 @@ pub fn solve_frame(
             forward_kinematics(model, &mut work, &qd);
             secondary_cost(model, &work, &qd, q_prev, dt, &o.alpha)
         };
-        let r = multidirectional_search(&mut cost, [0.0; 5], mds);
-        report.evaluations = r.evaluations;
+        let newton = quadratic_model_minimiser(model, data, &q, q_prev, dt, &o.alpha, &basis);
+        let x0 = if cost(&newton) < cost(&[0.0; 5]) {
+            newton
+        } else {
+            [0.0; 5]
+        };
+        let r = multidirectional_search(&mut cost, x0, mds);
+        report.evaluations = r.evaluations + 2;
         q = base + basis * nalgebra::SVector::<f64, 5>::from_column_slice(&r.x);
         // The null space is the tangent space: a finite move along it
         // shifts the ankles at second order; bring them back.

@@ -2,7 +2,7 @@
 //! (paper §2.2): f1 keeps the joints from their limits, f2 the rotational
 //! kinetic energy of the five segments low, f3 the posture near rest.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use super::chain::{DOF, Data, Model, Q};
 
@@ -55,6 +55,53 @@ pub fn rotational_kinetic_energy(model: &Model, data: &Data, q: &Q, q_prev: &Q, 
     e
 }
 
+/// f2's joint-space inertia: f2 = ½ θ̇ᵀ M θ̇ with M = Σ J_ωᵀ (R I Rᵀ) J_ω
+/// over the five segments, J_ω a segment's chain of axes, R its frame and
+/// I its principal moments; kg·m², at the configuration whose
+/// [`forward_kinematics`](super::forward_kinematics) is in `data`. It is
+/// the curvature of f2 in θ: the quadratic model of the null-space search
+/// (see [`solve`](super::solve)).
+pub fn rotational_inertia_matrix(model: &Model, data: &Data) -> SMatrix<f64, DOF, DOF> {
+    let mut m = SMatrix::<f64, DOF, DOF>::zeros();
+    let world = |r: &Matrix3<f64>, k: usize| {
+        let i = model.segments[k].moments_kg_m2;
+        r * Matrix3::from_diagonal(&Vector3::new(i[0], i[1], i[2])) * r.transpose()
+    };
+    let mut add = |chain: &[usize], w: &Matrix3<f64>| {
+        for &a in chain {
+            let wa = w * data.axes[a];
+            for &b in chain {
+                m[(a, b)] += data.axes[b].dot(&wa);
+            }
+        }
+    };
+    add(&[0, 1, 2], &world(&data.pelvis, 0));
+    for s in 0..2 {
+        let b = 3 + 4 * s;
+        add(&[0, 1, 2, b, b + 1, b + 2], &world(&data.thighs[s], 1 + s));
+        add(
+            &[0, 1, 2, b, b + 1, b + 2, b + 3],
+            &world(&data.shanks[s], 3 + s),
+        );
+    }
+    m
+}
+
+/// f1's gradient and the diagonal of its Hessian (f1 is a sum of one
+/// function per DOF), at `q`.
+pub fn joint_limit_derivatives(model: &Model, q: &Q) -> (Q, Q) {
+    let mut g = Q::zeros();
+    let mut h = Q::zeros();
+    for i in 0..DOF {
+        let (l, u) = (model.lower[i], model.upper[i]);
+        let w = (u - l).abs().max(1e-6) / 40.0;
+        let (a, b) = (((q[i] - u) / w).exp(), ((l - q[i]) / w).exp());
+        g[i] = (a - b) / w;
+        h[i] = (a + b) / (w * w);
+    }
+    (g, h)
+}
+
 /// f3: the squared distance to the rest posture, rad².
 pub fn rest_posture_cost(model: &Model, q: &Q) -> f64 {
     (q - model.rest).norm_squared()
@@ -92,5 +139,55 @@ mod tests {
         let want = 0.5 * (ti + si) * 1.0; // ω = 1 rad/s, the shank turns with it
         assert!((e - want).abs() < 1e-12, "{e} {want}");
         assert_eq!(rotational_kinetic_energy(&m, &d, &q1, &q1, dt), 0.0);
+    }
+
+    #[test]
+    fn the_inertia_matrix_gives_f2_and_the_limit_derivatives_match_differences() {
+        let m = Model::human(450.0, 430.0, 170.0, 70.0);
+        let mut d = Data::default();
+        let mut q = Q::zeros();
+        let mut q_prev = Q::zeros();
+        for i in 0..DOF {
+            q[i] = 0.1 * ((i as f64) * 0.7).sin() + m.rest[i];
+            q_prev[i] = q[i] - 0.003 * ((i as f64) * 1.3).cos();
+        }
+        forward_kinematics(&m, &mut d, &q);
+        let dt = 0.01;
+        let rate = (q - q_prev) / dt;
+        let mi = rotational_inertia_matrix(&m, &d);
+        let quadratic = 0.5 * (rate.transpose() * mi * rate)[(0, 0)];
+        let direct = rotational_kinetic_energy(&m, &d, &q, &q_prev, dt);
+        assert!(
+            (quadratic - direct).abs() < 1e-12 * direct.max(1.0),
+            "{quadratic} {direct}"
+        );
+        assert!((mi - mi.transpose()).norm() < 1e-12);
+        // f1 near a limit, where it is steep.
+        let mut near = q;
+        near[6] = m.lower[6] + 0.02;
+        let (g, h) = joint_limit_derivatives(&m, &near);
+        let eps = 1e-6;
+        for i in 0..DOF {
+            let (mut a, mut b) = (near, near);
+            a[i] += eps;
+            b[i] -= eps;
+            let (fa, fb, f0) = (
+                joint_limit_cost(&m, &a),
+                joint_limit_cost(&m, &b),
+                joint_limit_cost(&m, &near),
+            );
+            let gd = (fa - fb) / (2.0 * eps);
+            let hd = (fa - 2.0 * f0 + fb) / (eps * eps);
+            assert!(
+                (g[i] - gd).abs() <= 1e-5 * gd.abs().max(1.0),
+                "{i}: {} {gd}",
+                g[i]
+            );
+            assert!(
+                (h[i] - hd).abs() <= 1e-3 * hd.abs().max(1.0),
+                "{i}: {} {hd}",
+                h[i]
+            );
+        }
     }
 }
