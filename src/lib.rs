@@ -21,6 +21,7 @@ pub mod parallel;
 pub mod pipeline;
 pub mod plot;
 pub mod profile;
+pub mod report;
 pub mod synth;
 pub mod tables;
 pub mod validate;

@@ -478,6 +478,18 @@ enum PlotCommand {
         #[arg(short = 'o', long = "out")]
         output: PathBuf,
     },
+    /// A walk's captured poulaine against its Coons model at the same instants, without and
+    /// with speed control by the database's mean profile (the paper's Figures 8 and 9).
+    Timing {
+        /// The database folder.
+        db: PathBuf,
+        /// The walk id (default: the first walk with a step length).
+        #[arg(long)]
+        walk: Option<String>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
     /// The poulaines of a trial in the x-z and x-y planes of F, with P1..P4 marked (the
     /// paper's Figures 3, 4 and 7), from an extract folder.
     Poulaine {
@@ -767,12 +779,56 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 inputs
             };
             let t = std::time::Instant::now();
-            let report = poulaine::pipeline::run(&inputs, &output, &|s| {
-                eprintln!("[{:6.1} s] {s}", t.elapsed().as_secs_f64())
-            })?;
+            // A bar per stage (drawn only on a terminal), and a line per
+            // stage on stderr for logs.
+            let current: std::sync::Mutex<
+                Option<(indicatif::ProgressBar, std::time::Instant, String)>,
+            > = std::sync::Mutex::new(None);
+            let finish =
+                |slot: &mut Option<(indicatif::ProgressBar, std::time::Instant, String)>| {
+                    if let Some((bar, start, name)) = slot.take() {
+                        bar.finish_and_clear();
+                        eprintln!(
+                            "[{:6.1} s] {name}: done in {:.1} s",
+                            t.elapsed().as_secs_f64(),
+                            start.elapsed().as_secs_f64()
+                        );
+                    }
+                };
+            let style = indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} {elapsed}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
+            let outcome = poulaine::pipeline::run(&inputs, &output, &|p| {
+                let Ok(mut slot) = current.lock() else { return };
+                match p {
+                    poulaine::pipeline::Progress::Stage(name, steps) => {
+                        finish(&mut slot);
+                        eprintln!("[{:6.1} s] {name}", t.elapsed().as_secs_f64());
+                        let bar = indicatif::ProgressBar::new(steps.max(1));
+                        bar.set_style(style.clone());
+                        bar.set_prefix(name.to_string());
+                        *slot = Some((bar, std::time::Instant::now(), name.to_string()));
+                    }
+                    poulaine::pipeline::Progress::Step => {
+                        if let Some((bar, _, _)) = slot.as_ref() {
+                            bar.inc(1);
+                        }
+                    }
+                }
+            });
+            if let Ok(mut slot) = current.lock() {
+                finish(&mut slot);
+            }
+            let outcome = outcome?;
+            for line in &outcome.summary {
+                emitln!("{line}");
+            }
             emitln!(
-                "report: {} ({:.1} s)",
-                report.display(),
+                "report: {} and {} ({:.1} s)",
+                outcome.report.display(),
+                outcome.html.display(),
                 t.elapsed().as_secs_f64()
             );
         }
@@ -909,6 +965,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let rms = poulaine::plot::fit::draw_fit(&db, version, &walk, &output)?;
             emitln!(
                 "walk {walk} and its model ({rms:.2} mm RMS) drawn in {}",
+                output.display()
+            );
+        }
+        Command::Plot {
+            what: PlotCommand::Timing { db, walk, output },
+        } => {
+            let db = poulaine::db::Db::at(&db);
+            let c = poulaine::validate::timing_comparison(&db, walk.as_deref())?;
+            poulaine::plot::timing::draw_timing(&c, &output)?;
+            emitln!(
+                "walk {}: {:.1} mm RMS without speed control, {:.1} mm timed by the speed profile; drawn in {}",
+                c.walk,
+                c.rms_mm[0],
+                c.rms_mm[1],
                 output.display()
             );
         }

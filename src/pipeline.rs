@@ -5,9 +5,9 @@
 //! Australopithecus-like skeleton in a bent-hip bent-knee and an upright
 //! posture, a small sweep, and every figure.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::report::{Block, Report};
 use crate::synth::interpolate::{Hypotheses, Method, Posture};
 use crate::synth::{Pace, Request, species::Species};
 
@@ -31,25 +31,54 @@ const SYNTHESES: [(&str, &str, [f64; 6]); 3] = [
     ),
 ];
 
+/// What the pipeline tells its caller as it runs.
+#[derive(Clone, Copy, Debug)]
+pub enum Progress<'a> {
+    /// A stage starts, with this many steps (0: one step).
+    Stage(&'a str, u64),
+    /// One step of the current stage is done.
+    Step,
+}
+
+/// What the pipeline made.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// `report.md`.
+    pub report: PathBuf,
+    /// `report.html`.
+    pub html: PathBuf,
+    /// The summary, a line per stage.
+    pub summary: Vec<String>,
+}
+
 /// Runs the pipeline on `inputs` (files or folders of C3D) into `out`,
-/// calling `stage` with the name of each stage as it starts; returns the
-/// report's path.
-pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Result<PathBuf> {
+/// telling `progress` of each stage and step.
+pub fn run(
+    inputs: &[PathBuf],
+    out: &Path,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> anyhow::Result<Outcome> {
     std::fs::create_dir_all(out)?;
     let t0 = std::time::Instant::now();
-    let mut md = String::new();
-    let _ = writeln!(md, "# poulaine report\n");
-    let _ = writeln!(
-        md,
-        "Captures: {}. Every figure is in this folder; every table is Parquet under `db/` (`poulaine db export`).\n",
+    let step = || progress(Progress::Step);
+    let mut r = Report::default();
+    let mut summary = Vec::new();
+    r.push(Block::Heading(1, "poulaine report".into()));
+    r.push(Block::Paragraph(format!(
+        "Captures: {}. Every figure is in this folder (SVG); every table is Parquet under `db/` (`poulaine db export`).",
         inputs
             .iter()
             .map(|p| format!("`{}`", p.display()))
             .collect::<Vec<_>>()
             .join(", ")
-    );
+    )));
 
-    stage("database: fill, extract, fit, commit");
+    let files = crate::ingest::expand(inputs)
+        .map_err(|e| anyhow::anyhow!("cannot list the captures: {e}"))?;
+    progress(Progress::Stage(
+        "database: read, fill, extract, fit, commit",
+        files.len() as u64,
+    ));
     let db_path = out.join("db");
     let set = crate::markerset::MarkerSet::load("plug-in-gait").map_err(anyhow::Error::msg)?;
     let b = crate::db::build::build(
@@ -61,37 +90,109 @@ pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Resu
         "poulaine pipeline",
         serde_json::json!({"pipeline": true}),
         crate::parallel::threads(),
-        &|| {},
+        &step,
     )?;
     let db = crate::db::Db::at(&db_path);
     let show = crate::db::show(&db, None)?;
-    let _ = writeln!(md, "## The database\n");
-    let _ = writeln!(
-        md,
-        "{} captures read, {} gaps filled and {} left, {} walks modelled (version v{:04}).\n\n```text\n{}```\n",
-        b.captures,
-        b.gaps_filled,
-        b.gaps_left,
-        show["fit"]["walks"],
-        show["version"].as_u64().unwrap_or(0),
-        crate::db::render_show(&show)
-    );
+    let version = show["version"].as_u64().unwrap_or(0);
+    summary.push(format!(
+        "database v{version:04}: {} captures, {} gaps filled ({} left), {} walks modelled",
+        b.captures, b.gaps_filled, b.gaps_left, show["fit"]["walks"]
+    ));
+    r.push(Block::Heading(2, "The database".into()));
+    r.push(Block::Paragraph(format!(
+        "{} captures read, {} gaps filled and {} left, {} walks modelled (version v{version:04}, `db/`).",
+        b.captures, b.gaps_filled, b.gaps_left, show["fit"]["walks"],
+    )));
+    r.push(Block::Code(crate::db::render_show(&show)));
 
-    stage("figures of the database");
-    crate::plot::profile::draw_profile(&db, None, &out.join("profile.svg"))?;
-    let walks = crate::synth::interpolate::load_walks(&db, None)?;
-    if let Some(w) = walks.first() {
-        crate::plot::fit::draw_fit(&db, None, &w.walk, &out.join("fit.svg"))?;
+    let trials = crate::plot::poulaine::from_db(&db, None)?;
+    progress(Progress::Stage(
+        "figures: poulaines, speed profile, fit, timing",
+        trials.len() as u64 + 3,
+    ));
+    let names = trial_names(&db)?;
+    std::fs::create_dir_all(out.join("poulaines"))?;
+    let mut poulaine_figures = Vec::new();
+    for (trial, cycles) in &trials {
+        let name = names.get(trial).cloned().unwrap_or_else(|| trial.clone());
+        let rel = format!("poulaines/{trial}.svg");
+        crate::plot::poulaine::draw(
+            cycles,
+            &format!("{name} (trial {trial}): poulaines in F, P1..P4 marked"),
+            &out.join(&rel),
+        )?;
+        poulaine_figures.push((name, rel));
+        step();
     }
-    let _ = writeln!(
-        md,
-        "Speed profile (the paper's Figure 5) and a walk against its Coons model (Figure 7):\n\n![profile](profile.svg)\n![fit](fit.svg)\n"
-    );
+    poulaine_figures.sort();
+    r.push(Block::Heading(
+        2,
+        "Poulaines (the paper's Figures 3 and 4)".into(),
+    ));
+    r.push(Block::Paragraph(
+        "Each trial's ankle paths relative to the mid-hip point in F (x forward, z up), left blue and right red, P1..P4 marked. The first trial:".into(),
+    ));
+    r.push(Block::Figures(
+        poulaine_figures.iter().take(1).cloned().collect(),
+    ));
+    r.push(Block::Paragraph("Every trial:".into()));
+    r.push(Block::Links(poulaine_figures.clone()));
 
-    stage("leave-one-out validation");
+    crate::plot::profile::draw_profile(&db, None, &out.join("profile.svg"))?;
+    step();
+    let walks = crate::synth::interpolate::load_walks(&db, None)?;
+    let mut fit_rms = None;
+    if let Some(w) = walks.first() {
+        fit_rms = Some((
+            w.walk.clone(),
+            crate::plot::fit::draw_fit(&db, None, &w.walk, &out.join("fit.svg"))?,
+        ));
+    }
+    step();
+    r.push(Block::Heading(
+        2,
+        "Speed profile (Figure 5) and the Coons model (Figure 7)".into(),
+    ));
+    r.push(Block::Paragraph(format!(
+        "The walks' mean dimensionless speed v*(t*) with its degree-20 polynomial and the per-segment profiles; {}",
+        match &fit_rms {
+            Some((w, rms)) => format!("walk `{w}` against its four-segment Coons model ({rms:.2} mm RMS)."),
+            None => "no walk to fit.".into(),
+        }
+    )));
+    r.push(Block::Figures(vec![
+        ("speed profile".into(), "profile.svg".into()),
+        ("Coons fit".into(), "fit.svg".into()),
+    ]));
+    let timing = crate::validate::timing_comparison(&db, None)?;
+    crate::plot::timing::draw_timing(&timing, &out.join("timing.svg"))?;
+    step();
+    summary.push(format!(
+        "timing of walk {}: {:.1} mm RMS without speed control, {:.1} mm with the speed profile",
+        timing.walk, timing.rms_mm[0], timing.rms_mm[1]
+    ));
+    r.push(Block::Heading(
+        2,
+        "Controlling the speed (Figures 8 and 9)".into(),
+    ));
+    r.push(Block::Paragraph(format!(
+        "Walk `{}`'s captured samples against its own Coons model at the same instants: without control (the Hermite parameter uniform in time, a quarter of the cycle per segment) {:.1} mm RMS; timed by the database's mean speed profile {:.1} mm RMS.",
+        timing.walk, timing.rms_mm[0], timing.rms_mm[1]
+    )));
+    r.push(Block::Figures(vec![(
+        "without and with speed control".into(),
+        "timing.svg".into(),
+    )]));
+
+    let methods = [Method::Nearest, Method::Knn(4)];
+    progress(Progress::Stage(
+        "leave-one-out validation",
+        (walks.iter().filter(|w| w.step_length_mm.is_some()).count() * methods.len()) as u64,
+    ));
     let v = crate::validate::validate(
         &db,
-        &[Method::Nearest, Method::Knn(4)],
+        &methods,
         &crate::validate::ValidateOptions {
             leave_subject_out: false,
             angles: true,
@@ -99,28 +200,60 @@ pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Resu
             keep_walk: false,
         },
         crate::parallel::threads(),
-        &|| {},
+        &step,
     )?;
-    std::fs::write(
-        out.join("validation.json"),
-        serde_json::to_string_pretty(&v)?,
+    crate::atomic::write_atomic(
+        &out.join("validation.json"),
+        serde_json::to_string_pretty(&v)?.as_bytes(),
     )?;
-    let _ = writeln!(
-        md,
-        "## Validation: each walk left out of the database and synthesised back\n\n```text\n{}```\n",
-        crate::validate::render(&v)
-    );
+    r.push(Block::Heading(
+        2,
+        "Validation: each walk left out of the database and synthesised back".into(),
+    ));
+    let mut rows = Vec::new();
+    for m in &v.summary {
+        summary.push(format!(
+            "validation, {}: poulaine RMS {:.1} mm mean, {:.1} mm max{}",
+            m.method,
+            m.poulaine_rms_mm_mean,
+            m.poulaine_rms_mm_max,
+            m.angle_rms_deg_mean
+                .map_or(String::new(), |a| format!(", hip and knee {a:.1}° RMS"))
+        ));
+        rows.push(vec![
+            m.method.clone(),
+            m.walks.to_string(),
+            format!("{:.1}", m.poulaine_rms_mm_mean),
+            format!("{:.1}", m.poulaine_rms_mm_max),
+            format!("{:.1}", m.point_error_mm_mean),
+            format!("{:.1}", m.timing_rms_mm_mean),
+            m.angle_rms_deg_mean
+                .map_or("-".into(), |a| format!("{a:.1}")),
+        ]);
+    }
+    r.push(Block::Table(
+        [
+            "method",
+            "walks",
+            "poulaine RMS mean (mm)",
+            "max (mm)",
+            "P1..P4 error (mm)",
+            "timing RMS (mm)",
+            "hip and knee RMS (deg)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
+    r.push(Block::Paragraph("Per walk: `validation.json`.".into()));
 
-    stage("syntheses");
+    progress(Progress::Stage("syntheses", SYNTHESES.len() as u64));
     let prepared = crate::synth::prepare(&db)?;
     let human = Species::load("human").map_err(anyhow::Error::msg)?;
     let hominin = Species::load("hominin-template").map_err(anyhow::Error::msg)?;
-    let _ = writeln!(
-        md,
-        "## Syntheses\n\n| walk | femur / tibia (mm) | step length / width (mm) | hip / knee at P3 (deg) | ankle error max (mm) | limits | C1 (rad/s³) | C2 (rad) | C3 (J/kg/s) | warnings |\n|---|---|---|---|---|---|---|---|---|---|"
-    );
-    let mut figures = String::new();
-    for (name, species, [femur, tibia, step, width, hip, knee]) in SYNTHESES {
+    let mut rows = Vec::new();
+    let mut figures = Vec::new();
+    for (name, species, [femur, tibia, step_mm, width, hip, knee]) in SYNTHESES {
         let request = Request {
             species: if species == "human" {
                 human.clone()
@@ -130,7 +263,7 @@ pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Resu
             hypotheses: Hypotheses {
                 femur_mm: femur,
                 tibia_mm: tibia,
-                step_length_mm: step,
+                step_length_mm: step_mm,
                 step_width_mm: width,
                 posture: Posture::Angles {
                     hip_deg: hip,
@@ -146,38 +279,76 @@ pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Resu
         let dir = out.join("synth").join(name);
         let m = crate::synth::synthesise(&db, &request, &dir)?;
         let f = |k: &str| m[k].as_f64().unwrap_or(f64::NAN);
-        let _ = writeln!(
-            md,
-            "| {name} | {femur} / {tibia} | {step} / {width} | {hip} / {knee} | {:.1e} | {} | {:.0} | {:.4} | {:.3} | {} |",
+        let limits = if m["limits_respected"] == true {
+            "respected"
+        } else {
+            "exceeded"
+        };
+        summary.push(format!(
+            "synthesis {name}: ankle error {:.1e} mm, limits {limits}, C2 {:.4} rad, C3 {:.3} J/kg/s",
             f("ankle_error_max_mm"),
-            if m["limits_respected"] == true {
-                "respected"
-            } else {
-                "exceeded"
-            },
-            f("c1"),
             f("c2"),
-            f("c3"),
-            m["warnings"].as_array().map_or(0, Vec::len)
-        );
-        let _ = writeln!(
-            figures,
-            "### {name}\n\n![angles](synth/{name}/angles.svg)\n![norms](synth/{name}/norms.svg)\n"
-        );
+            f("c3")
+        ));
+        rows.push(vec![
+            format!("`{name}`"),
+            format!("{femur} / {tibia}"),
+            format!("{step_mm} / {width}"),
+            format!("{hip} / {knee}"),
+            format!("{:.1e}", f("ankle_error_max_mm")),
+            limits.to_string(),
+            format!("{:.0}", f("c1")),
+            format!("{:.4}", f("c2")),
+            format!("{:.3}", f("c3")),
+            m["warnings"].as_array().map_or(0, Vec::len).to_string(),
+        ]);
+        figures.push((name, dir));
+        step();
     }
-    let _ = writeln!(
-        md,
-        "\nJoint angles (Figure 10) and against the normative ranges (Figure 11):\n\n{figures}"
-    );
+    r.push(Block::Heading(2, "Syntheses".into()));
+    r.push(Block::Table(
+        [
+            "walk",
+            "femur / tibia (mm)",
+            "step length / width (mm)",
+            "hip / knee at P3 (deg)",
+            "ankle error max (mm)",
+            "limits",
+            "C1 (rad/s³)",
+            "C2 (rad)",
+            "C3 (J/kg/s)",
+            "warnings",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
+    r.push(Block::Paragraph(
+        "Joint angles (Figure 10) and against the normative ranges (Figure 11); each folder under `synth/` also holds `angles.parquet`, `metrics.json` (with its warnings), `motion.c3d` and `motion.mot`.".into(),
+    ));
+    for (name, _) in &figures {
+        r.push(Block::Heading(3, (*name).to_string()));
+        r.push(Block::Figures(vec![
+            ("joint angles".into(), format!("synth/{name}/angles.svg")),
+            (
+                "against the norms".into(),
+                format!("synth/{name}/norms.svg"),
+            ),
+        ]));
+    }
 
-    stage("sweep");
+    let (lengths, widths) = (vec![600.0, 800.0, 1000.0, 1200.0], vec![60.0, 110.0, 160.0]);
+    progress(Progress::Stage(
+        "sweep",
+        (lengths.len() * widths.len()) as u64,
+    ));
     let base = Request {
         species: human,
         hypotheses: Hypotheses {
             femur_mm: 479.0,
             tibia_mm: 458.0,
-            step_length_mm: 600.0,
-            step_width_mm: 80.0,
+            step_length_mm: lengths[0],
+            step_width_mm: widths[0],
             posture: Posture::Angles {
                 hip_deg: 22.2,
                 knee_deg: -45.5,
@@ -189,30 +360,73 @@ pub fn run(inputs: &[PathBuf], out: &Path, stage: &dyn Fn(&str)) -> anyhow::Resu
         cycles: 1,
         rate: 100.0,
     };
-    let (lengths, widths) = (vec![600.0, 800.0, 1000.0, 1200.0], vec![60.0, 110.0, 160.0]);
     let rows = crate::synth::sweep::sweep(
         &prepared,
         &base,
         &lengths,
         &widths,
         crate::parallel::threads(),
-        &|| {},
+        &step,
     );
     crate::synth::sweep::write_sweep(&out.join("sweep"), &rows, &lengths, &widths)
         .map_err(anyhow::Error::msg)?;
-    let _ = writeln!(
-        md,
-        "## Sweep (subject 3's skeleton and posture)\n\n{} hypotheses, {} reachable; `sweep/sweep.parquet`.\n\n![C3](sweep/sweep_c3.svg)\n![C1](sweep/sweep_c1.svg)\n",
+    let reachable = rows.iter().filter(|r| r.reachable).count();
+    summary.push(format!(
+        "sweep: {} hypotheses, {reachable} reachable",
+        rows.len()
+    ));
+    r.push(Block::Heading(
+        2,
+        "Sweep (subject 3's skeleton and posture)".into(),
+    ));
+    r.push(Block::Paragraph(format!(
+        "{} hypotheses (step lengths {} mm × widths {} mm), {reachable} reachable; `sweep/sweep.parquet` and `sweep/sweep.csv`.",
         rows.len(),
-        rows.iter().filter(|r| r.reachable).count()
-    );
-    let _ = writeln!(
-        md,
-        "---\nMade by poulaine {} in {:.1} s.",
+        join(&lengths),
+        join(&widths)
+    )));
+    r.push(Block::Figures(vec![
+        ("C3 over the grid".into(), "sweep/sweep_c3.svg".into()),
+        ("C1 over the grid".into(), "sweep/sweep_c1.svg".into()),
+    ]));
+    r.push(Block::Paragraph(format!(
+        "Made by poulaine {} in {:.1} s.",
         env!("CARGO_PKG_VERSION"),
         t0.elapsed().as_secs_f64()
-    );
+    )));
     let report = out.join("report.md");
-    crate::atomic::write_atomic(&report, md.as_bytes())?;
-    Ok(report)
+    crate::atomic::write_atomic(&report, r.to_markdown().as_bytes())?;
+    let html = out.join("report.html");
+    crate::atomic::write_atomic(&html, r.to_html("poulaine report").as_bytes())?;
+    Ok(Outcome {
+        report,
+        html,
+        summary,
+    })
+}
+
+/// Each trial's capture file name, from the database's `trials` table.
+fn trial_names(db: &crate::db::Db) -> anyhow::Result<std::collections::HashMap<String, String>> {
+    let m = db.manifest(db.current()?)?;
+    let t = crate::db::read_table(db, &m, "trials")?;
+    let ids = t.str("trial")?;
+    let paths = t.str("path")?;
+    Ok(ids
+        .iter()
+        .zip(paths)
+        .map(|(id, p)| {
+            let name = Path::new(p)
+                .file_name()
+                .map_or_else(|| p.clone(), |n| n.to_string_lossy().into_owned());
+            (id.clone(), name)
+        })
+        .collect())
+}
+
+fn join(values: &[f64]) -> String {
+    values
+        .iter()
+        .map(|v| format!("{v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -156,6 +156,84 @@ fn truth_angles(
         .collect()
 }
 
+/// The paper's Figures 8 and 9 for one walk: its captured poulaine from
+/// P1 (as a left one), sampled at t* = i / n, and its own Coons model
+/// sampled at the same instants without control of the speed (the Hermite
+/// parameter running uniformly, a quarter of the cycle per segment) and
+/// with it (the arc length following the database's mean speed profile).
+#[derive(Clone, Debug)]
+pub struct TimingComparison {
+    /// The walk.
+    pub walk: String,
+    /// Captured samples, F, mm.
+    pub captured: Vec<[f64; 3]>,
+    /// The model without speed control, at the same instants.
+    pub uncontrolled: Vec<[f64; 3]>,
+    /// The model timed by the speed profile.
+    pub controlled: Vec<[f64; 3]>,
+    /// RMS distance to the captured samples, sample by sample, mm:
+    /// uncontrolled, controlled.
+    pub rms_mm: [f64; 2],
+}
+
+/// The [`TimingComparison`] of `walk` (default: the first walk with a
+/// step length) in `db`'s current version.
+pub fn timing_comparison(db: &Db, walk: Option<&str>) -> Result<TimingComparison, DbError> {
+    let prepared = crate::synth::prepare(db).map_err(|e| DbError::Input(e.to_string()))?;
+    let m = db.manifest(db.current()?)?;
+    let poulaines = read_table(db, &m, "poulaines")?;
+    let bad = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+    let samples = model::samples_by_walk(&poulaines).map_err(bad)?;
+    let w = prepared
+        .walks
+        .iter()
+        .find(|w| match walk {
+            Some(id) => w.walk == id,
+            None => w.step_length_mm.is_some(),
+        })
+        .ok_or_else(|| {
+            DbError::Input(format!(
+                "{}: no walk {}",
+                db.root.display(),
+                walk.unwrap_or("with a step length")
+            ))
+        })?;
+    let (cap, _) = samples
+        .get(&w.walk)
+        .and_then(|s| captured(w, s))
+        .ok_or_else(|| {
+            DbError::Input(format!(
+                "{}: walk {} has no usable samples",
+                db.root.display(),
+                w.walk
+            ))
+        })?;
+    let n = cap.len();
+    let uncontrolled: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let t = 4.0 * i as f64 / n as f64;
+            let k = (t.floor() as usize).min(3);
+            w.model.point(k, t - k as f64)
+        })
+        .collect();
+    let controlled = timed_loop(&w.model, &prepared.coefficients, n);
+    let rms = |a: &[[f64; 3]]| {
+        (a.iter()
+            .zip(&cap)
+            .map(|(p, q)| dist(p, q).powi(2))
+            .sum::<f64>()
+            / n as f64)
+            .sqrt()
+    };
+    Ok(TimingComparison {
+        walk: w.walk.clone(),
+        rms_mm: [rms(&uncontrolled), rms(&controlled)],
+        captured: cap,
+        uncontrolled,
+        controlled,
+    })
+}
+
 /// Validates the walks of `db`'s current version with each of `methods`,
 /// on `threads` threads, calling `progress` after each walk.
 pub fn validate(

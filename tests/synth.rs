@@ -509,6 +509,9 @@ fn the_pipeline_writes_a_report_with_every_stage() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for section in [
         "## The database",
+        "## Poulaines",
+        "## Speed profile",
+        "## Controlling the speed (Figures 8 and 9)",
         "## Validation",
         "## Syntheses",
         "## Sweep",
@@ -521,13 +524,74 @@ fn the_pipeline_writes_a_report_with_every_stage() {
         "australopithecus-bent",
         "australopithecus-upright",
     ] {
-        assert!(report.contains(&format!("| {name} |")));
+        assert!(report.contains(&format!("| `{name}` |")));
         assert!(out.join("synth").join(name).join("metrics.json").is_file());
     }
-    // Every figure the report shows exists.
-    for line in report.lines().filter(|l| l.starts_with("![")) {
-        let path = &line[line.find('(').unwrap() + 1..line.len() - 1];
-        assert!(out.join(path).is_file(), "{path}");
+    // Every figure and link the report shows exists: one poulaine figure
+    // per capture, and the HTML page shows the same figures.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let mut figures = 0;
+    for line in report.lines() {
+        let target = if line.starts_with("![") || line.starts_with("- [") {
+            &line[line.find("](").unwrap() + 2..line.len() - 1]
+        } else {
+            continue;
+        };
+        assert!(out.join(target).is_file(), "{target}");
+        assert!(
+            html.contains(&format!("\"{target}\"")),
+            "{target} not in the HTML"
+        );
+        figures += 1;
+    }
+    let captures = std::fs::read_dir(root().join("fixtures/walks-gapped"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "c3d")
+        })
+        .count();
+    let poulaines = std::fs::read_dir(out.join("poulaines")).unwrap().count();
+    assert_eq!(poulaines, captures);
+    assert!(figures >= captures + 10, "{figures} figures and links");
+    // Speed control brings the model's samples closer to the captured
+    // ones than the bare Hermite parametrisation (the paper's Figs 8, 9).
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let timing = stdout
+        .lines()
+        .find(|l| l.starts_with("timing of walk"))
+        .unwrap();
+    let mm: Vec<f64> = timing
+        .split(' ')
+        .filter_map(|w| w.parse::<f64>().ok())
+        .collect();
+    assert!(mm.len() == 2 && mm[1] < mm[0], "{timing}");
+    let fig = out.join("timing.png");
+    let o2 = poulaine(&[
+        "plot",
+        "timing",
+        out.join("db").to_str().unwrap(),
+        "-o",
+        fig.to_str().unwrap(),
+    ]);
+    assert!(
+        o2.status.success(),
+        "{}",
+        String::from_utf8_lossy(&o2.stderr)
+    );
+    assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
+    // A bar per stage and its line on stderr.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    for stage in ["database", "figures", "validation", "syntheses", "sweep"] {
+        assert!(
+            stderr
+                .lines()
+                .any(|l| l.contains(stage) && l.contains("done in")),
+            "{stage}: {stderr}"
+        );
     }
     // The database it built is sound, and the captures' gaps were filled.
     assert!(

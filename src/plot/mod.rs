@@ -6,6 +6,7 @@ pub mod fit;
 pub mod poulaine;
 pub mod profile;
 pub mod sweep;
+pub mod timing;
 
 use std::path::Path;
 

@@ -146,6 +146,79 @@ pub fn load(dir: &Path, trial: Option<&str>) -> Result<(String, Vec<PlotCycle>),
     Ok((chosen, out.into_values().collect()))
 }
 
+/// Every trial's cycles in `version` (default: current) of the database
+/// `db`, from its `walks` (P1..P4) and `poulaines` (samples) tables, in
+/// trial order: what `plot poulaine` draws from an extract folder.
+pub fn from_db(
+    db: &crate::db::Db,
+    version: Option<u32>,
+) -> Result<Vec<(String, Vec<PlotCycle>)>, PlotError> {
+    let read = |e: crate::db::DbError| PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let col = |e: crate::tables::ReadError| PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let v = match version {
+        Some(v) => v,
+        None => db.current().map_err(read)?,
+    };
+    let m = db.manifest(v).map_err(read)?;
+    let w = crate::db::read_table(db, &m, "walks").map_err(read)?;
+    let (trials, sides, cycles) = (
+        w.str("trial").map_err(col)?,
+        w.str("side").map_err(col)?,
+        w.i64s("cycle").map_err(col)?,
+    );
+    let mut pts: Vec<Vec<f64>> = Vec::new();
+    for k in 1..=4 {
+        for a in ["x", "y", "z"] {
+            pts.push(w.f64s(&format!("p{k}_{a}_mm")).map_err(col)?);
+        }
+    }
+    let mut out: BTreeMap<String, BTreeMap<(String, i64), PlotCycle>> = BTreeMap::new();
+    for i in 0..trials.len() {
+        let points = std::array::from_fn(|k| [pts[3 * k][i], pts[3 * k + 1][i], pts[3 * k + 2][i]]);
+        out.entry(trials[i].clone()).or_default().insert(
+            (sides[i].clone(), cycles[i]),
+            PlotCycle {
+                side: sides[i].clone(),
+                cycle: cycles[i],
+                samples: Vec::new(),
+                points,
+            },
+        );
+    }
+    let p = crate::db::read_table(db, &m, "poulaines").map_err(read)?;
+    let (pt, ps, pc, sample) = (
+        p.str("trial").map_err(col)?,
+        p.str("side").map_err(col)?,
+        p.i64s("cycle").map_err(col)?,
+        p.i64s("sample").map_err(col)?,
+    );
+    let (x, y, z) = (
+        p.f64s("x_mm").map_err(col)?,
+        p.f64s("y_mm").map_err(col)?,
+        p.f64s("z_mm").map_err(col)?,
+    );
+    let mut order: Vec<usize> = (0..pt.len()).collect();
+    order.sort_by_key(|&j| sample[j]);
+    for j in order {
+        if let Some(cy) = out
+            .get_mut(&pt[j])
+            .and_then(|t| t.get_mut(&(ps[j].clone(), pc[j])))
+        {
+            cy.samples.push([x[j], y[j], z[j]]);
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|(t, c)| (t, c.into_values().collect()))
+        .collect())
+}
+
 /// Draws `cycles` into `path` (.svg or .png, by extension), written to a
 /// temporary file and renamed into place.
 pub fn draw(cycles: &[PlotCycle], title: &str, path: &Path) -> Result<(), PlotError> {
