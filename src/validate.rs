@@ -36,8 +36,13 @@ pub struct WalkValidation {
     /// the timing costs.
     pub timing_rms_mm: f64,
     /// RMS error of hip flexion and knee angle of the walk's leg against
-    /// the walker's truth, degrees (None without a truth file).
+    /// the walker's truth, or against the angles the capture itself holds
+    /// (Plug-in Gait / CGM model outputs `LHipAngles`, `LKneeAngles`…),
+    /// degrees (None without either).
     pub angle_rms_deg: Option<f64>,
+    /// Where the reference angles came from: "truth" (a synthetic
+    /// walker's truth file) or "capture" (the C3D's model outputs).
+    pub angle_reference: Option<String>,
     /// The walks that gave x, y and z.
     pub sources: [Vec<String>; 3],
 }
@@ -234,6 +239,64 @@ pub fn timing_comparison(db: &Db, walk: Option<&str>) -> Result<TimingComparison
     })
 }
 
+/// The hip and knee flexion a capture's own model computed (Plug-in Gait
+/// and CGM 2.x write them as points `LHipAngles`, `LKneeAngles`,
+/// `RHipAngles`, `RKneeAngles`, x the flexion in degrees, positive): per
+/// side (L, R), by C3D frame number from `first_frame`; None when the file
+/// has none of them.
+struct CaptureAngles {
+    first_frame: i64,
+    /// [side][hip, knee][data index].
+    series: [[Vec<Option<f64>>; 2]; 2],
+}
+
+fn capture_angles(path: &Path) -> Option<CaptureAngles> {
+    let c = crate::c3d::read_file(path).ok()?;
+    let series = |name: &str| -> Vec<Option<f64>> {
+        match c.point_index(name) {
+            Some(i) => (0..c.points.frames)
+                .map(|f| {
+                    let s = c.points.sample(f, i);
+                    (c.points.is_valid(f, i) && s[0].is_finite()).then_some(f64::from(s[0]))
+                })
+                .collect(),
+            None => Vec::new(),
+        }
+    };
+    let a = CaptureAngles {
+        first_frame: i64::from(c.first_frame),
+        series: [
+            [series("LHipAngles"), series("LKneeAngles")],
+            [series("RHipAngles"), series("RKneeAngles")],
+        ],
+    };
+    a.series
+        .iter()
+        .flatten()
+        .any(|s| !s.is_empty())
+        .then_some(a)
+}
+
+/// The hip flexion and knee flexion of `side` over the cycle of `n`
+/// frames from `first_frame`, from P1 round to P1 as the poulaine is.
+fn captured_angles(
+    a: &CaptureAngles,
+    side: &str,
+    first_frame: i64,
+    p1_frame: i64,
+    n: usize,
+) -> Option<Vec<[f64; 2]>> {
+    let s = usize::from(side != "L");
+    let offset = (p1_frame - first_frame) as usize;
+    (0..n)
+        .map(|i| {
+            let frame = first_frame + ((offset + i) % n) as i64;
+            let j = usize::try_from(frame - a.first_frame).ok()?;
+            Some([(*a.series[s][0].get(j)?)?, (*a.series[s][1].get(j)?)?])
+        })
+        .collect()
+}
+
 /// Validates the walks of `db`'s current version with each of `methods`,
 /// on `threads` threads, calling `progress` after each walk.
 pub fn validate(
@@ -255,6 +318,16 @@ pub fn validate(
     let trial_info: HashMap<&str, (f64, &str)> = (0..ids.len())
         .map(|i| (ids[i].as_str(), (rates[i], paths[i].as_str())))
         .collect();
+    // Real captures: the angles their own model wrote, read once per
+    // capture (a walker's truth file takes precedence).
+    let capture_refs: HashMap<&str, CaptureAngles> = if o.angles {
+        trial_info
+            .iter()
+            .filter_map(|(&id, &(_, path))| Some((id, capture_angles(Path::new(path))?)))
+            .collect()
+    } else {
+        HashMap::new()
+    };
     let targets: Vec<usize> = (0..walks.len())
         .filter(|&i| walks[i].step_length_mm.is_some())
         .take(o.limit.unwrap_or(usize::MAX))
@@ -319,8 +392,25 @@ pub fn validate(
                 .sqrt();
             let angle_rms = if o.angles {
                 trial_info.get(w.trial.as_str()).and_then(|&(rate, path)| {
-                    let truth =
-                        truth_angles(Path::new(path), &w.side, w.frames.0, w.frames.1[0], n)?;
+                    let (reference, kind) = match truth_angles(
+                        Path::new(path),
+                        &w.side,
+                        w.frames.0,
+                        w.frames.1[0],
+                        n,
+                    ) {
+                        Some(t) => (t, "truth"),
+                        None => (
+                            captured_angles(
+                                capture_refs.get(w.trial.as_str())?,
+                                &w.side,
+                                w.frames.0,
+                                w.frames.1[0],
+                                n,
+                            )?,
+                            "capture",
+                        ),
+                    };
                     let hip_width = 0.19 * (w.femur_mm + w.tibia_mm);
                     let species = human.as_ref()?;
                     let chain = species.model(w.femur_mm, w.tibia_mm, hip_width);
@@ -332,11 +422,11 @@ pub fn validate(
                     };
                     let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so, None);
                     let mut sq = 0.0;
-                    for (q, t) in walk.angles.iter().zip(&truth) {
+                    for (q, t) in walk.angles.iter().zip(&reference) {
                         sq += (q[3].to_degrees() - t[0]).powi(2)
                             + (-q[6].to_degrees() - t[1]).powi(2);
                     }
-                    Some((sq / (2.0 * n as f64)).sqrt())
+                    Some(((sq / (2.0 * n as f64)).sqrt(), kind))
                 })
             } else {
                 None
@@ -348,7 +438,8 @@ pub fn validate(
                 poulaine_rms_mm: rms,
                 point_errors_mm: point_errors,
                 timing_rms_mm: timing,
-                angle_rms_deg: angle_rms,
+                angle_reference: angle_rms.map(|a| a.1.to_string()),
+                angle_rms_deg: angle_rms.map(|a| a.0),
                 sources: [names(0), names(1), names(2)],
             })
         },

@@ -72,18 +72,47 @@ fn ankle_error(data: &Data, target: &X) -> f64 {
     l.max(r)
 }
 
-/// Moves `q` until the ankles are within the tolerance of `target` (or the
-/// corrections run out); returns the corrections made. `data` holds the
-/// kinematics and Jacobian of the final `q`.
+/// `target` with each ankle brought within its leg's reach of its hip at
+/// the kinematics in `data` (at most [`REACH`] of femur + tibia, along the
+/// hip-to-target line): a target beyond reach is approached as near as
+/// the straight leg goes instead of driving the chain (the pelvis above
+/// all) anywhere in search of it. The ankles' error is still measured
+/// against the target itself.
+pub fn reachable_target(model: &Model, data: &Data, target: &X) -> X {
+    let reach = REACH * (model.femur_mm + model.tibia_mm);
+    let mut goal = *target;
+    for s in 0..2 {
+        let hip = data.hips[s];
+        let v = nalgebra::Vector3::new(target[3 * s], target[3 * s + 1], target[3 * s + 2]) - hip;
+        let d = v.norm();
+        if d > reach {
+            let p = hip + v * (reach / d);
+            for k in 0..3 {
+                goal[3 * s + k] = p[k];
+            }
+        }
+    }
+    goal
+}
+
+/// The share of femur + tibia a target is kept within (the knee then
+/// bends at least about 3.6°, away from the straight-knee singularity).
+pub const REACH: f64 = 0.9995;
+
+/// Moves `q` until the ankles are within the tolerance of `target`, or of
+/// its [`reachable_target`] when it is out of reach (or the corrections
+/// run out); returns the corrections made. `data` holds the kinematics
+/// and Jacobian of the final `q`.
 fn reach(model: &Model, data: &mut Data, q: &mut Q, target: &X, o: &SolveOptions) -> usize {
     let mut n = 0;
     loop {
         forward_kinematics(model, data, q);
         compute_jacobian(data);
-        if ankle_error(data, target) < o.tolerance_mm || n >= o.max_corrections {
+        let goal = reachable_target(model, data, target);
+        if ankle_error(data, &goal) < o.tolerance_mm || n >= o.max_corrections {
             return n;
         }
-        let mut dx = target - effectors(data);
+        let mut dx = goal - effectors(data);
         let norm = dx.norm();
         if norm > o.max_step_mm {
             dx *= o.max_step_mm / norm;
@@ -223,6 +252,44 @@ pub fn sinusoidal_walk(model: &Model, frames: usize) -> (Vec<Q>, Vec<X>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_target_beyond_reach_straightens_the_leg_towards_it() {
+        let m = Model::human(450.0, 430.0, 170.0, 70.0);
+        let mut d = Data::default();
+        forward_kinematics(&m, &mut d, &m.rest);
+        // The left ankle asked 1.5 leg lengths forward and down of its hip,
+        // the right one reachable.
+        let leg = m.femur_mm + m.tibia_mm;
+        let hip = d.hips[0];
+        let far = hip + nalgebra::Vector3::new(0.9, 0.0, -1.2) * leg;
+        let right = effectors(&d);
+        let target = X::new(far.x, far.y, far.z, right[3], right[4], right[5]);
+        let mut q = m.rest;
+        for _ in 0..30 {
+            q = solve_frame(&m, &mut d, &q, &target, 0.01, &SolveOptions::default()).0;
+        }
+        assert!(q.iter().all(|v| v.is_finite()));
+        forward_kinematics(&m, &mut d, &q);
+        let v = d.ankles[0] - d.hips[0];
+        let want = far - d.hips[0];
+        assert!(
+            (v.norm() - REACH * leg).abs() < 0.3,
+            "{} {}",
+            v.norm(),
+            REACH * leg
+        );
+        assert!(v.angle(&want) < 1e-3, "{}", v.angle(&want));
+        assert!((d.ankles[1] - nalgebra::Vector3::new(right[3], right[4], right[5])).norm() < 0.01);
+        // Sane angles: the pelvis stays within its limits.
+        for k in 0..3 {
+            assert!(
+                q[k] >= m.lower[k] && q[k] <= m.upper[k],
+                "pelvis {k}: {}",
+                q[k]
+            );
+        }
+    }
 
     #[test]
     fn a_cycle_is_tracked_and_the_null_space_lowers_the_cost() {
