@@ -2,6 +2,10 @@
 
 corpus := "../shared/data/c3d"
 
+# The lab's walk database the db-add, synth, sweep and validate recipes use
+# (`just db=lab.db validate`, or POULAINE_DB).
+db := env_var_or_default("POULAINE_DB", "walks.db")
+
 # The main job on the embedded default data: out/report.md.
 default:
     cargo run -- pipeline -o out
@@ -10,9 +14,9 @@ default:
 pipeline DIR OUT="out":
     cargo run --release -- pipeline "{{DIR}}" -o "{{OUT}}"
 
-# Add a folder of captures to a database (a new version; captures already in it skipped).
-db-add DB DIR:
-    cargo run --release -- db build "{{DB}}" "{{DIR}}"
+# Add a folder of captures to the database (a new version; captures already in it skipped).
+db-add DIR:
+    cargo run --release -- db build "{{db}}" "{{DIR}}"
 
 # Summarise a capture (add --json for scripts).
 inspect FILE *ARGS:
@@ -50,17 +54,17 @@ bench-db:
     /usr/bin/time -v ./target/release/poulaine db build target/bench-db/db target/bench-db/c3d 2>&1 | grep -E "v0001|captures read|Elapsed|Maximum resident"
     du -sh target/bench-db/db
 
-# Synthesise a walk from a database (e.g. just synth walks.db out/s3 --femur 479 --tibia 458 --step-length 477 --step-width 105 --posture-angles 22.2,-45.5).
-synth DB OUT *ARGS:
-    cargo run --release -- synth --db "{{DB}}" -o "{{OUT}}" {{ARGS}}
+# Synthesise a walk from the database (e.g. just synth out/s3 --femur 479 --tibia 458 --step-length 477 --step-width 105 --posture-angles 22.2,-45.5).
+synth OUT *ARGS:
+    cargo run --release -- synth --db "{{db}}" -o "{{OUT}}" {{ARGS}}
 
-# A grid of hypotheses (e.g. just sweep walks.db out/sweep --femur 479 --tibia 458 --step-length 500:1200:8 --step-width 60:160:5 --posture-angles 22.2,-45.5).
-sweep DB OUT *ARGS:
-    cargo run --release -- sweep --db "{{DB}}" -o "{{OUT}}" {{ARGS}}
+# A grid of hypotheses (e.g. just sweep out/sweep --femur 479 --tibia 458 --step-length 500:1200:8 --step-width 60:160:5 --posture-angles 22.2,-45.5).
+sweep OUT *ARGS:
+    cargo run --release -- sweep --db "{{db}}" -o "{{OUT}}" {{ARGS}}
 
-# Leave-one-out validation of a database (--json, --leave-subject-out, --keep-walk).
-validate DB *ARGS:
-    cargo run --release -- validate "{{DB}}" {{ARGS}}
+# Leave-one-out validation of the database (--json, --leave-subject-out, --keep-walk).
+validate *ARGS:
+    cargo run --release -- validate "{{db}}" {{ARGS}}
 
 # Sweep speed: 1,000 hypotheses from the fixtures' database on every core.
 bench-sweep:
