@@ -206,6 +206,16 @@ fn synth_writes_every_output_and_meets_its_targets() {
     for f in ["c1", "c2", "c3", "c3_willems"] {
         assert!(m[f].as_f64().unwrap().is_finite());
     }
+    // Every DOF against its time-varying band, phased from the left
+    // ankle's P2 (its farthest-forward frame).
+    let bands = m["normative_curves"]["dof"].as_object().unwrap();
+    assert_eq!(bands.len(), 11, "{m}");
+    for (dof, b) in bands {
+        let f = b["inside_fraction"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&f), "{dof}: {b}");
+        assert!(b["max_outside_deg"].as_f64().unwrap() >= b["rms_outside_deg"].as_f64().unwrap());
+    }
+    assert!(m["normative_curves"]["foot_strike_frame"].as_u64().unwrap() < per_cycle as u64);
     // angles.parquet through pyarrow: frame, time, the 11 DOF, no null.
     let py = std::process::Command::new("python3")
         .arg(root().join("tests/interop/read_parquet.py"))
@@ -631,4 +641,47 @@ fn the_pipeline_writes_a_report_with_every_stage() {
             .success()
     );
     assert!(!report.contains(" 0 gaps filled"));
+}
+
+#[test]
+fn the_normative_bands_hold_an_upright_walker_and_not_a_crouched_one() {
+    // The walker's stance knee follows a normative adult curve (fixtures
+    // README) independently of the species file's bands: its upright
+    // walk lies inside them, its crouched one does not. Hip flexion is
+    // compared in the chain's convention (from a level pelvis): the
+    // walker's hip angle plus its pelvis's anterior tilt.
+    let human = poulaine::synth::species::Species::load("human").unwrap();
+    let curves = human.normative_curves.as_ref().unwrap();
+    let inside = |file: &str| -> (f64, f64) {
+        let t: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(root().join("fixtures/walks/truth").join(file)).unwrap(),
+        )
+        .unwrap();
+        let a = &t["frames"]["angles_deg"];
+        let c = t["cycles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["side"] == "Left")
+            .unwrap();
+        let fs = c["foot_strike_frame"].as_u64().unwrap() as usize;
+        let n = c["next_foot_strike_frame"].as_u64().unwrap() as usize - fs;
+        let series = |v: &serde_json::Value, j: usize| v[j].as_f64().unwrap();
+        let (mut knee, mut hip) = (0, 0);
+        for i in 0..n {
+            let pct = 100.0 * i as f64 / n as f64;
+            let k = -series(&a["knee_flexion"]["left"], fs + i);
+            let h = series(&a["hip_flexion"]["left"], fs + i) - series(&a["pelvis_tilt"], fs + i);
+            let [lo, hi] = curves.band_at(6, pct);
+            knee += usize::from((lo..=hi).contains(&k));
+            let [lo, hi] = curves.band_at(3, pct);
+            hip += usize::from((lo..=hi).contains(&h));
+        }
+        (knee as f64 / n as f64, hip as f64 / n as f64)
+    };
+    // S01_W1: knee 16° at mid-stance; S04_W2: 47°.
+    let (knee, hip) = inside("S01_W1.json");
+    assert!(knee >= 0.9 && hip >= 0.8, "upright: knee {knee}, hip {hip}");
+    let (knee, hip) = inside("S04_W2.json");
+    assert!(knee < 0.3 && hip < 0.5, "crouched: knee {knee}, hip {hip}");
 }

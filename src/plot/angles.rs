@@ -109,24 +109,57 @@ impl super::Figure for Norms<'_> {
     ) -> Result<(), String> {
         let e = |x: &dyn std::fmt::Display| x.to_string();
         root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root
-            .titled(
-                &format!(
-                    "Joint angles against the normative ranges ({})",
-                    self.species.name
-                ),
-                ("sans-serif", 18),
-            )
-            .map_err(|x| e(&x))?;
+        let curves = self.species.normative_curves.as_ref();
+        let title = match curves {
+            Some(c) => format!(
+                "Joint angles against the normative bands ({}, mean ± {} SD), % of the cycle from the side's foot strike",
+                self.species.name, c.band_sd
+            ),
+            None => format!(
+                "Joint angles against the normative ranges ({})",
+                self.species.name
+            ),
+        };
+        let root = root.titled(&title, ("sans-serif", 18)).map_err(|x| e(&x))?;
         let panels = root.split_evenly((4, 3));
         let w = self.walk;
-        let n = w.angles.len().max(2) - 1;
+        let n = w.frames_per_cycle.clamp(1, w.angles.len().max(1));
+        let strike = crate::synth::walk::foot_strike_frame(w);
+        let grey = RGBColor(200, 200, 200).mix(0.6);
         for (k, panel) in panels.iter().enumerate().take(DOF_NAMES.len()) {
-            let band = self.species.normative_ranges_deg[DOF_NAMES[k]];
-            let vals: Vec<f64> = w.angles.iter().map(|q| q[k].to_degrees()).collect();
-            let lo = vals.iter().copied().fold(band[0], f64::min);
-            let hi = vals.iter().copied().fold(band[1], f64::max);
-            let pad = (hi - lo) * 0.08;
+            // Each frame at its percent of the cycle from its side's strike
+            // (the right leg's half a cycle after the left's).
+            let shift = crate::synth::norms::curve_of(k).1;
+            let mut pts: Vec<(f64, f64)> = w
+                .angles
+                .iter()
+                .take(n)
+                .enumerate()
+                .map(|(f, q)| {
+                    let pct = crate::synth::norms::phase_percent(f, strike, n);
+                    ((pct - shift).rem_euclid(100.0), q[k].to_degrees())
+                })
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let grid: Vec<f64> = (0..=100).map(f64::from).collect();
+            let band: Vec<[f64; 2]> = match curves {
+                Some(c) => grid.iter().map(|&x| c.band_at(k, x + shift)).collect(),
+                None => {
+                    let r = self.species.normative_ranges_deg[DOF_NAMES[k]];
+                    grid.iter().map(|_| r).collect()
+                }
+            };
+            let lo = pts
+                .iter()
+                .map(|p| p.1)
+                .chain(band.iter().map(|b| b[0]))
+                .fold(f64::INFINITY, f64::min);
+            let hi = pts
+                .iter()
+                .map(|p| p.1)
+                .chain(band.iter().map(|b| b[1]))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let pad = (hi - lo).max(1.0) * 0.08;
             let mut chart = ChartBuilder::on(panel)
                 .margin(8)
                 .caption(DOF_NAMES[k], ("sans-serif", 14))
@@ -139,17 +172,26 @@ impl super::Figure for Norms<'_> {
                 .label_style(("sans-serif", 11))
                 .draw()
                 .map_err(|x| e(&x))?;
+            let outline: Vec<(f64, f64)> = grid
+                .iter()
+                .zip(&band)
+                .map(|(x, b)| (*x, b[1]))
+                .chain(grid.iter().zip(&band).rev().map(|(x, b)| (*x, b[0])))
+                .collect();
             chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(0.0, band[0]), (100.0, band[1])],
-                    RGBColor(200, 200, 200).mix(0.5).filled(),
-                )))
+                .draw_series(std::iter::once(Polygon::new(outline, grey.filled())))
                 .map_err(|x| e(&x))?;
+            if let Some(c) = curves {
+                chart
+                    .draw_series(LineSeries::new(
+                        grid.iter().map(|&x| (x, c.mean_at(k, x + shift))),
+                        RGBColor(120, 120, 120).stroke_width(1),
+                    ))
+                    .map_err(|x| e(&x))?;
+            }
             chart
                 .draw_series(LineSeries::new(
-                    vals.iter()
-                        .enumerate()
-                        .map(|(i, v)| (100.0 * i as f64 / n as f64, *v)),
+                    pts.iter().copied(),
                     RGBColor(214, 39, 40).stroke_width(2),
                 ))
                 .map_err(|x| e(&x))?;

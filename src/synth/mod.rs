@@ -6,6 +6,7 @@
 pub mod ik;
 pub mod interpolate;
 pub mod metrics;
+pub mod norms;
 pub mod output;
 pub mod species;
 pub mod sweep;
@@ -222,6 +223,12 @@ pub fn synthesise_from(
     let cycle = &w.angles[..=frames];
     let mt = metrics::metrics(&model, cycle, rate);
     let norms = request.species.against_norms(cycle);
+    let strike = walk::foot_strike_frame(&w);
+    let curves = request
+        .species
+        .normative_curves
+        .as_ref()
+        .map(|c| (c, c.check_walk(cycle, strike)));
     let outside: Vec<&str> = norms
         .iter()
         .filter(|n| !n.3)
@@ -251,6 +258,16 @@ pub fn synthesise_from(
         "warm_up_cycles": w.warm_up_cycles,
         "warnings": warnings,
         "species": request.species.name,
+        "normative_curves": curves.as_ref().map(|(c, checks)| serde_json::json!({
+            "source": c.source,
+            "band_sd": c.band_sd,
+            "foot_strike_frame": strike,
+            "dof": checks.iter().map(|k| (k.dof.clone(), serde_json::json!({
+                "inside_fraction": k.inside_fraction,
+                "rms_outside_deg": k.rms_outside_deg,
+                "max_outside_deg": k.max_outside_deg,
+            }))).collect::<serde_json::Map<_, _>>(),
+        })),
         "normative": {
             "source": request.species.normative_source,
             "dof": norms.iter().map(|(n, got, band, inside)| (n.clone(), serde_json::json!({

@@ -29,6 +29,9 @@ pub struct Species {
     pub normative_ranges_deg: BTreeMap<String, [f64; 2]>,
     /// Where the normative ranges come from.
     pub normative_source: String,
+    /// Time-varying normative bands over the cycle (optional).
+    #[serde(default)]
+    pub normative_curves: Option<super::norms::NormativeCurves>,
 }
 
 /// The built-in human file.
@@ -90,6 +93,9 @@ impl Species {
             if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
                 return Err(format!("normative_ranges_deg.{n}: {a} is not below {b}"));
             }
+        }
+        if let Some(c) = &self.normative_curves {
+            c.check()?;
         }
         Ok(())
     }

@@ -60,6 +60,20 @@ pub fn ankle_targets(
         .collect()
 }
 
+/// The left foot strike of the first cycle, taken at P2 (the ankle's
+/// largest x in F: the leg at full extension forward, just before
+/// initial contact): the frame in 0 .. frames_per_cycle − 1 where the
+/// left ankle's target is farthest forward. The normative curves are
+/// phased from it.
+pub fn foot_strike_frame(w: &Walk) -> usize {
+    w.targets
+        .iter()
+        .take(w.frames_per_cycle)
+        .enumerate()
+        .max_by(|a, b| a.1[0].total_cmp(&b.1[0]))
+        .map_or(0, |(i, _)| i)
+}
+
 /// Solves the walk of `targets` at `rate` Hz for the skeleton `model`:
 /// from `start` (the rest posture when None; a neighbouring walk's pose
 /// at its last frame when a sweep continues from it) the first target is
