@@ -186,6 +186,10 @@ enum Command {
         /// the timing and the inverse kinematics with an exact interpolation).
         #[arg(long, conflicts_with = "leave_subject_out")]
         keep_walk: bool,
+        /// Synthetic walkers: solve with the walker's own hip width and mean posture as the
+        /// rest posture (from its truth file) instead of the species file's.
+        #[arg(long)]
+        rest_from_truth: bool,
         /// Print one JSON object: `walks` and `summary`.
         #[arg(long)]
         json: bool,
@@ -874,6 +878,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             no_angles,
             limit,
             keep_walk,
+            rest_from_truth,
             json,
         } => {
             use poulaine::synth::interpolate::Method;
@@ -888,6 +893,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 angles: !no_angles,
                 limit,
                 keep_walk,
+                rest_from_truth,
             };
             let bar = indicatif::ProgressBar::no_length();
             let v = poulaine::validate::validate(

@@ -198,6 +198,7 @@ pub fn run(
             angles: true,
             limit: None,
             keep_walk: false,
+            rest_from_truth: false,
         },
         crate::parallel::threads(),
         &step,

@@ -40,6 +40,12 @@ pub struct WalkValidation {
     /// (Plug-in Gait / CGM model outputs `LHipAngles`, `LKneeAngles`…),
     /// degrees (None without either).
     pub angle_rms_deg: Option<f64>,
+    /// RMS error over the pelvis's three DOF and the walk's leg's four
+    /// against a synthetic walker's truth, degrees (None without one).
+    pub angle_rms_all_deg: Option<f64>,
+    /// Those seven DOF's RMS errors, degrees: pelvis tilt, obliquity,
+    /// rotation, hip flexion, adduction, rotation, knee.
+    pub angle_rms_per_dof_deg: Option<[f64; 7]>,
     /// Where the reference angles came from: "truth" (a synthetic
     /// walker's truth file) or "capture" (the C3D's model outputs).
     pub angle_reference: Option<String>,
@@ -62,8 +68,10 @@ pub struct Summary {
     pub point_error_mm_mean: f64,
     /// Mean of `timing_rms_mm`.
     pub timing_rms_mm_mean: f64,
-    /// Mean of `angle_rms_deg` over the walks with a truth.
+    /// Mean of `angle_rms_deg` over the walks with a reference.
     pub angle_rms_deg_mean: Option<f64>,
+    /// Mean of `angle_rms_all_deg` over the walks with a truth.
+    pub angle_rms_all_deg_mean: Option<f64>,
 }
 
 /// What `validate` found.
@@ -88,6 +96,10 @@ pub struct ValidateOptions {
     /// floor (what the model, the timing and the inverse kinematics cost
     /// when the interpolation is exact).
     pub keep_walk: bool,
+    /// For synthetic walkers: solve with the walker's own hip width and
+    /// mean posture as the rest posture (issue 7's "rest posture the
+    /// walker was made with"), instead of the species file's.
+    pub rest_from_truth: bool,
 }
 
 fn mean_profile_without(pool: &[&StoredWalk]) -> Option<Vec<f64>> {
@@ -128,37 +140,77 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
 }
 
-/// The hip flexion and knee angle (degrees, knee flexion positive) of the
-/// walker's `side` leg over its cycle of `n` frames from `first_frame`,
-/// taken from P1 round to P1 as the poulaine is, from its truth file.
-fn truth_angles(
+/// A synthetic walker's cycle from its truth file, in the chain's
+/// conventions with the walk's leg as the left one (a right leg's
+/// poulaine is mirrored in y, so the pelvis's obliquity and rotation
+/// change sign): per frame from P1, [pelvis tilt, obliquity, rotation,
+/// hip flexion, adduction, rotation, knee (negative flexed)] in degrees;
+/// and the distance between its hip joint centres, mm.
+struct TruthCycle {
+    angles: Vec<[f64; 7]>,
+    hip_width_mm: f64,
+}
+
+/// The [`TruthCycle`] of the walker's `side` leg over its cycle of `n`
+/// frames from `first_frame`, taken from P1 round to P1 as the poulaine
+/// is; None without a truth file beside the capture.
+fn truth_cycle(
     source: &Path,
     side: &str,
     first_frame: i64,
     p1_frame: i64,
     n: usize,
-) -> Option<Vec<[f64; 2]>> {
+) -> Option<TruthCycle> {
     let stem = source.file_stem()?.to_str()?;
     let truth = source.parent()?.join("truth").join(format!("{stem}.json"));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()?;
     let leg = if side == "L" { "left" } else { "right" };
+    let mirror = if side == "L" { 1.0 } else { -1.0 };
     let a = &v["frames"]["angles_deg"];
-    let hip = a["hip_flexion"][leg].as_array()?;
-    let knee = a["knee_flexion"][leg].as_array()?;
-    let len = hip.len().min(knee.len());
-    (0..n)
+    let series = [
+        (&a["pelvis_tilt"], 1.0),
+        (&a["pelvis_obliquity"], mirror),
+        (&a["pelvis_rotation"], mirror),
+        (&a["hip_flexion"][leg], 1.0),
+        (&a["hip_adduction"][leg], 1.0),
+        (&a["hip_rotation"][leg], 1.0),
+        (&a["knee_flexion"][leg], -1.0),
+    ];
+    let arrays: Vec<(&Vec<serde_json::Value>, f64)> = series
+        .iter()
+        .map(|(s, k)| s.as_array().map(|a| (a, *k)))
+        .collect::<Option<_>>()?;
+    let len = arrays.iter().map(|a| a.0.len()).min()?;
+    let offset = usize::try_from(p1_frame - first_frame).ok()?;
+    let angles = (0..n)
         .map(|i| {
             // C3D frame f is index f − 1 of the truth's arrays.
-            let offset = (p1_frame - first_frame) as usize;
-            let j = (first_frame - 1) as usize + (offset + i) % n;
+            let j = usize::try_from(first_frame - 1).ok()? + (offset + i) % n;
             (j < len).then(|| {
-                [
-                    hip[j].as_f64().unwrap_or(f64::NAN),
-                    knee[j].as_f64().unwrap_or(f64::NAN),
-                ]
+                std::array::from_fn(|k| arrays[k].0[j].as_f64().unwrap_or(f64::NAN) * arrays[k].1)
             })
         })
-        .collect()
+        .collect::<Option<Vec<[f64; 7]>>>()?;
+    let hips = &v["frames"]["hip_joint_centre"];
+    let (l, r) = (hips["left"].as_array()?, hips["right"].as_array()?);
+    let widths: Vec<f64> = (0..l.len().min(r.len()))
+        .filter_map(|j| {
+            let p = |x: &serde_json::Value| -> Option<[f64; 3]> {
+                let a = x.as_array()?;
+                Some([
+                    a.first()?.as_f64()?,
+                    a.get(1)?.as_f64()?,
+                    a.get(2)?.as_f64()?,
+                ])
+            };
+            Some(dist(&p(&l[j])?, &p(&r[j])?))
+        })
+        .collect();
+    let hip_width_mm = widths.iter().sum::<f64>() / widths.len().max(1) as f64;
+    Some(TruthCycle {
+        angles,
+        hip_width_mm,
+    })
 }
 
 /// The paper's Figures 8 and 9 for one walk: its captured poulaine from
@@ -392,14 +444,9 @@ pub fn validate(
                 .sqrt();
             let angle_rms = if o.angles {
                 trial_info.get(w.trial.as_str()).and_then(|&(rate, path)| {
-                    let (reference, kind) = match truth_angles(
-                        Path::new(path),
-                        &w.side,
-                        w.frames.0,
-                        w.frames.1[0],
-                        n,
-                    ) {
-                        Some(t) => (t, "truth"),
+                    let truth = truth_cycle(Path::new(path), &w.side, w.frames.0, w.frames.1[0], n);
+                    let (reference, kind): (Vec<[f64; 2]>, &str) = match &truth {
+                        Some(t) => (t.angles.iter().map(|a| [a[3], -a[6]]).collect(), "truth"),
                         None => (
                             captured_angles(
                                 capture_refs.get(w.trial.as_str())?,
@@ -411,9 +458,24 @@ pub fn validate(
                             "capture",
                         ),
                     };
-                    let hip_width = 0.19 * (w.femur_mm + w.tibia_mm);
                     let species = human.as_ref()?;
-                    let chain = species.model(w.femur_mm, w.tibia_mm, hip_width);
+                    let mut chain =
+                        species.model(w.femur_mm, w.tibia_mm, 0.19 * (w.femur_mm + w.tibia_mm));
+                    if let (true, Some(t)) = (o.rest_from_truth, &truth) {
+                        // The walker's own hip width and mean posture (both
+                        // legs at the walk's leg's), within the limits.
+                        chain = species.model(w.femur_mm, w.tibia_mm, t.hip_width_mm);
+                        let mean = |k: usize| t.angles.iter().map(|a| a[k]).sum::<f64>() / n as f64;
+                        for k in 0..3 {
+                            chain.rest[k] = mean(k).to_radians();
+                        }
+                        for side in 0..2 {
+                            for d in 0..4 {
+                                chain.rest[3 + 4 * side + d] = mean(3 + d).to_radians();
+                            }
+                        }
+                        chain.rest = chain.rest.sup(&chain.lower).inf(&chain.upper);
+                    }
                     let targets =
                         crate::synth::walk::ankle_targets(&interp.model, &coefficients, n, 1);
                     let so = crate::synth::ik::solve::SolveOptions {
@@ -426,7 +488,19 @@ pub fn validate(
                         sq += (q[3].to_degrees() - t[0]).powi(2)
                             + (-q[6].to_degrees() - t[1]).powi(2);
                     }
-                    Some(((sq / (2.0 * n as f64)).sqrt(), kind))
+                    // Every DOF the truth has for this walk: the pelvis and
+                    // the walk's leg (the chain's left).
+                    let all = truth.as_ref().map(|t| {
+                        let mut per_dof = [0.0; 7];
+                        for (q, a) in walk.angles.iter().zip(&t.angles) {
+                            for k in 0..7 {
+                                per_dof[k] += (q[k].to_degrees() - a[k]).powi(2);
+                            }
+                        }
+                        let all = (per_dof.iter().sum::<f64>() / (7.0 * n as f64)).sqrt();
+                        (all, per_dof.map(|v| (v / n as f64).sqrt()))
+                    });
+                    Some(((sq / (2.0 * n as f64)).sqrt(), kind, all))
                 })
             } else {
                 None
@@ -440,6 +514,8 @@ pub fn validate(
                 timing_rms_mm: timing,
                 angle_reference: angle_rms.map(|a| a.1.to_string()),
                 angle_rms_deg: angle_rms.map(|a| a.0),
+                angle_rms_all_deg: angle_rms.and_then(|a| a.2.map(|x| x.0)),
+                angle_rms_per_dof_deg: angle_rms.and_then(|a| a.2.map(|x| x.1)),
                 sources: [names(0), names(1), names(2)],
             })
         },
@@ -453,6 +529,7 @@ pub fn validate(
             let v: Vec<&WalkValidation> = walks_out.iter().filter(|w| w.method == name).collect();
             let n = v.len().max(1) as f64;
             let angles: Vec<f64> = v.iter().filter_map(|w| w.angle_rms_deg).collect();
+            let all: Vec<f64> = v.iter().filter_map(|w| w.angle_rms_all_deg).collect();
             Summary {
                 method: name,
                 walks: v.len(),
@@ -466,6 +543,8 @@ pub fn validate(
                 timing_rms_mm_mean: v.iter().map(|w| w.timing_rms_mm).sum::<f64>() / n,
                 angle_rms_deg_mean: (!angles.is_empty())
                     .then(|| angles.iter().sum::<f64>() / angles.len() as f64),
+                angle_rms_all_deg_mean: (!all.is_empty())
+                    .then(|| all.iter().sum::<f64>() / all.len() as f64),
             }
         })
         .collect();
@@ -485,11 +564,11 @@ fn method_name(m: Method) -> String {
 /// The validation as a readable table.
 pub fn render(v: &Validation) -> String {
     let mut s = String::from(
-        "method     walks  poulaine RMS mean / max (mm)  P1..P4 error (mm)  timing RMS (mm)  angles RMS (deg)\n",
+        "method     walks  poulaine RMS mean / max (mm)  P1..P4 error (mm)  timing RMS (mm)  hip, knee RMS (deg)  all 7 DOF (deg)\n",
     );
     for m in &v.summary {
         s.push_str(&format!(
-            "{:<10} {:>5}  {:>12.1} / {:<12.1}  {:>17.1}  {:>15.1}  {:>16}\n",
+            "{:<10} {:>5}  {:>12.1} / {:<12.1}  {:>17.1}  {:>15.1}  {:>19}  {:>15}\n",
             m.method,
             m.walks,
             m.poulaine_rms_mm_mean,
@@ -497,6 +576,8 @@ pub fn render(v: &Validation) -> String {
             m.point_error_mm_mean,
             m.timing_rms_mm_mean,
             m.angle_rms_deg_mean
+                .map_or("-".to_string(), |a| format!("{a:.1}")),
+            m.angle_rms_all_deg_mean
                 .map_or("-".to_string(), |a| format!("{a:.1}"))
         ));
     }

@@ -362,6 +362,32 @@ fn validation_leaves_the_walk_out_and_reports_every_measure() {
         s.iter()
             .all(|m| m["poulaine_rms_mm_mean"].as_f64().unwrap() > 0.0)
     );
+    // Against the walkers' truth, every DOF the truth has: the species'
+    // rest posture leaves the walker's 10-degree pelvic tilt to the hips;
+    // the walker's own posture and hip width as the rest posture (issue
+    // 7's comparison) bring the angles within a few degrees.
+    let all = |v: &serde_json::Value| v["summary"][0]["angle_rms_all_deg_mean"].as_f64().unwrap();
+    let hip_knee = |v: &serde_json::Value| v["summary"][0]["angle_rms_deg_mean"].as_f64().unwrap();
+    assert!(walks.iter().all(|w| w["angle_reference"] == "truth"
+        && w["angle_rms_per_dof_deg"].as_array().unwrap().len() == 7));
+    let o = poulaine(&[
+        "validate",
+        db.to_str().unwrap(),
+        "--limit",
+        "6",
+        "--method",
+        "nearest",
+        "--rest-from-truth",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let own: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(hip_knee(&v) > 10.0 && all(&v) > 8.0, "{}", v["summary"]);
+    assert!(
+        hip_knee(&own) < 5.0 && all(&own) < 4.0,
+        "{}",
+        own["summary"]
+    );
     // Leaving the subject out: none of the subject's trials among the
     // sources (walk ids start with their trial id; the subject's trials
     // come from the database's walks table).
