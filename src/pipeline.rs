@@ -58,6 +58,17 @@ pub fn run(
     out: &Path,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> anyhow::Result<Outcome> {
+    let files = crate::ingest::expand(inputs)
+        .map_err(|e| anyhow::anyhow!("cannot list the captures: {e}"))?;
+    anyhow::ensure!(
+        !files.is_empty(),
+        "no C3D capture in {}: nothing to build a database from",
+        inputs
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     std::fs::create_dir_all(out)?;
     let t0 = std::time::Instant::now();
     let step = || progress(Progress::Step);
@@ -73,8 +84,6 @@ pub fn run(
             .join(", ")
     )));
 
-    let files = crate::ingest::expand(inputs)
-        .map_err(|e| anyhow::anyhow!("cannot list the captures: {e}"))?;
     progress(Progress::Stage(
         "database: read, fill, extract, fit, commit",
         files.len() as u64,

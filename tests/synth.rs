@@ -650,6 +650,19 @@ fn the_pipeline_writes_a_report_with_every_stage() {
         String::from_utf8_lossy(&o2.stderr)
     );
     assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
+    // A folder without captures is refused before anything is written.
+    let empty = tmp("pipeline-empty-in");
+    std::fs::create_dir_all(&empty).unwrap();
+    let nowhere = tmp("pipeline-empty-out");
+    let o3 = poulaine(&[
+        "pipeline",
+        empty.to_str().unwrap(),
+        "-o",
+        nowhere.to_str().unwrap(),
+    ]);
+    assert_eq!(o3.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o3.stderr).contains("no C3D capture in"));
+    assert!(!nowhere.exists());
     // A bar per stage and its line on stderr.
     let stderr = String::from_utf8_lossy(&o.stderr);
     for stage in ["database", "figures", "validation", "syntheses", "sweep"] {
