@@ -47,6 +47,7 @@ fn fixtures() -> Vec<Sampled> {
 fn the_fit_matches_or_beats_the_papers_search_on_real_poulaines() {
     let cycles = real();
     assert!(cycles.len() >= 6, "{} cycles", cycles.len());
+    let (mut total_fit, mut total_search) = (0.0, 0.0);
     for (i, (s, idx, _)) in cycles.iter().enumerate() {
         let f = fit_coons(s, *idx).unwrap();
         let b = fit_coons_by_search(s, *idx, 4_000).unwrap();
@@ -54,6 +55,8 @@ fn the_fit_matches_or_beats_the_papers_search_on_real_poulaines() {
             symmetric_rms(&f.model, s, &f.params),
             symmetric_rms(&b.model, s, &b.params),
         );
+        total_fit += sf;
+        total_search += sb;
         eprintln!(
             "cycle {i}: {} samples; least squares {:.2} mm RMS, {:.2} max, excursion {:.1}, two-sided {:.2}, in {} solves; search {:.2} mm RMS, excursion {:.1}, two-sided {:.2}, in {} evaluations",
             s.len(),
@@ -94,6 +97,14 @@ fn the_fit_matches_or_beats_the_papers_search_on_real_poulaines() {
             assert_eq!(f.model.point(k, 0.0), s[idx[k]]);
         }
     }
+    // Over the cycles, at least as good as the search (measured: 8.30
+    // against 8.45 mm two-sided on average).
+    assert!(
+        total_fit <= total_search,
+        "mean two-sided {} vs the search's {}",
+        total_fit / cycles.len() as f64,
+        total_search / cycles.len() as f64
+    );
 }
 
 /// The profiles of `cycles`, and (mean RMS, worst RMS, worst max) of the
