@@ -9,12 +9,12 @@ use crate::curve::HermiteLoop;
 
 /// The warm-up stops when the pose at the cycle's end moves less than
 /// this from one cycle to the next, rad: a third of issue 7's C2 goal
-/// (0.003 rad), and about the floor the per-frame null-space search's
-/// own resolution leaves (the change stops falling there).
+/// (0.003 rad). The change shrinks by about 0.4 a cycle.
 pub const WARM_UP_TOLERANCE: f64 = 1e-3;
 
 /// The warm-up also stops when the change has not reached a new low for
-/// this many cycles: it has hit that floor.
+/// this many cycles: it has hit the floor the null-space search's
+/// resolution leaves, and more cycles would not lower it.
 pub const WARM_UP_STALL: usize = 3;
 
 /// At most this many warm-up cycles.
@@ -75,8 +75,8 @@ pub fn foot_strike_frame(w: &Walk) -> usize {
 }
 
 /// Solves the walk of `targets` at `rate` Hz for the skeleton `model`:
-/// from `start` (the rest posture when None; a neighbouring walk's pose
-/// at its last frame when a sweep continues from it) the first target is
+/// from `start` (the rest posture when None; a neighbouring hypothesis's
+/// first pose when a sweep continues from it) the first target is
 /// reached, then warm-up cycles run until the cycle settles
 /// ([`WARM_UP_TOLERANCE`], [`WARM_UP_STALL`], at most [`MAX_WARM_UP`];
 /// their frames dropped), then every frame is solved and kept.

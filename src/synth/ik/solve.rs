@@ -254,6 +254,43 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_quadratic_models_minimiser_is_near_the_null_space_optimum() {
+        // Along a walk-like path, at each frame: the Newton start is below
+        // the cost at 0 and takes most of the way down to the optimum a
+        // long search finds (the cost is close to quadratic in the null
+        // space at a frame's scale); the solve's short search does the rest.
+        let m = Model::human(479.0, 458.0, 180.0, 70.0);
+        let (qs, _) = sinusoidal_walk(&m, 60);
+        let (dt, alpha) = (0.01, SolveOptions::default().alpha);
+        let mut d = Data::default();
+        for f in 1..qs.len() {
+            let (q_prev, q) = (qs[f - 1], qs[f]);
+            forward_kinematics(&m, &mut d, &q);
+            compute_jacobian(&mut d);
+            let basis = null_space_basis(&d.jacobian);
+            let newton = quadratic_model_minimiser(&m, &d, &q, &q_prev, dt, &alpha, &basis);
+            let mut work = d.clone();
+            let mut cost = |x: &[f64; 5]| {
+                let qd = q + basis * nalgebra::SVector::<f64, 5>::from_column_slice(x);
+                forward_kinematics(&m, &mut work, &qd);
+                secondary_cost(&m, &work, &qd, &q_prev, dt, &alpha)
+            };
+            let (at_zero, at_newton) = (cost(&[0.0; 5]), cost(&newton));
+            assert!(at_newton < at_zero, "frame {f}: {at_newton} vs {at_zero}");
+            let long = MdsOptions {
+                initial_step: 0.01,
+                tolerance: 1e-9,
+                max_iterations: 2000,
+            };
+            let best = multidirectional_search(&mut cost, newton, &long).f;
+            assert!(
+                at_newton - best <= 0.2 * (at_zero - best),
+                "frame {f}: Newton {at_newton}, zero {at_zero}, optimum {best}"
+            );
+        }
+    }
+
+    #[test]
     fn a_target_beyond_reach_straightens_the_leg_towards_it() {
         let m = Model::human(450.0, 430.0, 170.0, 70.0);
         let mut d = Data::default();
