@@ -69,7 +69,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         .map(|(_, d)| d)
         .collect();
     let missing = |d: usize| (lo..hi).filter(|&f| !m.is_valid(f, d)).count();
-    donors.sort_by_key(|&d| missing(d));
+    donors.sort_by_cached_key(|&d| missing(d));
     let needed = gap.len().clamp(20, 200);
     let train = loop {
         if donors.len() < 3 {
@@ -202,46 +202,64 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
             [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
         })
         .collect();
+    // Each frame's neighbour-search key, once: its first components'
+    // scores and (weighted) their change over ±VELOCITY_LAG frames, in a
+    // fixed-size array (zeros past the components used) so that the
+    // distance below unrolls.
+    let n_all = scores_all.nrows();
+    let keys: Vec<[f64; 2 * LEAD_COMPONENTS]> = (0..n_all)
+        .map(|r| {
+            let (a, b) = (
+                r.saturating_sub(VELOCITY_LAG),
+                (r + VELOCITY_LAG).min(n_all - 1),
+            );
+            let mut k = [0.0; 2 * LEAD_COMPONENTS];
+            for c in 0..lead {
+                k[c] = scores_all[(r, c)];
+                k[LEAD_COMPONENTS + c] =
+                    VELOCITY_WEIGHT.sqrt() * (scores_all[(b, c)] - scores_all[(a, c)]);
+            }
+            k
+        })
+        .collect();
+    let train_keys: Vec<[f64; 2 * LEAD_COMPONENTS]> =
+        train.iter().map(|&g| keys[g - lo]).collect();
     let predict = |f: usize| -> [f64; 3] {
         let base = linear(f);
-        let i = f - lo;
-        // A training frame is not its own neighbour (the end points of the
-        // gap are training frames, and their residual sets the blend).
-        let mut nearest: Vec<(f64, usize)> = train
-            .iter()
-            .enumerate()
-            .filter(|&(_, &g)| g != f)
-            .map(|(t, &g)| {
-                let j = g - lo;
-                let n = scores_all.nrows();
-                let vel = |r: usize, c: usize| {
-                    let (a, b) = (
-                        r.saturating_sub(VELOCITY_LAG),
-                        (r + VELOCITY_LAG).min(n - 1),
-                    );
-                    scores_all[(b, c)] - scores_all[(a, c)]
-                };
-                let d: f64 = (0..lead)
-                    .map(|c| {
-                        (scores_all[(i, c)] - scores_all[(j, c)]).powi(2)
-                            + VELOCITY_WEIGHT * (vel(i, c) - vel(j, c)).powi(2)
-                    })
-                    .sum();
-                (d, t)
-            })
-            .collect();
-        let k = NEIGHBOURS.min(nearest.len());
-        if k == 0 {
-            return base;
+        let key = &keys[f - lo];
+        // The NEIGHBOURS nearest training frames, kept sorted in a small
+        // array. A training frame is not its own neighbour (the end points
+        // of the gap are training frames, and their residual sets the
+        // blend).
+        let mut best = [(f64::INFINITY, usize::MAX); NEIGHBOURS];
+        for (t, other) in train_keys.iter().enumerate() {
+            if train[t] == f {
+                continue;
+            }
+            let mut acc = [0.0; 4];
+            for (j, (a, b)) in key.iter().zip(other).enumerate() {
+                acc[j % 4] += (a - b) * (a - b);
+            }
+            let d = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            if d < best[NEIGHBOURS - 1].0 {
+                let mut j = NEIGHBOURS - 1;
+                while j > 0 && best[j - 1].0 > d {
+                    best[j] = best[j - 1];
+                    j -= 1;
+                }
+                best[j] = (d, t);
+            }
         }
-        nearest.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0));
         let (mut w, mut r) = (0.0, [0.0; 3]);
-        for &(d2, t) in &nearest[..k] {
+        for &(d2, t) in best.iter().filter(|b| b.1 != usize::MAX) {
             let wi = 1.0 / (d2.sqrt() + 1e-6);
             w += wi;
             for a in 0..3 {
                 r[a] += wi * train_residuals[t][a];
             }
+        }
+        if w == 0.0 {
+            return base;
         }
         [0, 1, 2].map(|a| base[a] + r[a] / w)
     };
