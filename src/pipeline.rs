@@ -239,6 +239,8 @@ pub fn run(
             format!("{:.1}", m.timing_rms_mm_mean),
             m.angle_rms_deg_mean
                 .map_or("-".into(), |a| format!("{a:.1}")),
+            m.angle_rms_all_deg_mean
+                .map_or("-".into(), |a| format!("{a:.1}")),
         ]);
     }
     r.push(Block::Table(
@@ -250,12 +252,15 @@ pub fn run(
             "P1..P4 error (mm)",
             "timing RMS (mm)",
             "hip and knee RMS (deg)",
+            "pelvis and leg, 7 DOF (deg)",
         ]
         .map(String::from)
         .to_vec(),
         rows,
     ));
-    r.push(Block::Paragraph("Per walk: `validation.json`.".into()));
+    r.push(Block::Paragraph(
+        "Angles against each synthetic walker's truth (a real capture's own model angles for hip and knee), solved with the species' rest posture: the walkers tilt their pelvis about 10° forward, which the hips then carry; `poulaine validate db --rest-from-truth` solves with each walker's own posture instead. Per walk: `validation.json`.".into(),
+    ));
 
     progress(Progress::Stage("syntheses", SYNTHESES.len() as u64));
     let prepared = crate::synth::prepare(&db)?;
@@ -295,7 +300,7 @@ pub fn run(
             "exceeded"
         };
         summary.push(format!(
-            "synthesis {name}: ankle error {:.1e} mm, limits {limits}, C2 {:.4} rad, C3 {:.3} J/kg/s",
+            "synthesis {name}: ankle error {:.1e} mm, limits {limits}, C2 {:.1e} rad, C3 {:.3} J/kg/s",
             f("ankle_error_max_mm"),
             f("c2"),
             f("c3")
@@ -308,7 +313,7 @@ pub fn run(
             format!("{:.1e}", f("ankle_error_max_mm")),
             limits.to_string(),
             format!("{:.0}", f("c1")),
-            format!("{:.4}", f("c2")),
+            format!("{:.1e}", f("c2")),
             format!("{:.3}", f("c3")),
             m["warnings"].as_array().map_or(0, Vec::len).to_string(),
         ]);

@@ -222,8 +222,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
             k
         })
         .collect();
-    let train_keys: Vec<[f64; 2 * LEAD_COMPONENTS]> =
-        train.iter().map(|&g| keys[g - lo]).collect();
+    let train_keys: Vec<[f64; 2 * LEAD_COMPONENTS]> = train.iter().map(|&g| keys[g - lo]).collect();
     let predict = |f: usize| -> [f64; 3] {
         let base = linear(f);
         let key = &keys[f - lo];
