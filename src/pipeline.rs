@@ -84,12 +84,122 @@ pub fn run(
             .join(", ")
     )));
 
+    // Every capture filled into `filled/` (for C3D viewers and the lab's
+    // records) with its per-gap report; the database below is built from
+    // the captures themselves, so its sources are the lab's files.
+    progress(Progress::Stage("gap filling", files.len() as u64));
+    let filled = out.join("filled");
+    std::fs::create_dir_all(&filled)?;
+    let set = crate::markerset::MarkerSet::load("plug-in-gait").map_err(anyhow::Error::msg)?;
+    let mut used = std::collections::HashSet::new();
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| {
+            let stem = f.file_stem().map_or_else(
+                || "capture".to_string(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+            let mut name = stem.clone();
+            let mut k = 2;
+            while !used.insert(name.clone()) {
+                name = format!("{stem}-{k}");
+                k += 1;
+            }
+            name
+        })
+        .collect();
+    let jobs: Vec<(&PathBuf, &String)> = files.iter().zip(&names).collect();
+    let fill_options = crate::fill::cascade::FillOptions::default();
+    let reports = crate::parallel::map(
+        &jobs,
+        crate::parallel::threads(),
+        &|&(input, name): &(&PathBuf, &String)| {
+            let r = crate::fill::file::fill_file(
+                input,
+                &filled.join(format!("{name}.c3d")),
+                &fill_options,
+                false,
+                Some(&set),
+            );
+            step();
+            r
+        },
+        &|| {},
+    );
+    let mut rows = Vec::new();
+    let (mut gaps_total, mut left_total) = (0, 0);
+    for ((input, name), r) in jobs.iter().zip(reports) {
+        let rep = r.map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut json = serde_json::to_string_pretty(&rep)?;
+        json.push('\n');
+        crate::atomic::write_atomic(&filled.join(format!("{name}.fill.json")), json.as_bytes())?;
+        let methods = rep
+            .by_method
+            .iter()
+            .filter(|m| m.gaps > 0)
+            .map(|m| format!("{} {}", m.method, m.gaps))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let worst = rep
+            .gaps
+            .iter()
+            .filter_map(|g| g.expected_error_mm)
+            .fold(f64::NAN, f64::max);
+        gaps_total += rep.gaps.len();
+        left_total += rep.unfilled;
+        rows.push(vec![
+            format!(
+                "`{}`",
+                input
+                    .file_name()
+                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+            ),
+            rep.gaps.len().to_string(),
+            (rep.gaps.len() - rep.unfilled).to_string(),
+            rep.unfilled.to_string(),
+            if methods.is_empty() {
+                "-".into()
+            } else {
+                methods
+            },
+            if worst.is_finite() {
+                format!("{worst:.1}")
+            } else {
+                "-".into()
+            },
+            format!("[{name}.fill.json](filled/{name}.fill.json)"),
+        ]);
+    }
+    summary.push(format!(
+        "gap filling: {gaps_total} gaps in {} captures, {} filled, {left_total} left (filled/)",
+        files.len(),
+        gaps_total - left_total
+    ));
+    r.push(Block::Heading(2, "Gap filling".into()));
+    r.push(Block::Paragraph(format!(
+        "Every capture filled by the cascade (gaps up to 2 s, the Plug-in Gait marker set's segments for rigid donors) into `filled/`, measured samples untouched; per capture its gaps, how many were filled and left, the methods chosen and the largest error the cascade expected (mm, estimated on the capture itself). {gaps_total} gaps, {} filled, {left_total} left.",
+        gaps_total - left_total
+    )));
+    r.push(Block::Table(
+        [
+            "capture",
+            "gaps",
+            "filled",
+            "left",
+            "methods",
+            "largest expected error (mm)",
+            "report",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
+
     progress(Progress::Stage(
         "database: read, fill, extract, fit, commit",
         files.len() as u64,
     ));
     let db_path = out.join("db");
-    let set = crate::markerset::MarkerSet::load("plug-in-gait").map_err(anyhow::Error::msg)?;
     let b = crate::db::build::build(
         &db_path,
         inputs,

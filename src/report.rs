@@ -163,16 +163,41 @@ pub fn escape(text: &str) -> String {
     s
 }
 
-/// `text` escaped, its `code` spans as <code>.
+/// `text` escaped, its `code` spans as <code> and its [text](href)
+/// links as <a>.
 fn inline(text: &str) -> String {
     let mut s = String::new();
     for (i, part) in text.split('`').enumerate() {
         if i % 2 == 1 {
             let _ = write!(s, "<code>{}</code>", escape(part));
         } else {
-            s.push_str(&escape(part));
+            s.push_str(&links(part));
         }
     }
+    s
+}
+
+/// `text` escaped, its [text](href) links as <a>.
+fn links(text: &str) -> String {
+    let mut s = String::new();
+    let mut rest = text;
+    while let Some(open) = rest.find('[') {
+        let Some(mid) = rest[open..].find("](").map(|m| open + m) else {
+            break;
+        };
+        let Some(close) = rest[mid..].find(')').map(|c| mid + c) else {
+            break;
+        };
+        s.push_str(&escape(&rest[..open]));
+        let _ = write!(
+            s,
+            "<a href=\"{}\">{}</a>",
+            escape(&rest[mid + 2..close]),
+            escape(&rest[open + 1..mid])
+        );
+        rest = &rest[close + 1..];
+    }
+    s.push_str(&escape(rest));
     s
 }
 
@@ -187,18 +212,18 @@ mod tests {
         r.push(Block::Paragraph("see `db/` & more".into()));
         r.push(Block::Table(
             vec!["a".into(), "b|c".into()],
-            vec![vec!["1".into(), "2".into()]],
+            vec![vec!["1".into(), "[r](x.json)".into()]],
         ));
         r.push(Block::Figures(vec![("fig".into(), "f.svg".into())]));
         r.push(Block::Code("x < y\n".into()));
         let md = r.to_markdown();
         assert!(md.starts_with("# A <report>\n"));
-        assert!(md.contains("| a | b\\|c |\n|---|---|\n| 1 | 2 |"));
+        assert!(md.contains("| a | b\\|c |\n|---|---|\n| 1 | [r](x.json) |"));
         assert!(md.contains("![fig](f.svg)"));
         let html = r.to_html("t");
         assert!(html.contains("<h1>A &lt;report&gt;</h1>"));
         assert!(html.contains("<p>see <code>db/</code> &amp; more</p>"));
-        assert!(html.contains("<td>2</td>"));
+        assert!(html.contains("<td><a href=\"x.json\">r</a></td>"));
         assert!(html.contains("<img src=\"f.svg\" alt=\"fig\">"));
         assert!(html.contains("<pre>x &lt; y</pre>"));
         assert!(html.trim_end().ends_with("</html>"));

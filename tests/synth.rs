@@ -623,6 +623,33 @@ fn the_pipeline_writes_a_report_with_every_stage() {
         .count();
     let poulaines = std::fs::read_dir(out.join("poulaines")).unwrap().count();
     assert_eq!(poulaines, captures);
+    // Every capture filled into filled/, with its report: gaps filled and
+    // every measured sample as it was (read back, sample by sample).
+    assert!(report.contains("## Gap filling"));
+    let original =
+        poulaine::c3d::read_file(root().join("fixtures/walks-gapped/S01_W1.c3d")).unwrap();
+    let filled = poulaine::c3d::read_file(out.join("filled/S01_W1.c3d")).unwrap();
+    let (mut measured, mut now_valid) = (0, 0);
+    for f in 0..original.points.frames {
+        for p in 0..original.points.count {
+            if original.points.is_valid(f, p) {
+                measured += 1;
+                assert_eq!(
+                    original.points.sample(f, p)[..3],
+                    filled.points.sample(f, p)[..3]
+                );
+            } else if filled.points.is_valid(f, p) {
+                now_valid += 1;
+            }
+        }
+    }
+    assert!(measured > 0 && now_valid > 0, "{measured} {now_valid}");
+    let rep: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("filled/S01_W1.fill.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(!rep["gaps"].as_array().unwrap().is_empty());
+    assert!(html.contains("href=\"filled/S01_W1.fill.json\""));
     assert!(figures >= captures + 10, "{figures} figures and links");
     // Speed control brings the model's samples closer to the captured
     // ones than the bare Hermite parametrisation (the paper's Figs 8, 9).
@@ -665,7 +692,14 @@ fn the_pipeline_writes_a_report_with_every_stage() {
     assert!(!nowhere.exists());
     // A bar per stage and its line on stderr.
     let stderr = String::from_utf8_lossy(&o.stderr);
-    for stage in ["database", "figures", "validation", "syntheses", "sweep"] {
+    for stage in [
+        "gap filling",
+        "database",
+        "figures",
+        "validation",
+        "syntheses",
+        "sweep",
+    ] {
         assert!(
             stderr
                 .lines()
