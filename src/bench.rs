@@ -374,8 +374,7 @@ pub fn bench_sweep(
     widths: usize,
     threads: usize,
 ) -> Result<SweepBench, String> {
-    use crate::synth::interpolate::{Hypotheses, Method, Posture};
-    use crate::synth::{Pace, Request, species::Species};
+    use crate::synth::{Request, species::Species};
     let grid = |a: f64, b: f64, n: usize| -> Vec<f64> {
         let n = n.max(1);
         (0..n)
@@ -389,24 +388,7 @@ pub fn bench_sweep(
             .collect()
     };
     let (ls, ws) = (grid(500.0, 1200.0, lengths), grid(60.0, 160.0, widths));
-    let base = Request {
-        species: Species::load("human")?,
-        hypotheses: Hypotheses {
-            femur_mm: 479.0,
-            tibia_mm: 458.0,
-            step_length_mm: ls[0],
-            step_width_mm: ws[0],
-            posture: Posture::Angles {
-                hip_deg: 22.2,
-                knee_deg: -45.5,
-            },
-        },
-        hip_width_mm: None,
-        pace: Pace::FromDatabase,
-        method: Method::Nearest,
-        cycles: 1,
-        rate: 100.0,
-    };
+    let base = Request::paper_subject3(Species::load("human")?, ls[0], ws[0]);
     let t = Instant::now();
     let rows = crate::synth::sweep::sweep(prepared, &base, &ls, &ws, threads, &|| {});
     let seconds = t.elapsed().as_secs_f64();

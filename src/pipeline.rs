@@ -467,24 +467,7 @@ pub fn run(
         "sweep",
         (lengths.len() * widths.len()) as u64,
     ));
-    let base = Request {
-        species: human,
-        hypotheses: Hypotheses {
-            femur_mm: 479.0,
-            tibia_mm: 458.0,
-            step_length_mm: lengths[0],
-            step_width_mm: widths[0],
-            posture: Posture::Angles {
-                hip_deg: 22.2,
-                knee_deg: -45.5,
-            },
-        },
-        hip_width_mm: None,
-        pace: Pace::FromDatabase,
-        method: Method::Nearest,
-        cycles: 1,
-        rate: 100.0,
-    };
+    let base = Request::paper_subject3(human, lengths[0], widths[0]);
     let rows = crate::synth::sweep::sweep(
         &prepared,
         &base,

@@ -24,10 +24,7 @@ impl super::Figure for Angles<'_> {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), String> {
         let e = |x: &dyn std::fmt::Display| x.to_string();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root
-            .titled("Synthesised joint angles", ("sans-serif", 20))
-            .map_err(|x| e(&x))?;
+        let root = super::titled_page(root, "Synthesised joint angles", 20)?;
         let panels = root.split_evenly((3, 1));
         let groups: [(&str, Vec<usize>); 3] = [
             ("pelvis (deg)", vec![0, 1, 2]),
@@ -108,7 +105,6 @@ impl super::Figure for Norms<'_> {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), String> {
         let e = |x: &dyn std::fmt::Display| x.to_string();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
         let curves = self.species.normative_curves.as_ref();
         let title = match curves {
             Some(c) => format!(
@@ -120,7 +116,7 @@ impl super::Figure for Norms<'_> {
                 self.species.name
             ),
         };
-        let root = root.titled(&title, ("sans-serif", 18)).map_err(|x| e(&x))?;
+        let root = super::titled_page(root, &title, 18)?;
         let panels = root.split_evenly((4, 3));
         let w = self.walk;
         let n = w.frames_per_cycle.clamp(1, w.angles.len().max(1));

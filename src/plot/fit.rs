@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use super::poulaine::PlotError;
 use crate::curve::{HermiteLoop, close_cycle};
-use crate::db::{Db, read_table};
+use crate::db::Db;
 
 struct Fit {
     samples: Vec<[f64; 3]>,
@@ -19,20 +19,8 @@ struct Fit {
 /// Draws walk `walk` of `version` (default: current) of `db` and its
 /// model into `path`; returns the fit's RMS distance, mm.
 pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Result<f64, PlotError> {
-    let read = |e: crate::db::DbError| PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
-    let col = |e: crate::tables::ReadError| PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
-    let v = match version {
-        Some(v) => v,
-        None => db.current().map_err(read)?,
-    };
-    let m = db.manifest(v).map_err(read)?;
-    let models = read_table(db, &m, "models").map_err(read)?;
+    let col = super::column_error(db);
+    let (v, [models, p]) = super::db_tables(db, version, ["models", "poulaines"])?;
     let ids = models.str("walk").map_err(col)?;
     let Some(i) = ids.iter().position(|w| w == walk) else {
         let some: Vec<&str> = ids.iter().take(3).map(String::as_str).collect();
@@ -50,7 +38,6 @@ pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Resul
         models.str("side").map_err(col)?[i].clone(),
         models.i64s("cycle").map_err(col)?[i],
     );
-    let p = read_table(db, &m, "poulaines").map_err(read)?;
     let (pt, ps, pc, sample) = (
         p.str("trial").map_err(col)?,
         p.str("side").map_err(col)?,
@@ -90,10 +77,7 @@ impl super::Figure for Fit {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), String> {
         let e = |x: &dyn std::fmt::Display| x.to_string();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root
-            .titled(&self.title, ("sans-serif", 18))
-            .map_err(|x| e(&x))?;
+        let root = super::titled_page(root, &self.title, 18)?;
         let curve = self.model.polyline(60);
         let all: Vec<[f64; 3]> = self.samples.iter().chain(&curve).copied().collect();
         for (panel, (axis, name)) in root.split_evenly((1, 2)).iter().zip(super::PLANES) {

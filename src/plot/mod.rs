@@ -73,6 +73,55 @@ pub fn save(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), S
     }
 }
 
+/// `root` cleared to white with `title` on top (`size` pt): the area
+/// below the title, where each figure draws.
+pub(crate) fn titled_page<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    size: u32,
+) -> Result<DrawingArea<DB, plotters::coord::Shift>, String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.titled(title, ("sans-serif", size))
+        .map_err(|e| e.to_string())
+}
+
+/// The tables `names` of `version` (default: current) of the database
+/// `db`, read and checked, and the version read; errors name the
+/// database.
+pub(crate) fn db_tables<const N: usize>(
+    db: &crate::db::Db,
+    version: Option<u32>,
+    names: [&str; N],
+) -> Result<(u32, [crate::tables::Frame; N]), poulaine::PlotError> {
+    let read = |e: crate::db::DbError| poulaine::PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    };
+    let v = match version {
+        Some(v) => v,
+        None => db.current().map_err(read)?,
+    };
+    let m = db.manifest(v).map_err(read)?;
+    let mut tables = Vec::with_capacity(N);
+    for n in names {
+        tables.push(crate::db::read_table(db, &m, n).map_err(read)?);
+    }
+    let tables: [crate::tables::Frame; N] = tables
+        .try_into()
+        .map_err(|_| poulaine::PlotError::Empty("a table was not read".into()))?;
+    Ok((v, tables))
+}
+
+/// A table's column error in `db` as a figure's error naming it.
+pub(crate) fn column_error(
+    db: &crate::db::Db,
+) -> impl Fn(crate::tables::ReadError) -> poulaine::PlotError + Copy + '_ {
+    |e| poulaine::PlotError::Read {
+        path: db.root.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
 /// Draws the series labels of `chart` in the figures' style (`size` pt).
 pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,

@@ -153,20 +153,8 @@ pub fn from_db(
     db: &crate::db::Db,
     version: Option<u32>,
 ) -> Result<Vec<(String, Vec<PlotCycle>)>, PlotError> {
-    let read = |e: crate::db::DbError| PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
-    let col = |e: crate::tables::ReadError| PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
-    let v = match version {
-        Some(v) => v,
-        None => db.current().map_err(read)?,
-    };
-    let m = db.manifest(v).map_err(read)?;
-    let w = crate::db::read_table(db, &m, "walks").map_err(read)?;
+    let col = super::column_error(db);
+    let (_, [w, p]) = super::db_tables(db, version, ["walks", "poulaines"])?;
     let (trials, sides, cycles) = (
         w.str("trial").map_err(col)?,
         w.str("side").map_err(col)?,
@@ -191,7 +179,6 @@ pub fn from_db(
             },
         );
     }
-    let p = crate::db::read_table(db, &m, "poulaines").map_err(read)?;
     let (pt, ps, pc, sample) = (
         p.str("trial").map_err(col)?,
         p.str("side").map_err(col)?,
@@ -257,8 +244,7 @@ fn render<DB: DrawingBackend>(
     title: &str,
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|x| e(&x))?;
+    let root = super::titled_page(root, title, 22)?;
     let panels = root.split_evenly((1, 2));
     let all: Vec<[f64; 3]> = cycles
         .iter()

@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::poulaine::PlotError;
-use crate::db::{Db, read_table};
+use crate::db::Db;
 
 struct Profile {
     grid: Vec<f64>,
@@ -21,20 +21,8 @@ struct Profile {
 /// Draws the speed profile of `version` (default: current) of `db` into
 /// `path`; returns the number of walks it averages.
 pub fn draw_profile(db: &Db, version: Option<u32>, path: &Path) -> Result<usize, PlotError> {
-    let read = |e: crate::db::DbError| PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
-    let v = match version {
-        Some(v) => v,
-        None => db.current().map_err(read)?,
-    };
-    let m = db.manifest(v).map_err(read)?;
-    let t = read_table(db, &m, "speed_profile").map_err(read)?;
-    let col = |e: crate::tables::ReadError| PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
+    let col = super::column_error(db);
+    let (v, [t]) = super::db_tables(db, version, ["speed_profile"])?;
     let names = t.str("profile").map_err(col)?;
     let row = |name: &str| names.iter().position(|n| n == name);
     let Some(i) = row("cycle") else {
@@ -84,10 +72,7 @@ impl super::Figure for Profile {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), String> {
         let e = |x: &dyn std::fmt::Display| x.to_string();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root
-            .titled(&self.title, ("sans-serif", 18))
-            .map_err(|x| e(&x))?;
+        let root = super::titled_page(root, &self.title, 18)?;
         let hi = self
             .mean
             .iter()

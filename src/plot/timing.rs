@@ -32,16 +32,14 @@ impl super::Figure for TimingComparison {
         root: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), String> {
         let e = |x: &dyn std::fmt::Display| x.to_string();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root
-            .titled(
-                &format!(
-                    "Walk {}: captured poulaine (triangles) and its model at the same instants (circles)",
-                    self.walk
-                ),
-                ("sans-serif", 18),
-            )
-            .map_err(|x| e(&x))?;
+        let root = super::titled_page(
+            root,
+            &format!(
+                "Walk {}: captured poulaine (triangles) and its model at the same instants (circles)",
+                self.walk
+            ),
+            18,
+        )?;
         let all: Vec<[f64; 3]> = self
             .captured
             .iter()

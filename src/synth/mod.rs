@@ -48,6 +48,38 @@ pub struct Request {
     pub rate: f64,
 }
 
+impl Request {
+    /// The paper's subject 3 (Table 1: femur 479 mm, tibia 458 mm, hip
+    /// and knee 22.2° and −45.5° at P3) with `species`, a step of
+    /// `step_length_mm` × `step_width_mm`: one cycle at 100 Hz, the
+    /// database's pace, the nearest walk per axis. The pipeline's sweep and
+    /// `bench sweep` vary its step.
+    pub fn paper_subject3(
+        species: species::Species,
+        step_length_mm: f64,
+        step_width_mm: f64,
+    ) -> Request {
+        Request {
+            species,
+            hypotheses: Hypotheses {
+                femur_mm: 479.0,
+                tibia_mm: 458.0,
+                step_length_mm,
+                step_width_mm,
+                posture: interpolate::Posture::Angles {
+                    hip_deg: 22.2,
+                    knee_deg: -45.5,
+                },
+            },
+            hip_width_mm: None,
+            pace: Pace::FromDatabase,
+            method: Method::Nearest,
+            cycles: 1,
+            rate: 100.0,
+        }
+    }
+}
+
 /// Why a synthesis failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SynthError {
