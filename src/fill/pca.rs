@@ -115,35 +115,36 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         .iter()
         .map(|d| 1.0 / (1.0 + (d / median).powi(2)))
         .collect();
-    let features = |f: usize| -> Vec<f64> {
-        let c = centroid(f);
-        let mut row = Vec::with_capacity(3 * donors.len());
-        for (&d, w) in donors.iter().zip(&weights) {
+    let cols = 3 * donors.len();
+    // Centroids and features of every frame, computed once, as one
+    // frames × features matrix (column-major: the centring below works
+    // on columns).
+    let centroids: Vec<[f64; 3]> = (lo..hi).map(centroid).collect();
+    let mut all = DMatrix::<f64>::zeros(hi - lo, cols);
+    for (i, f) in (lo..hi).enumerate() {
+        let c = centroids[i];
+        for (j, (&d, w)) in donors.iter().zip(&weights).enumerate() {
             let p = m.at(f, d);
             for k in 0..3 {
-                row.push((p[k] - c[k]) * w);
+                all[(i, 3 * j + k)] = (p[k] - c[k]) * w;
             }
         }
-        row
-    };
-    let cols = 3 * donors.len();
-    // Features and centroids of every window frame, computed once.
-    let rows: Vec<Vec<f64>> = (lo..hi).map(features).collect();
-    let centroids: Vec<[f64; 3]> = (lo..hi).map(centroid).collect();
-    let x = DMatrix::from_fn(train.len(), cols, |i, j| rows[train[i] - lo][j]);
+    }
+    let x = all.select_rows(train.iter().map(|f| f - lo).collect::<Vec<_>>().iter());
     let y = DMatrix::from_fn(train.len(), 3, |i, k| {
         m.at(train[i], gap.marker)[k] - centroids[train[i] - lo][k]
     });
     let mx = x.row_mean();
     let my = y.row_mean();
-    let mut xc = x.clone();
-    for mut row in xc.row_iter_mut() {
-        row -= &mx;
-    }
-    let mut yc = y.clone();
-    for mut row in yc.row_iter_mut() {
-        row -= &my;
-    }
+    let centre = |a: &mut DMatrix<f64>, mean: &nalgebra::RowDVector<f64>| {
+        for (j, mut col) in a.column_iter_mut().enumerate() {
+            col.add_scalar_mut(-mean[j]);
+        }
+    };
+    let mut xc = x;
+    centre(&mut xc, &mx);
+    let mut yc = y;
+    centre(&mut yc, &my);
     let cov = xc.transpose() * &xc;
     let eig = SymmetricEigen::new(cov);
     let mut order: Vec<usize> = (0..cols).collect();
@@ -180,10 +181,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // Coefficients from features straight to the marker: V·B.
     let vb = &v * &b;
     // Scores and linear predictions of every window frame, in two products.
-    let mut all = DMatrix::from_fn(hi - lo, cols, |i, j| rows[i][j]);
-    for mut row in all.row_iter_mut() {
-        row -= &mx;
-    }
+    centre(&mut all, &mx);
     let scores_all = &all * &v;
     let yhat_all = &all * &vb;
     let linear = |f: usize| -> [f64; 3] {
@@ -213,11 +211,13 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
                 r.saturating_sub(VELOCITY_LAG),
                 (r + VELOCITY_LAG).min(n_all - 1),
             );
+            // Score and velocity of each component side by side, the
+            // largest components first: the partial distance below grows
+            // fastest and prunes soonest.
             let mut k = [0.0; 2 * LEAD_COMPONENTS];
             for c in 0..lead {
-                k[c] = scores_all[(r, c)];
-                k[LEAD_COMPONENTS + c] =
-                    VELOCITY_WEIGHT.sqrt() * (scores_all[(b, c)] - scores_all[(a, c)]);
+                k[2 * c] = scores_all[(r, c)];
+                k[2 * c + 1] = VELOCITY_WEIGHT.sqrt() * (scores_all[(b, c)] - scores_all[(a, c)]);
             }
             k
         })
@@ -235,12 +235,18 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
             if train[t] == f {
                 continue;
             }
-            let mut acc = [0.0; 4];
-            for (j, (a, b)) in key.iter().zip(other).enumerate() {
-                acc[j % 4] += (a - b) * (a - b);
+            // The distance by chunks of four, abandoned as soon as it
+            // exceeds the eighth nearest so far (every term is positive).
+            let worst = best[NEIGHBOURS - 1].0;
+            let mut d = 0.0;
+            for (ka, kb) in key.chunks_exact(4).zip(other.chunks_exact(4)) {
+                let (e0, e1, e2, e3) = (ka[0] - kb[0], ka[1] - kb[1], ka[2] - kb[2], ka[3] - kb[3]);
+                d += (e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3);
+                if d >= worst {
+                    break;
+                }
             }
-            let d = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            if d < best[NEIGHBOURS - 1].0 {
+            if d < worst {
                 let mut j = NEIGHBOURS - 1;
                 while j > 0 && best[j - 1].0 > d {
                     best[j] = best[j - 1];
