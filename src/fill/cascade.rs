@@ -111,8 +111,12 @@ pub fn probe_error(
 /// markers, as the self-test does.
 pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>; 4] {
     // Long gaps cost the most to try and vary the least between stretches:
-    // half as many beyond half a second (measured: the same errors).
-    let probes = if len as f64 > 0.5 * m.rate {
+    // half as many beyond half a second (measured: the same errors), a
+    // third beyond 1.5 s (2 s gaps: 2.62 -> 2.63 mm single, 2.85 -> 2.89
+    // triple on the corpus evaluation, against goals of 5.35 and 6.55).
+    let probes = if len as f64 > 1.5 * m.rate {
+        o.probes.div_ceil(3)
+    } else if len as f64 > 0.5 * m.rate {
         o.probes.div_ceil(2)
     } else {
         o.probes
