@@ -38,23 +38,10 @@ pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Resul
         models.str("side").map_err(col)?[i].clone(),
         models.i64s("cycle").map_err(col)?[i],
     );
-    let (pt, ps, pc, sample) = (
-        p.str("trial").map_err(col)?,
-        p.str("side").map_err(col)?,
-        p.i64s("cycle").map_err(col)?,
-        p.i64s("sample").map_err(col)?,
-    );
-    let (x, y, z) = (
-        p.f64s("x_mm").map_err(col)?,
-        p.f64s("y_mm").map_err(col)?,
-        p.f64s("z_mm").map_err(col)?,
-    );
-    let mut rows: Vec<(i64, [f64; 3])> = (0..pt.len())
-        .filter(|&j| pt[j] == trial && ps[j] == side && pc[j] == cycle)
-        .map(|j| (sample[j], [x[j], y[j], z[j]]))
-        .collect();
-    rows.sort_by_key(|r| r.0);
-    let raw: Vec<[f64; 3]> = rows.into_iter().map(|r| r.1).collect();
+    let raw = crate::db::model::samples_by_walk(&p)
+        .map_err(col)?
+        .remove(&crate::db::model::walk_id(&trial, &side, cycle))
+        .unwrap_or_default();
     let closed = close_cycle(&raw);
     let fig = Fit {
         samples: closed.samples,

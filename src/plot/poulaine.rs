@@ -179,25 +179,12 @@ pub fn from_db(
             },
         );
     }
-    let (pt, ps, pc, sample) = (
-        p.str("trial").map_err(col)?,
-        p.str("side").map_err(col)?,
-        p.i64s("cycle").map_err(col)?,
-        p.i64s("sample").map_err(col)?,
-    );
-    let (x, y, z) = (
-        p.f64s("x_mm").map_err(col)?,
-        p.f64s("y_mm").map_err(col)?,
-        p.f64s("z_mm").map_err(col)?,
-    );
-    let mut order: Vec<usize> = (0..pt.len()).collect();
-    order.sort_by_key(|&j| sample[j]);
-    for j in order {
-        if let Some(cy) = out
-            .get_mut(&pt[j])
-            .and_then(|t| t.get_mut(&(ps[j].clone(), pc[j])))
-        {
-            cy.samples.push([x[j], y[j], z[j]]);
+    let mut samples = crate::db::model::samples_by_walk(&p).map_err(col)?;
+    for (trial, cycles) in out.iter_mut() {
+        for ((side, cycle), c) in cycles.iter_mut() {
+            c.samples = samples
+                .remove(&crate::db::model::walk_id(trial, side, *cycle))
+                .unwrap_or_default();
         }
     }
     Ok(out
