@@ -374,20 +374,12 @@ pub fn bench_sweep(
     widths: usize,
     threads: usize,
 ) -> Result<SweepBench, String> {
+    use crate::synth::sweep::linspace;
     use crate::synth::{Request, species::Species};
-    let grid = |a: f64, b: f64, n: usize| -> Vec<f64> {
-        let n = n.max(1);
-        (0..n)
-            .map(|i| {
-                if n == 1 {
-                    a
-                } else {
-                    a + (b - a) * i as f64 / (n - 1) as f64
-                }
-            })
-            .collect()
-    };
-    let (ls, ws) = (grid(500.0, 1200.0, lengths), grid(60.0, 160.0, widths));
+    let (ls, ws) = (
+        linspace(500.0, 1200.0, lengths.max(1)),
+        linspace(60.0, 160.0, widths.max(1)),
+    );
     let base = Request::paper_subject3(Species::load("human")?, ls[0], ws[0]);
     let t = Instant::now();
     let rows = crate::synth::sweep::sweep(prepared, &base, &ls, &ws, threads, &|| {});

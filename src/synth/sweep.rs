@@ -43,18 +43,23 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
             if n == 0 || n > 10_000 || !a.is_finite() || !b.is_finite() {
                 return Err(bad());
             }
-            Ok((0..n)
-                .map(|i| {
-                    if n == 1 {
-                        a
-                    } else {
-                        a + (b - a) * i as f64 / (n - 1) as f64
-                    }
-                })
-                .collect())
+            Ok(linspace(a, b, n))
         }
         _ => Err(bad()),
     }
+}
+
+/// `n` evenly spaced values from `a` to `b` (just `a` when `n` is 1).
+pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            if n == 1 {
+                a
+            } else {
+                a + (b - a) * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect()
 }
 
 /// Synthesises `base` with every (step length, step width) of the grid,
