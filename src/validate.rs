@@ -140,6 +140,17 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
 }
 
+/// RMS distance between `a` and `b`, point by point (over the shorter).
+fn rms_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let n = a.len().min(b.len()).max(1);
+    (a.iter()
+        .zip(b)
+        .map(|(p, q)| dist(p, q).powi(2))
+        .sum::<f64>()
+        / n as f64)
+        .sqrt()
+}
+
 /// A synthetic walker's cycle from its truth file, in the chain's
 /// conventions with the walk's leg as the left one (a right leg's
 /// poulaine is mirrored in y, so the pelvis's obliquity and rotation
@@ -275,17 +286,12 @@ pub fn timing_comparison(db: &Db, walk: Option<&str>) -> Result<TimingComparison
         })
         .collect();
     let controlled = timed_loop(&w.model, &prepared.coefficients, n);
-    let rms = |a: &[[f64; 3]]| {
-        (a.iter()
-            .zip(&cap)
-            .map(|(p, q)| dist(p, q).powi(2))
-            .sum::<f64>()
-            / n as f64)
-            .sqrt()
-    };
     Ok(TimingComparison {
         walk: w.walk.clone(),
-        rms_mm: [rms(&uncontrolled), rms(&controlled)],
+        rms_mm: [
+            rms_distance(&uncontrolled, &cap),
+            rms_distance(&controlled, &cap),
+        ],
         captured: cap,
         uncontrolled,
         controlled,
@@ -424,25 +430,13 @@ pub fn validate(
             let (cap, idx) = captured(w, samples.get(&w.walk)?)?;
             let n = cap.len();
             let syn = timed_loop(&interp.model, &coefficients, n);
-            let rms = (syn
-                .iter()
-                .zip(&cap)
-                .map(|(a, b)| dist(a, b).powi(2))
-                .sum::<f64>()
-                / n as f64)
-                .sqrt();
+            let rms = rms_distance(&syn, &cap);
             let point_errors = [0, 1, 2, 3].map(|k| dist(&interp.model.points[k], &cap[idx[k]]));
             // The same curve timed by the walk's own speed curve.
             let grid = profile::grid();
             let own = chebyshev::fit(&grid, &w.v_star, profile::DEGREE)?;
             let own_timed = timed_loop(&interp.model, &own, n);
-            let timing = (syn
-                .iter()
-                .zip(&own_timed)
-                .map(|(a, b)| dist(a, b).powi(2))
-                .sum::<f64>()
-                / n as f64)
-                .sqrt();
+            let timing = rms_distance(&syn, &own_timed);
             let angle_rms = if o.angles {
                 trial_info.get(w.trial.as_str()).and_then(|&(rate, path)| {
                     let truth = truth_cycle(Path::new(path), &w.side, w.frames.0, w.frames.1[0], n);
