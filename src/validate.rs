@@ -162,19 +162,24 @@ struct TruthCycle {
     hip_width_mm: f64,
 }
 
+/// The truth file of a synthetic walker's capture `source`
+/// (`truth/<stem>.json` beside it), parsed; None for any other capture.
+fn truth_file(source: &Path) -> Option<serde_json::Value> {
+    let stem = source.file_stem()?.to_str()?;
+    let truth = source.parent()?.join("truth").join(format!("{stem}.json"));
+    serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()
+}
+
 /// The [`TruthCycle`] of the walker's `side` leg over its cycle of `n`
 /// frames from `first_frame`, taken from P1 round to P1 as the poulaine
-/// is; None without a truth file beside the capture.
+/// is, from its parsed truth file `v`.
 fn truth_cycle(
-    source: &Path,
+    v: &serde_json::Value,
     side: &str,
     first_frame: i64,
     p1_frame: i64,
     n: usize,
 ) -> Option<TruthCycle> {
-    let stem = source.file_stem()?.to_str()?;
-    let truth = source.parent()?.join("truth").join(format!("{stem}.json"));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()?;
     let leg = if side == "L" { "left" } else { "right" };
     let mirror = if side == "L" { 1.0 } else { -1.0 };
     let a = &v["frames"]["angles_deg"];
@@ -377,15 +382,24 @@ pub fn validate(
     let trial_info: HashMap<&str, (f64, &str)> = (0..ids.len())
         .map(|i| (ids[i].as_str(), (rates[i], paths[i].as_str())))
         .collect();
-    // Real captures: the angles their own model wrote, read once per
-    // capture (a walker's truth file takes precedence).
-    let capture_refs: HashMap<&str, CaptureAngles> = if o.angles {
-        trial_info
+    // The reference angles, read once per capture: a synthetic walker's
+    // truth file, or else the angles a real capture's own model wrote.
+    let (truths, capture_refs): (
+        HashMap<&str, serde_json::Value>,
+        HashMap<&str, CaptureAngles>,
+    ) = if o.angles {
+        let truths: HashMap<&str, serde_json::Value> = trial_info
             .iter()
+            .filter_map(|(&id, &(_, path))| Some((id, truth_file(Path::new(path))?)))
+            .collect();
+        let captures = trial_info
+            .iter()
+            .filter(|(id, _)| !truths.contains_key(*id))
             .filter_map(|(&id, &(_, path))| Some((id, capture_angles(Path::new(path))?)))
-            .collect()
+            .collect();
+        (truths, captures)
     } else {
-        HashMap::new()
+        (HashMap::new(), HashMap::new())
     };
     let targets: Vec<usize> = (0..walks.len())
         .filter(|&i| walks[i].step_length_mm.is_some())
@@ -438,8 +452,10 @@ pub fn validate(
             let own_timed = timed_loop(&interp.model, &own, n);
             let timing = rms_distance(&syn, &own_timed);
             let angle_rms = if o.angles {
-                trial_info.get(w.trial.as_str()).and_then(|&(rate, path)| {
-                    let truth = truth_cycle(Path::new(path), &w.side, w.frames.0, w.frames.1[0], n);
+                trial_info.get(w.trial.as_str()).and_then(|&(rate, _)| {
+                    let truth = truths
+                        .get(w.trial.as_str())
+                        .and_then(|v| truth_cycle(v, &w.side, w.frames.0, w.frames.1[0], n));
                     let (reference, kind): (Vec<[f64; 2]>, &str) = match &truth {
                         Some(t) => (t.angles.iter().map(|a| [a[3], -a[6]]).collect(), "truth"),
                         None => (
