@@ -91,7 +91,7 @@ fuzz SECONDS="300":
 
 # Regenerate the committed fixtures from the generator.
 fixtures:
-    POULAINE_UPDATE_FIXTURES=1 cargo test --test fixtures --test walker committed
+    POULAINE_UPDATE_FIXTURES=1 cargo test --test integration committed_
 
 # Synthetic walking captures with ground truth (e.g. just walkers out/w --gaps --skeleton australopithecus).
 walkers OUT *ARGS:

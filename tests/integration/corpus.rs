@@ -2,7 +2,7 @@
 //! compared with the values of the trusted reference reader.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use common::{close, corpus_dir, entries};
 use poulaine::c3d::{self, C3d};

@@ -5,7 +5,7 @@
 //! allocator measures it). What reads is also written back, which must not
 //! panic either.
 
-mod common;
+use crate::common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::panic::{AssertUnwindSafe, catch_unwind};

@@ -2,7 +2,7 @@
 //! on the walk fixtures, the Parquet files read back by pyarrow (not the
 //! writer's library), the values against the walkers' truth.
 
-mod common;
+use crate::common;
 
 use common::{poulaine, root, tmp};
 

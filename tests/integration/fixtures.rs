@@ -1,7 +1,7 @@
 //! The committed fixtures are exactly what the generator writes, and hold
 //! what the formulas say.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

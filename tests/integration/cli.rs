@@ -1,6 +1,6 @@
 //! The fixed command-line interfaces, run as real processes.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output};

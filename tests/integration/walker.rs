@@ -3,7 +3,7 @@
 //! it claims, the C3D files read the same in ezc3d, and the truth files
 //! match their schema (checked by the `jsonschema` package).
 
-mod common;
+use crate::common;
 
 use common::{poulaine, root, tmp};
 

@@ -1,7 +1,7 @@
 //! `poulaine fill` as a lab runs it: the binary on the gapped fixtures
 //! (whose truth is known) and on real trials of the corpus.
 
-mod common;
+use crate::common;
 
 use common::{poulaine, root, tmp};
 

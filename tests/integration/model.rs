@@ -1,7 +1,7 @@
 //! The poulaine model (Coons fit) and the speed profile on real and
 //! synthetic poulaines.
 
-mod common;
+use crate::common;
 
 use common::{corpus_dir, root};
 use poulaine::curve::{fit_coons, fit_coons_by_search, symmetric_rms};

@@ -2,7 +2,7 @@
 //! against the conventional gait model's own joint centres in a real
 //! capture.
 
-mod common;
+use crate::common;
 
 use common::corpus_dir;
 use poulaine::c3d;

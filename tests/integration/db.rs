@@ -3,7 +3,7 @@
 //! concurrent writers, corruption detected, objects shared) and pyarrow
 //! reading every table.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! Analog values against ezc3d on the original corpus files, and captures
 //! longer than the header's 65535 frames.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

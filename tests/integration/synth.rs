@@ -1,7 +1,7 @@
 //! Interpolation of a poulaine from a database built from the fixtures,
 //! and its timing by the database's speed profile.
 
-mod common;
+use crate::common;
 
 use common::{poulaine, root, tmp};
 use poulaine::db::{Db, read_table};

@@ -1,0 +1,21 @@
+//! The integration tests, one binary: each module is one area of the
+//! toolchain, run through the library or through the real `poulaine`
+//! process. One binary instead of one per file: each links polars and
+//! weighed about 250 MB, so thirteen of them filled CI's disk and cost
+//! thirteen relinks per change.
+
+mod common;
+
+mod analog_and_long;
+mod cli;
+mod corpus;
+mod db;
+mod fill;
+mod fixtures;
+mod gait;
+mod model;
+mod mutation;
+mod roundtrip;
+mod synth;
+mod tables;
+mod walker;
