@@ -4,7 +4,9 @@
 //! every frame of the trial where the marker and they are all measured;
 //! positions are taken relative to
 //! the donors' centroid in each frame (the walk's translation is not a
-//! shape to learn); donors are weighted by their closeness to the gapped
+//! shape to learn), for gaps from 0.15 s in axes that turn with the
+//! nearest donors ([`super::local_axes`]: the limb's rotation is not one
+//! either); donors are weighted by their closeness to the gapped
 //! marker; the principal components of the donors over the frames where
 //! the marker is seen are regressed onto it, with ridge shrinkage, and the
 //! regression predicts it through the gap (principal component regression), corrected by the
@@ -124,6 +126,39 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         .map(|d| 1.0 / (1.0 + (d / median).powi(2)))
         .collect();
     let cols = 3 * donors.len();
+    // Long gaps: positions in the donors' own axes (rotation R per frame,
+    // columns the axes; the origin stays the centroid). Short ones, and
+    // any gap without a usable triple: the lab's axes.
+    let axes: Option<Vec<nalgebra::Matrix3<f64>>> =
+        if gap.len() as f64 >= super::local_axes::LOCAL_AXES_MIN_S * m.rate {
+            let mut nearest: Vec<usize> = (0..donors.len()).collect();
+            nearest.sort_by(|&a, &b| mean_distance[a].total_cmp(&mean_distance[b]));
+            let nearest: Vec<usize> = nearest.into_iter().map(|j| donors[j]).collect();
+            super::local_axes::rigid_triple(m, &nearest, &train)
+                .map(|t| super::local_axes::local_axes(m, t, lo..hi))
+        } else {
+            None
+        };
+    // From the lab's axes to frame i's (relative to the centroid c), and back.
+    let to_local = |i: usize, p: [f64; 3], c: [f64; 3]| -> [f64; 3] {
+        let v = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+        match &axes {
+            None => v,
+            Some(r) => {
+                let r = &r[i];
+                [0, 1, 2].map(|a| r[(0, a)] * v[0] + r[(1, a)] * v[1] + r[(2, a)] * v[2])
+            }
+        }
+    };
+    let to_global = |i: usize, y: [f64; 3], c: [f64; 3]| -> [f64; 3] {
+        match &axes {
+            None => [y[0] + c[0], y[1] + c[1], y[2] + c[2]],
+            Some(r) => {
+                let r = &r[i];
+                [0, 1, 2].map(|k| c[k] + r[(k, 0)] * y[0] + r[(k, 1)] * y[1] + r[(k, 2)] * y[2])
+            }
+        }
+    };
     // Centroids and features of every frame, computed once, as one
     // frames × features matrix (column-major: the centring below works
     // on columns).
@@ -132,15 +167,16 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     for (i, f) in (lo..hi).enumerate() {
         let c = centroids[i];
         for (j, (&d, w)) in donors.iter().zip(&weights).enumerate() {
-            let p = m.at(f, d);
+            let p = to_local(i, m.at(f, d), c);
             for k in 0..3 {
-                all[(i, 3 * j + k)] = (p[k] - c[k]) * w;
+                all[(i, 3 * j + k)] = p[k] * w;
             }
         }
     }
     let x = all.select_rows(train.iter().map(|f| f - lo).collect::<Vec<_>>().iter());
     let y = DMatrix::from_fn(train.len(), 3, |i, k| {
-        m.at(train[i], gap.marker)[k] - centroids[train[i] - lo][k]
+        let f = train[i];
+        to_local(f - lo, m.at(f, gap.marker), centroids[f - lo])[k]
     });
     let mx = x.row_mean();
     let my = y.row_mean();
@@ -197,7 +233,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     let yhat_all = &all * &vb;
     let linear = |f: usize| -> [f64; 3] {
         let (i, c) = (f - lo, centroids[f - lo]);
-        [0, 1, 2].map(|k| yhat_all[(i, k)] + my[k] + c[k])
+        to_global(i, [0, 1, 2].map(|k| yhat_all[(i, k)] + my[k]), c)
     };
     // What the linear model misses (rotations are not linear) comes back
     // from the training frames whose donors looked most alike: the mean
