@@ -215,10 +215,10 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     }
     // Regression of the marker on the kept components' scores: the
     // components are orthogonal, so each coefficient is a projection,
-    // shrunk by its ridge weight.
+    // shrunk by its ridge weight (the scores' products with the marker,
+    // (XV)ᵀY, taken as Vᵀ(XᵀY): the same, with far fewer operations).
     let v = DMatrix::from_fn(cols, kept.len(), |r, c| eig.eigenvectors[(r, kept[c])]);
-    let scores = &xc * &v;
-    let mut b = scores.transpose() * &yc;
+    let mut b = v.transpose() * (xc.transpose() * &yc);
     for (c, &i) in kept.iter().enumerate() {
         let l = eig.eigenvalues[i];
         for k in 0..3 {
@@ -229,7 +229,9 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     let vb = &v * &b;
     // Scores and linear predictions of every window frame, in two products.
     centre(&mut all, &mx);
-    let scores_all = &all * &v;
+    let lead = kept.len().min(LEAD_COMPONENTS);
+    // Only the first components' scores are used (the neighbour keys).
+    let scores_all = &all * v.columns(0, lead);
     let yhat_all = &all * &vb;
     let linear = |f: usize| -> [f64; 3] {
         let (i, c) = (f - lo, centroids[f - lo]);
@@ -239,7 +241,6 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // from the training frames whose donors looked most alike: the mean
     // residual of the NEIGHBOURS nearest in the space of the first
     // components, weighted by inverse distance.
-    let lead = kept.len().min(LEAD_COMPONENTS);
     let train_residuals: Vec<[f64; 3]> = train
         .iter()
         .map(|&f| {
