@@ -367,14 +367,25 @@ fn the_cascade_holds_its_own_on_real_gait_trials() {
         assert!(c <= 1.15 * s, "{scenario} 0.1 s: cascade {c} spline {s}");
         // From 0.25 s, never far from the best single method that fills
         // every window, and far better than the spline.
-        for length in [0.25, 0.5, 1.0, 2.0] {
+        // And issue 4's goal: at most half of PredictMissingMarkers'
+        // published mean errors (Gløersen & Federolf's figures on two
+        // real gait trials, as the issue quotes them; not run here).
+        let published = match scenario {
+            "single" => [3.17, 4.94, 6.96, 10.7],
+            _ => [4.62, 4.71, 7.94, 13.1],
+        };
+        for (length, pmm) in [0.25, 0.5, 1.0, 2.0].into_iter().zip(published) {
             let c = get(scenario, length, "cascade").unwrap();
             let pca = get(scenario, length, "pca").unwrap();
             assert!(
                 c <= 1.4 * pca,
                 "{scenario} {length} s: cascade {c} pca {pca}"
             );
-            assert!(c < 12.0, "{scenario} {length} s: cascade {c} mm");
+            assert!(
+                c <= pmm / 2.0,
+                "{scenario} {length} s: cascade {c} mm, goal {} mm",
+                pmm / 2.0
+            );
         }
     }
 }
