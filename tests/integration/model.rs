@@ -125,6 +125,33 @@ fn profile_errors(cycles: &[Sampled]) -> ([f64; 3], [f64; 3], f64, [f64; 3]) {
     };
     // How well the polynomial represents the mean itself.
     let fit = poulaine::profile::relative_error(&p.cycle.polynomial, &p.cycle.mean);
+    // The mean itself against each cycle: the floor of any one profile in
+    // t*. Least squares on the mean is least squares on all the cycles at
+    // once, so the polynomial's mean-square error against them is the
+    // floor's plus its own against the mean (Pythagoras; the cycles' mean
+    // v*, by which errors are divided, is 1 within 1 %).
+    let floor: Vec<f64> = refs
+        .iter()
+        .map(|c| poulaine::profile::relative_error(&p.cycle.mean, &c.v_star).rms)
+        .collect();
+    let ms = |e: &mut dyn Iterator<Item = f64>| {
+        let v: Vec<f64> = e.collect();
+        v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64
+    };
+    let ms_poly = ms(&mut p.cycle.errors.iter().map(|e| e.rms));
+    let ms_floor = ms(&mut floor.iter().copied());
+    assert!(
+        (ms_poly - (ms_floor + fit.rms * fit.rms)).abs() <= 0.03 * ms_poly,
+        "{ms_poly} vs {ms_floor} + {}",
+        fit.rms * fit.rms
+    );
+    eprintln!(
+        "the mean itself against the cycles: RMS mean {:.3}, worst {:.3} (root-mean-square over cycles {:.3}; the polynomial's {:.3})",
+        floor.iter().sum::<f64>() / floor.len() as f64,
+        floor.iter().copied().fold(0.0, f64::max),
+        ms_floor.sqrt(),
+        ms_poly.sqrt()
+    );
     (
         stats(&p.cycle.errors),
         stats(&p.composite_errors),
