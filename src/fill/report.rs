@@ -241,16 +241,25 @@ pub fn render_text(r: &FillReport) -> String {
             "  {:>8}  {:<8} {:>7} {:>9} {:>9}",
             "length", "method", "filled", "mean mm", "p90 mm"
         );
+        // A method that filled none of the stretches has no figure ("-",
+        // null in the JSON), not a NaN.
+        let mm = |x: f64| {
+            if x.is_finite() {
+                format!("{x:.2}")
+            } else {
+                "-".to_string()
+            }
+        };
         for row in rows {
             let _ = writeln!(
                 s,
-                "  {:>7.2}s  {:<8} {:>3}/{:<3} {:>9.2} {:>9.2}",
+                "  {:>7.2}s  {:<8} {:>3}/{:<3} {:>9} {:>9}",
                 row.length_s,
                 row.method.name(),
                 row.filled,
                 row.tried,
-                row.mean_mm,
-                row.p90_mm
+                mm(row.mean_mm),
+                mm(row.p90_mm)
             );
         }
     }

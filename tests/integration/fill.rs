@@ -266,6 +266,9 @@ fn max_gap_and_methods_are_respected() {
     ] {
         assert!(text.contains(needle), "{needle} missing:\n{text}");
     }
+    // The spline does not fill 0.5 s stretches: its row says "-", not NaN.
+    assert!(text.contains("0/20"), "{text}");
+    assert!(!text.contains("NaN"), "{text}");
     std::fs::remove_dir_all(&out).ok();
 }
 
