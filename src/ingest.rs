@@ -275,22 +275,55 @@ pub fn expand(paths: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
-            let mut entries: Vec<PathBuf> = std::fs::read_dir(p)?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .collect();
-            entries.sort();
-            for e in entries {
-                if e.is_dir() {
-                    out.extend(expand(&[e])?);
-                } else if e.extension().is_some_and(|x| x.eq_ignore_ascii_case("c3d")) {
-                    out.push(e);
-                }
-            }
+            out.extend(c3d_below(p, &[])?.into_iter().map(|rel| p.join(rel)));
         } else {
             out.push(p.clone());
         }
     }
     Ok(out)
+}
+
+/// The `.c3d` files (any case) below `dir`, recursively, as paths relative
+/// to it, sorted; the folders of `exclude` (an output folder inside the
+/// input, say) are not searched. Symbolic links are followed, but a folder
+/// already seen is not entered again, so a link loop cannot hang the walk.
+pub fn c3d_below(dir: &Path, exclude: &[&Path]) -> std::io::Result<Vec<PathBuf>> {
+    let skip: Vec<PathBuf> = exclude
+        .iter()
+        .filter_map(|p| p.canonicalize().ok())
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    walk(dir, Path::new(""), &skip, &mut seen, &mut out)?;
+    out.sort();
+    Ok(out)
+}
+
+fn walk(
+    root: &Path,
+    rel: &Path,
+    skip: &[PathBuf],
+    seen: &mut std::collections::HashSet<PathBuf>,
+    out: &mut Vec<PathBuf>,
+) -> std::io::Result<()> {
+    let here = root.join(rel);
+    let canonical = here.canonicalize()?;
+    if skip.contains(&canonical) || !seen.insert(canonical) {
+        return Ok(());
+    }
+    for e in std::fs::read_dir(&here)? {
+        let e = e?;
+        let (path, name) = (e.path(), e.file_name());
+        if path.is_dir() {
+            walk(root, &rel.join(&name), skip, seen, out)?;
+        } else if path
+            .extension()
+            .is_some_and(|x| x.eq_ignore_ascii_case("c3d"))
+        {
+            out.push(rel.join(name));
+        }
+    }
+    Ok(())
 }
 
 /// Ingests every file of `files` on `threads` threads (calling `progress`
@@ -339,5 +372,32 @@ impl IngestTables {
         e.context.extend(f.context);
         e.time_s.extend(f.time_s);
         e.frame.extend(f.frame);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_walk_finds_nested_captures_and_survives_a_link_loop() {
+        let root = std::env::temp_dir().join(format!("poulaine-walk-{}", std::process::id()));
+        std::fs::create_dir_all(root.join("S01/Session 1")).unwrap();
+        std::fs::create_dir_all(root.join("out")).unwrap();
+        for f in ["a.c3d", "S01/b.C3D", "S01/Session 1/c.c3d", "S01/notes.txt", "out/d.c3d"] {
+            std::fs::write(root.join(f), b"").unwrap();
+        }
+        // A link back to the top: followed once, never again.
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(&root, root.join("S01/loop")).unwrap();
+        let found = c3d_below(&root, &[&root.join("out")]).unwrap();
+        let want: Vec<PathBuf> = ["S01/Session 1/c.c3d", "S01/b.C3D", "a.c3d"]
+            .iter()
+            .map(PathBuf::from)
+            .collect();
+        assert_eq!(found, want);
+        let all = expand(std::slice::from_ref(&root)).unwrap();
+        assert_eq!(all.len(), 4);
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -1156,40 +1156,30 @@ fn run_fill(
                 .map_err(|e| anyhow::anyhow!("{}: cannot write the report: {e}", path.display()))
         };
     if input.is_dir() {
-        let files = file::c3d_files(input)
-            .map_err(|e| anyhow::anyhow!("{}: cannot list the folder: {e}", input.display()))?;
-        anyhow::ensure!(
-            !files.is_empty(),
-            "{}: no .c3d file in this folder",
-            input.display()
-        );
+        let job = file::FolderJob::new(input, output, report).map_err(anyhow::Error::msg)?;
         std::fs::create_dir_all(output)
             .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
-        if let Some(r) = report {
-            std::fs::create_dir_all(r)
-                .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", r.display()))?;
-        }
-        let bar = indicatif::ProgressBar::new(files.len() as u64);
+        let bar = indicatif::ProgressBar::new(job.files.len() as u64);
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let results = file::fill_folder(
-            &files,
-            output,
-            &o,
-            self_test,
-            set.as_ref(),
-            threads,
-            &|_| bar.inc(1),
-        );
+        let results =
+            file::fill_folder(&job, &o, self_test, set.as_ref(), threads, &|_| bar.inc(1));
         bar.finish_and_clear();
         let mut failed = 0;
         let mut texts = Vec::new();
-        for (path, r) in files.iter().zip(results) {
+        for (rel, r) in job.files.iter().zip(results) {
             match r {
                 Ok(rep) => {
                     if let Some(dir) = report {
-                        let name = path.with_extension("json");
-                        let name = name.file_name().unwrap_or_default();
-                        write_report(&dir.join(name), &rep)?;
+                        let path = file::FolderJob::report_path(dir, rel);
+                        if let Some(parent) = path.parent() {
+                            std::fs::create_dir_all(parent).map_err(|e| {
+                                anyhow::anyhow!(
+                                    "{}: cannot create the folder: {e}",
+                                    parent.display()
+                                )
+                            })?;
+                        }
+                        write_report(&path, &rep)?;
                     }
                     texts.push(fill_report::render_text(&rep));
                 }
@@ -1203,7 +1193,7 @@ fn run_fill(
         anyhow::ensure!(
             failed == 0,
             "{failed} of {} files could not be filled",
-            files.len()
+            job.files.len()
         );
     } else {
         let rep = file::fill_file(input, output, &o, self_test, set.as_ref())?;

@@ -59,22 +59,62 @@ pub fn fill_file(
     Ok(report)
 }
 
-/// The C3D files directly in `dir` (any case of the extension), sorted.
-pub fn c3d_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|e| e.eq_ignore_ascii_case("c3d")))
-        .collect();
-    v.sort();
-    Ok(v)
+/// A folder to fill: its captures, found below it recursively, and where
+/// each one's filled copy and report go (the same path below the output
+/// and report folders), as a lab's Project/Subject/Session tree expects.
+#[derive(Clone, Debug)]
+pub struct FolderJob {
+    /// The input folder.
+    pub input: PathBuf,
+    /// The output folder.
+    pub output: PathBuf,
+    /// The captures, relative to both folders.
+    pub files: Vec<PathBuf>,
 }
 
-/// Fills every C3D of `dir` into `out_dir` (same names) on `threads`
-/// threads, calling `progress` after each file; one result per file, in
-/// the folder's order.
+impl FolderJob {
+    /// Lists the captures below `input` for filling into `output`; an
+    /// output (or `report`) folder inside the input is not searched, so a
+    /// second run does not fill the first one's copies. Refuses an output
+    /// folder that is the input itself (the captures would be replaced) and
+    /// a folder without captures.
+    pub fn new(input: &Path, output: &Path, report: Option<&Path>) -> Result<Self, String> {
+        let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
+        if same(input, output) {
+            return Err(format!(
+                "{}: the output folder is the input folder; the captures would be replaced by their filled copies",
+                output.display()
+            ));
+        }
+        let mut exclude = vec![output];
+        exclude.extend(report);
+        let files = crate::ingest::c3d_below(input, &exclude)
+            .map_err(|e| format!("{}: cannot list the folder: {e}", input.display()))?;
+        if files.is_empty() {
+            return Err(format!(
+                "{}: no .c3d file in this folder or below it",
+                input.display()
+            ));
+        }
+        Ok(FolderJob {
+            input: input.to_path_buf(),
+            output: output.to_path_buf(),
+            files,
+        })
+    }
+
+    /// Where the report of `file` (one of [`FolderJob::files`]) goes below
+    /// the report folder `dir`: its path with the extension `.json`.
+    pub fn report_path(dir: &Path, file: &Path) -> PathBuf {
+        dir.join(file.with_extension("json"))
+    }
+}
+
+/// Fills every capture of `job` on `threads` threads, calling `progress`
+/// after each file (with its input path); one result per file, in the
+/// job's order. The output's subfolders are created as needed.
 pub fn fill_folder(
-    files: &[PathBuf],
-    out_dir: &Path,
+    job: &FolderJob,
     o: &FillOptions,
     with_self_test: bool,
     set: Option<&super::markerset::MarkerSet>,
@@ -82,12 +122,16 @@ pub fn fill_folder(
     progress: &(dyn Fn(&Path) + Sync),
 ) -> Vec<c3d::Result<FillReport>> {
     crate::parallel::map(
-        files,
+        &job.files,
         threads,
-        &|input: &PathBuf| {
-            let name = input.file_name().unwrap_or_default();
-            let r = fill_file(input, &out_dir.join(name), o, with_self_test, set);
-            progress(input);
+        &|rel: &PathBuf| {
+            let input = job.input.join(rel);
+            let output = job.output.join(rel);
+            let r = match output.parent().map(std::fs::create_dir_all) {
+                Some(Err(e)) => Err(c3d::Error::io(&output, "cannot create its folder", e)),
+                _ => fill_file(&input, &output, o, with_self_test, set),
+            };
+            progress(&input);
             r
         },
         &|| {},

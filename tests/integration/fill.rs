@@ -273,6 +273,63 @@ fn max_gap_and_methods_are_respected() {
 }
 
 #[test]
+fn a_lab_tree_is_filled_into_the_same_tree() {
+    // Project/Subject/Session folders, as Nexus keeps them, with the output
+    // inside the input: the copies mirror the tree, and a second run does
+    // not take the first one's copies for captures.
+    let out = tmp("tree");
+    let lab = out.join("lab");
+    for (dir, name) in [("S01/Session 1", "S01_W1"), ("S02/Session 1", "S02_W2")] {
+        std::fs::create_dir_all(lab.join(dir)).unwrap();
+        std::fs::copy(
+            root().join(format!("fixtures/walks-gapped/{name}.c3d")),
+            lab.join(dir).join(format!("{name}.c3d")),
+        )
+        .unwrap();
+    }
+    let filled = lab.join("filled");
+    let reports = out.join("reports");
+    let run = || {
+        poulaine(&[
+            "fill",
+            lab.to_str().unwrap(),
+            "-o",
+            filled.to_str().unwrap(),
+            "--report",
+            reports.to_str().unwrap(),
+        ])
+    };
+    for _ in 0..2 {
+        let o = run();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(text.matches(" gaps, ").count(), 2, "{text}");
+    }
+    for (dir, name) in [("S01/Session 1", "S01_W1"), ("S02/Session 1", "S02_W2")] {
+        let c = c3d::read_file(filled.join(dir).join(format!("{name}.c3d"))).unwrap();
+        let input = c3d::read_file(lab.join(dir).join(format!("{name}.c3d"))).unwrap();
+        assert_eq!(c.points.frames, input.points.frames);
+        let r = json(&reports.join(dir).join(format!("{name}.json")));
+        assert!(!r["gaps"].as_array().unwrap().is_empty());
+    }
+    assert!(!filled.join("filled").exists());
+    // The input folder as its own output: refused, nothing touched.
+    let before = std::fs::read(lab.join("S01/Session 1/S01_W1.c3d")).unwrap();
+    let o = poulaine(&["fill", lab.to_str().unwrap(), "-o", lab.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("the output folder is the input folder"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read(lab.join("S01/Session 1/S01_W1.c3d")).unwrap(),
+        before
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
 fn bad_input_fails_cleanly() {
     let out = tmp("bad");
     std::fs::create_dir_all(&out).unwrap();
