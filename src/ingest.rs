@@ -270,12 +270,13 @@ impl IngestTables {
 }
 
 /// The C3D files of `paths`: files as given, folders' `.c3d` files
-/// (sorted), recursively.
-pub fn expand(paths: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
+/// (sorted), recursively, except below the folders of `exclude` (an output
+/// folder inside an input one: its copies are not captures).
+pub fn expand(paths: &[PathBuf], exclude: &[&Path]) -> std::io::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in paths {
         if p.is_dir() {
-            out.extend(c3d_below(p, &[])?.into_iter().map(|rel| p.join(rel)));
+            out.extend(c3d_below(p, exclude)?.into_iter().map(|rel| p.join(rel)));
         } else {
             out.push(p.clone());
         }
@@ -384,7 +385,13 @@ mod tests {
         let root = std::env::temp_dir().join(format!("poulaine-walk-{}", std::process::id()));
         std::fs::create_dir_all(root.join("S01/Session 1")).unwrap();
         std::fs::create_dir_all(root.join("out")).unwrap();
-        for f in ["a.c3d", "S01/b.C3D", "S01/Session 1/c.c3d", "S01/notes.txt", "out/d.c3d"] {
+        for f in [
+            "a.c3d",
+            "S01/b.C3D",
+            "S01/Session 1/c.c3d",
+            "S01/notes.txt",
+            "out/d.c3d",
+        ] {
             std::fs::write(root.join(f), b"").unwrap();
         }
         // A link back to the top: followed once, never again.
@@ -396,8 +403,10 @@ mod tests {
             .map(PathBuf::from)
             .collect();
         assert_eq!(found, want);
-        let all = expand(std::slice::from_ref(&root)).unwrap();
+        let all = expand(std::slice::from_ref(&root), &[]).unwrap();
         assert_eq!(all.len(), 4);
+        let all = expand(std::slice::from_ref(&root), &[&root.join("out")]).unwrap();
+        assert_eq!(all.len(), 3);
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -1210,7 +1210,7 @@ fn load_markerset(name: &str) -> anyhow::Result<poulaine::markerset::MarkerSet> 
 }
 
 fn c3d_inputs(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let files = poulaine::ingest::expand(inputs)
+    let files = poulaine::ingest::expand(inputs, &[])
         .map_err(|e| anyhow::anyhow!("cannot list the inputs: {e}"))?;
     anyhow::ensure!(!files.is_empty(), "no .c3d file in the inputs");
     Ok(files)

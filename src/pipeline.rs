@@ -58,7 +58,9 @@ pub fn run(
     out: &Path,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> anyhow::Result<Outcome> {
-    let files = crate::ingest::expand(inputs)
+    // The output may lie inside an input folder (`pipeline captures -o
+    // captures/report`): its filled copies are not captures of a second run.
+    let files = crate::ingest::expand(inputs, &[out])
         .map_err(|e| anyhow::anyhow!("cannot list the captures: {e}"))?;
     anyhow::ensure!(
         !files.is_empty(),
@@ -202,7 +204,7 @@ pub fn run(
     let db_path = out.join("db");
     let b = crate::db::build::build(
         &db_path,
-        inputs,
+        &files,
         &set,
         &crate::fill::cascade::FillOptions::default(),
         &crate::gait::extract::ExtractOptions::default(),
@@ -214,14 +216,22 @@ pub fn run(
     let db = crate::db::Db::at(&db_path);
     let show = crate::db::show(&db, None)?;
     let version = show["version"].as_u64().unwrap_or(0);
+    // A second run into the same folder finds its captures in `db/`
+    // already: they are skipped, and said so.
+    let known = files.len() - b.captures;
+    let captures = if known > 0 {
+        format!("{} new captures ({known} already in it)", b.captures)
+    } else {
+        format!("{} captures", b.captures)
+    };
     summary.push(format!(
-        "database v{version:04}: {} captures, {} gaps filled ({} left), {} walks modelled",
-        b.captures, b.gaps_filled, b.gaps_left, show["fit"]["walks"]
+        "database v{version:04}: {captures}, {} gaps filled ({} left), {} walks modelled",
+        b.gaps_filled, b.gaps_left, show["fit"]["walks"]
     ));
     r.push(Block::Heading(2, "The database".into()));
     r.push(Block::Paragraph(format!(
-        "{} captures read, {} gaps filled and {} left, {} walks modelled (version v{version:04}, `db/`).",
-        b.captures, b.gaps_filled, b.gaps_left, show["fit"]["walks"],
+        "{captures} read, {} gaps filled and {} left, {} walks modelled (version v{version:04}, `db/`).",
+        b.gaps_filled, b.gaps_left, show["fit"]["walks"],
     )));
     r.push(Block::Code(crate::db::render_show(&show)));
 

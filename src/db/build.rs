@@ -47,7 +47,7 @@ pub fn build(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<BuildOutcome, DbError> {
-    let files = crate::ingest::expand(paths)
+    let files = crate::ingest::expand(paths, &[])
         .map_err(|e| DbError::Input(format!("cannot list the captures: {e}")))?;
     let mut out = BuildOutcome::default();
     let (db, created) = super::read::init_if_absent(root)?;

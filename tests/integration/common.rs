@@ -110,3 +110,16 @@ pub fn noise_free_walks(
         })
         .collect()
 }
+
+/// A lab's capture tree below `lab`: each `(folder, fixture)` is the gapped
+/// fixture `fixture`.c3d copied into `lab/folder/`.
+pub fn lab_tree(lab: &Path, captures: &[(&str, &str)]) {
+    for (dir, name) in captures {
+        std::fs::create_dir_all(lab.join(dir)).unwrap();
+        std::fs::copy(
+            root().join(format!("fixtures/walks-gapped/{name}.c3d")),
+            lab.join(dir).join(format!("{name}.c3d")),
+        )
+        .unwrap();
+    }
+}

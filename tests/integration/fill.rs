@@ -279,14 +279,8 @@ fn a_lab_tree_is_filled_into_the_same_tree() {
     // not take the first one's copies for captures.
     let out = tmp("tree");
     let lab = out.join("lab");
-    for (dir, name) in [("S01/Session 1", "S01_W1"), ("S02/Session 1", "S02_W2")] {
-        std::fs::create_dir_all(lab.join(dir)).unwrap();
-        std::fs::copy(
-            root().join(format!("fixtures/walks-gapped/{name}.c3d")),
-            lab.join(dir).join(format!("{name}.c3d")),
-        )
-        .unwrap();
-    }
+    let captures = [("S01/Session 1", "S01_W1"), ("S02/Session 1", "S02_W2")];
+    common::lab_tree(&lab, &captures);
     let filled = lab.join("filled");
     let reports = out.join("reports");
     let run = || {
@@ -305,7 +299,7 @@ fn a_lab_tree_is_filled_into_the_same_tree() {
         let text = String::from_utf8_lossy(&o.stdout);
         assert_eq!(text.matches(" gaps, ").count(), 2, "{text}");
     }
-    for (dir, name) in [("S01/Session 1", "S01_W1"), ("S02/Session 1", "S02_W2")] {
+    for (dir, name) in captures {
         let c = c3d::read_file(filled.join(dir).join(format!("{name}.c3d"))).unwrap();
         let input = c3d::read_file(lab.join(dir).join(format!("{name}.c3d"))).unwrap();
         assert_eq!(c.points.frames, input.points.frames);

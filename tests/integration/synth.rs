@@ -717,6 +717,43 @@ fn the_pipeline_writes_a_report_with_every_stage() {
 }
 
 #[test]
+fn the_pipeline_over_a_lab_tree_with_its_output_inside() {
+    // `pipeline captures -o captures/report`, twice: the second run does
+    // not take the first one's filled copies for captures, and says its
+    // captures are already in the database.
+    let lab = tmp("pipeline-lab");
+    common::lab_tree(&lab, &[("S01", "S01_W1"), ("S02/Session 1", "S02_W1")]);
+    let out = lab.join("report");
+    let run = || {
+        let o = poulaine(&[
+            "pipeline",
+            lab.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let first = run();
+    assert!(first.contains("gaps in 2 captures"), "{first}");
+    assert!(first.contains("database v0001: 2 captures,"), "{first}");
+    assert_eq!(
+        std::fs::read_dir(out.join("filled"))
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().path().extension().unwrap() == "c3d")
+            .count(),
+        2
+    );
+    let second = run();
+    assert!(second.contains("gaps in 2 captures"), "{second}");
+    assert!(
+        second.contains("database v0001: 0 new captures (2 already in it)"),
+        "{second}"
+    );
+    std::fs::remove_dir_all(&lab).ok();
+}
+
+#[test]
 fn the_normative_bands_hold_an_upright_walker_and_not_a_crouched_one() {
     // The walker's stance knee follows a normative adult curve (fixtures
     // README) independently of the species file's bands: its upright
