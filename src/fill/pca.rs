@@ -62,7 +62,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // both are measured): far markers add columns, time and noise.
     let near = |d: usize| {
         let (mut s, mut n) = (0.0, 0usize);
-        for f in (lo..hi).step_by(4) {
+        for f in (lo..hi).step_by(16) {
             if m.is_valid(f, d) && m.is_valid(f, gap.marker) {
                 let (p, q) = (m.at(f, d), m.at(f, gap.marker));
                 s += ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
