@@ -8,30 +8,41 @@ use super::Refusal;
 use super::gaps::Gap;
 use super::markers::Markers;
 
-/// Correlation of frame-to-frame velocities of markers `a` and `b` over
-/// `frames` where both are measured at consecutive frames.
+/// Frame-to-frame velocities of marker `a` over `frames` (None where it is
+/// not measured at both ends of the step), computed once per gap for all
+/// the donors it is correlated with.
+fn velocities(m: &Markers, a: usize, frames: std::ops::Range<usize>) -> Vec<Option<[f64; 3]>> {
+    frames
+        .map(|f| {
+            (f + 1 < m.frames && m.is_valid(f, a) && m.is_valid(f + 1, a)).then(|| {
+                let (p, q) = (m.at(f, a), m.at(f + 1, a));
+                [q[0] - p[0], q[1] - p[1], q[2] - p[2]]
+            })
+        })
+        .collect()
+}
+
+/// Correlation of the frame-to-frame velocities `va` of the gapped marker
+/// (from [`velocities`] over the frames from `first`) with those of donor
+/// `b`, over the frames where both are measured at consecutive frames.
 fn velocity_correlation(
     m: &Markers,
-    a: usize,
+    va: &[Option<[f64; 3]>],
     b: usize,
-    frames: std::ops::Range<usize>,
+    first: usize,
 ) -> Option<f64> {
     let (mut saa, mut sbb, mut sab, mut n) = (0.0, 0.0, 0.0, 0);
-    for f in frames {
-        if f + 1 >= m.frames
-            || !(m.is_valid(f, a)
-                && m.is_valid(f + 1, a)
-                && m.is_valid(f, b)
-                && m.is_valid(f + 1, b))
-        {
+    for (f, va) in (first..).zip(va) {
+        let Some(va) = va else { continue };
+        if !(m.is_valid(f, b) && m.is_valid(f + 1, b)) {
             continue;
         }
-        let (pa, qa, pb, qb) = (m.at(f, a), m.at(f + 1, a), m.at(f, b), m.at(f + 1, b));
+        let (pb, qb) = (m.at(f, b), m.at(f + 1, b));
         for k in 0..3 {
-            let (va, vb) = (qa[k] - pa[k], qb[k] - pb[k]);
-            saa += va * va;
+            let vb = qb[k] - pb[k];
+            saa += va[k] * va[k];
             sbb += vb * vb;
-            sab += va * vb;
+            sab += va[k] * vb;
         }
         n += 1;
     }
@@ -46,9 +57,10 @@ pub fn fill_pattern(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>
     let window = m.rate.round().max(10.0) as usize;
     let around = gap.first.saturating_sub(window)..(gap.last + window).min(m.frames);
     let span = before.unwrap_or(gap.first)..after.map_or(gap.last + 1, |a| a + 1);
+    let va = velocities(m, gap.marker, around.clone());
     let donor = (0..m.count)
         .filter(|&d| d != gap.marker && m.valid_over(d, span.clone()))
-        .filter_map(|d| Some((velocity_correlation(m, gap.marker, d, around.clone())?, d)))
+        .filter_map(|d| Some((velocity_correlation(m, &va, d, around.start)?, d)))
         .max_by(|a, b| a.0.total_cmp(&b.0));
     let Some((r, donor)) = donor else {
         return Err(Refusal::TooFewDonors);

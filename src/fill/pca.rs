@@ -271,38 +271,12 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         })
         .collect();
     let train_keys: Vec<[f64; 2 * LEAD_COMPONENTS]> = train.iter().map(|&g| keys[g - lo]).collect();
+    let search = NeighbourSearch::new(&train_keys);
     let predict = |f: usize| -> [f64; 3] {
         let base = linear(f);
-        let key = &keys[f - lo];
-        // The NEIGHBOURS nearest training frames, kept sorted in a small
-        // array. A training frame is not its own neighbour (the end points
-        // of the gap are training frames, and their residual sets the
-        // blend).
-        let mut best = [(f64::INFINITY, usize::MAX); NEIGHBOURS];
-        for (t, other) in train_keys.iter().enumerate() {
-            if train[t] == f {
-                continue;
-            }
-            // The distance by chunks of four, abandoned as soon as it
-            // exceeds the eighth nearest so far (every term is positive).
-            let worst = best[NEIGHBOURS - 1].0;
-            let mut d = 0.0;
-            for (ka, kb) in key.chunks_exact(4).zip(other.chunks_exact(4)) {
-                let (e0, e1, e2, e3) = (ka[0] - kb[0], ka[1] - kb[1], ka[2] - kb[2], ka[3] - kb[3]);
-                d += (e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3);
-                if d >= worst {
-                    break;
-                }
-            }
-            if d < worst {
-                let mut j = NEIGHBOURS - 1;
-                while j > 0 && best[j - 1].0 > d {
-                    best[j] = best[j - 1];
-                    j -= 1;
-                }
-                best[j] = (d, t);
-            }
-        }
+        // A training frame is not its own neighbour (the end points of the
+        // gap are training frames, and their residual sets the blend).
+        let best = search.nearest(&keys[f - lo], train.binary_search(&f).ok());
         let (mut w, mut r) = (0.0, [0.0; 3]);
         for &(d2, t) in best.iter().filter(|b| b.1 != usize::MAX) {
             let wi = 1.0 / (d2.sqrt() + 1e-6);
@@ -332,4 +306,142 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
     let out = super::blend_to_ends(gap, (a, e0), (bb, e1), predict);
     Ok((out, donors))
+}
+
+/// A neighbour-search key: the first components' scores and velocities.
+type Key = [f64; 2 * LEAD_COMPONENTS];
+
+/// The [`NEIGHBOURS`] nearest training frames of a key, found exactly
+/// without scanning them all: the keys are kept in the order of their first
+/// coordinate (the largest component's score); a search starts at the
+/// query's place in that order and walks outwards, the nearer side first,
+/// and stops on a side once that coordinate alone puts its next key beyond
+/// the eighth nearest so far. Each candidate's distance is summed by
+/// chunks of four and abandoned once it exceeds that eighth (every term is
+/// positive).
+struct NeighbourSearch<'a> {
+    keys: &'a [Key],
+    order: Vec<usize>,
+    firsts: Vec<f64>,
+}
+
+impl<'a> NeighbourSearch<'a> {
+    fn new(keys: &'a [Key]) -> Self {
+        let mut order: Vec<usize> = (0..keys.len()).collect();
+        order.sort_by(|&a, &b| keys[a][0].total_cmp(&keys[b][0]));
+        let firsts = order.iter().map(|&t| keys[t][0]).collect();
+        NeighbourSearch {
+            keys,
+            order,
+            firsts,
+        }
+    }
+
+    /// The nearest keys to `query` as (squared distance, index), nearest
+    /// first (index `usize::MAX` past the last found), `skip` left out.
+    fn nearest(&self, query: &Key, skip: Option<usize>) -> [(f64, usize); NEIGHBOURS] {
+        let mut best = [(f64::INFINITY, usize::MAX); NEIGHBOURS];
+        let consider = |t: usize, best: &mut [(f64, usize); NEIGHBOURS]| {
+            if Some(t) == skip {
+                return;
+            }
+            let worst = best[NEIGHBOURS - 1].0;
+            let mut d = 0.0;
+            for (ka, kb) in query.chunks_exact(4).zip(self.keys[t].chunks_exact(4)) {
+                let (e0, e1, e2, e3) = (ka[0] - kb[0], ka[1] - kb[1], ka[2] - kb[2], ka[3] - kb[3]);
+                d += (e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3);
+                if d >= worst {
+                    return;
+                }
+            }
+            let mut j = NEIGHBOURS - 1;
+            while j > 0 && best[j - 1].0 > d {
+                best[j] = best[j - 1];
+                j -= 1;
+            }
+            best[j] = (d, t);
+        };
+        let start = self.firsts.partition_point(|&x| x < query[0]);
+        let (mut left, mut right) = (start, start);
+        loop {
+            let worst = best[NEIGHBOURS - 1].0;
+            let bound = |x: f64| (query[0] - x) * (query[0] - x);
+            let l = (left > 0)
+                .then(|| bound(self.firsts[left - 1]))
+                .filter(|&b| b < worst);
+            let r = (right < self.firsts.len())
+                .then(|| bound(self.firsts[right]))
+                .filter(|&b| b < worst);
+            match (l, r) {
+                (None, None) => break,
+                (Some(a), Some(b)) if a <= b => {
+                    left -= 1;
+                    consider(self.order[left], &mut best);
+                }
+                (Some(_), None) => {
+                    left -= 1;
+                    consider(self.order[left], &mut best);
+                }
+                _ => {
+                    consider(self.order[right], &mut best);
+                    right += 1;
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::rng::Rng;
+
+    #[test]
+    fn the_neighbour_search_finds_what_a_full_scan_finds() {
+        let mut rng = Rng::new(7);
+        for n in [0, 3, 8, 9, 50, 400] {
+            // Gait-like keys: the first coordinate spread widest, and runs
+            // of equal first coordinates.
+            let keys: Vec<Key> = (0..n)
+                .map(|i| {
+                    std::array::from_fn(|c| {
+                        let x = rng.uniform() * 2.0 - 1.0;
+                        if c == 0 {
+                            100.0 * ((i / 3) as f64 * 0.37).sin()
+                        } else {
+                            10.0 * x
+                        }
+                    })
+                })
+                .collect();
+            let search = NeighbourSearch::new(&keys);
+            for q in 0..20 {
+                let query: Key = std::array::from_fn(|c| {
+                    (rng.uniform() * 2.0 - 1.0) * if c == 0 { 120.0 } else { 12.0 }
+                });
+                let skip = (n > 0 && q % 2 == 0).then(|| q % n);
+                let found = search.nearest(&query, skip);
+                let mut all: Vec<(f64, usize)> = (0..n)
+                    .filter(|&t| Some(t) != skip)
+                    .map(|t| {
+                        let d = query
+                            .iter()
+                            .zip(&keys[t])
+                            .map(|(a, b)| (a - b) * (a - b))
+                            .sum::<f64>();
+                        (d, t)
+                    })
+                    .collect();
+                all.sort_by(|a, b| a.0.total_cmp(&b.0));
+                for (j, want) in all.iter().take(NEIGHBOURS).enumerate() {
+                    assert_eq!(found[j].1, want.1, "n {n}, query {q}, rank {j}");
+                    assert!((found[j].0 - want.0).abs() <= 1e-9 * want.0.max(1.0));
+                }
+                for b in found.iter().skip(all.len().min(NEIGHBOURS)) {
+                    assert_eq!(b.1, usize::MAX);
+                }
+            }
+        }
+    }
 }
