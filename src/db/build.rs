@@ -50,14 +50,20 @@ pub fn build(
     let files = crate::ingest::expand(paths, &[])
         .map_err(|e| DbError::Input(format!("cannot list the captures: {e}")))?;
     let mut out = BuildOutcome::default();
-    let (db, created) = super::read::init_if_absent(root)?;
-    out.created = created;
-    let known: HashSet<String> = db
-        .manifest(db.current()?)?
-        .sources
-        .into_iter()
-        .map(|s| s.sha256)
-        .collect();
+    // The captures already in the database, if it exists. A new database
+    // is created only once every capture has been read, filled and
+    // extracted: a build that fails on a bad capture leaves nothing behind.
+    let existing = super::store::Db::at(root);
+    let known: HashSet<String> = if existing.exists() {
+        existing
+            .manifest(existing.current()?)?
+            .sources
+            .into_iter()
+            .map(|s| s.sha256)
+            .collect()
+    } else {
+        HashSet::new()
+    };
     let nanos: [AtomicU64; 3] = Default::default();
     let time = |k: usize, t: Instant| {
         nanos[k].fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
@@ -106,6 +112,8 @@ pub fn build(
         }
     }
     let warnings = std::mem::take(&mut all.warnings);
+    let (db, created) = super::read::init_if_absent(root)?;
+    out.created = created;
     let t3 = Instant::now();
     let skipped = std::mem::take(&mut out.commit.notes);
     let mut c = commit(

@@ -292,6 +292,35 @@ fn adding_a_subject_writes_only_its_objects_and_leaves_the_old_version_as_it_was
 }
 
 #[test]
+fn a_build_that_fails_on_a_bad_capture_leaves_nothing_behind() {
+    // One truncated capture among good ones: the build names it and exits
+    // 2; a new database is not even created, an existing one keeps its
+    // version.
+    let c = captures("db-bad-c", &[7]);
+    let good = std::fs::read(c.join("S07_W1.c3d")).unwrap();
+    std::fs::write(c.join("S07_W3.c3d"), &good[..good.len() / 3]).unwrap();
+    let db = tmp("db-bad");
+    let o = poulaine(&["db", "build", s(&db), s(&c)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("S07_W3.c3d"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!db.exists());
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&captures("db-bad-good", &[7])),
+    ]));
+    let o = poulaine(&["db", "build", s(&db), s(&c)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(current(&db), "v0001");
+    ok(&poulaine(&["db", "verify", s(&db)]));
+}
+
+#[test]
 fn a_corrupted_or_missing_object_is_named_and_refused() {
     let db = tmp("db-corrupt");
     ok(&poulaine(&[
