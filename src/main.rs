@@ -1339,6 +1339,7 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
                 message.as_deref().unwrap_or(""),
                 settings,
                 poulaine::parallel::threads(),
+                &|_, _, _| Ok(()),
                 &|| bar.inc(1),
             )?;
             bar.finish_and_clear();

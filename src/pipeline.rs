@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::fill::report::FillReport;
 use crate::report::{Block, Report};
 use crate::synth::interpolate::{Hypotheses, Method, Posture};
 use crate::synth::{Pace, Request, species::Species};
@@ -86,10 +87,14 @@ pub fn run(
             .join(", ")
     )));
 
-    // Every capture filled into `filled/` (for C3D viewers and the lab's
-    // records) with its per-gap report; the database below is built from
-    // the captures themselves, so its sources are the lab's files.
-    progress(Progress::Stage("gap filling", files.len() as u64));
+    // One pass over the captures: each is read once, filled in memory, its
+    // filled copy and report written to `filled/` (for C3D viewers and the
+    // lab's records), then extracted into the new database version, whose
+    // sources are the lab's own files.
+    progress(Progress::Stage(
+        "gap filling and database: read, fill, extract, fit, commit",
+        files.len() as u64,
+    ));
     let filled = out.join("filled");
     std::fs::create_dir_all(&filled)?;
     let set = crate::markerset::MarkerSet::load("plug-in-gait").map_err(anyhow::Error::msg)?;
@@ -110,28 +115,55 @@ pub fn run(
             name
         })
         .collect();
-    let jobs: Vec<(&PathBuf, &String)> = files.iter().zip(&names).collect();
+    let name_of: std::collections::HashMap<&Path, &String> =
+        files.iter().map(PathBuf::as_path).zip(&names).collect();
     let fill_options = crate::fill::cascade::FillOptions::default();
-    let reports = crate::parallel::map(
-        &jobs,
+    let kept = std::sync::Mutex::new(std::collections::HashMap::new());
+    let keep = |path: &Path, c: &crate::c3d::C3d, rep: &FillReport| -> Result<(), String> {
+        let name = name_of.get(path).ok_or("not among the pipeline's inputs")?;
+        crate::c3d::write_file(c, filled.join(format!("{name}.c3d")), c.storage)
+            .map_err(|e| e.to_string())?;
+        kept.lock()
+            .map_err(|_| "a filling thread failed".to_string())?
+            .insert(path.to_path_buf(), rep.clone());
+        Ok(())
+    };
+    let db_path = out.join("db");
+    let b = crate::db::build::build(
+        &db_path,
+        &files,
+        &set,
+        &fill_options,
+        &crate::gait::extract::ExtractOptions::default(),
+        "poulaine pipeline",
+        serde_json::json!({"pipeline": true}),
         crate::parallel::threads(),
-        &|&(input, name): &(&PathBuf, &String)| {
-            let r = crate::fill::file::fill_file(
+        &keep,
+        &step,
+    )?;
+    let mut kept = kept
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a filling thread failed"))?;
+    // Captures the database had already (a second run into this folder)
+    // were skipped by the build: filled here, for `filled/` and the table.
+    let mut reports = Vec::with_capacity(files.len());
+    for (input, name) in files.iter().zip(&names) {
+        let rep = match kept.remove(input) {
+            Some(rep) => rep,
+            None => crate::fill::file::fill_file(
                 input,
                 &filled.join(format!("{name}.c3d")),
                 &fill_options,
                 false,
                 Some(&set),
-            );
-            step();
-            r
-        },
-        &|| {},
-    );
+            )?,
+        };
+        reports.push(rep);
+    }
+    let jobs: Vec<(&PathBuf, &String)> = files.iter().zip(&names).collect();
     let mut rows = Vec::new();
     let (mut gaps_total, mut left_total) = (0, 0);
-    for ((input, name), r) in jobs.iter().zip(reports) {
-        let rep = r.map_err(|e| anyhow::anyhow!("{e}"))?;
+    for ((input, name), rep) in jobs.iter().zip(reports) {
         let mut json = serde_json::to_string_pretty(&rep)?;
         json.push('\n');
         crate::atomic::write_atomic(&filled.join(format!("{name}.fill.json")), json.as_bytes())?;
@@ -197,22 +229,6 @@ pub fn run(
         rows,
     ));
 
-    progress(Progress::Stage(
-        "database: read, fill, extract, fit, commit",
-        files.len() as u64,
-    ));
-    let db_path = out.join("db");
-    let b = crate::db::build::build(
-        &db_path,
-        &files,
-        &set,
-        &crate::fill::cascade::FillOptions::default(),
-        &crate::gait::extract::ExtractOptions::default(),
-        "poulaine pipeline",
-        serde_json::json!({"pipeline": true}),
-        crate::parallel::threads(),
-        &step,
-    )?;
     let db = crate::db::Db::at(&db_path);
     let show = crate::db::show(&db, None)?;
     let version = show["version"].as_u64().unwrap_or(0);

@@ -10,7 +10,10 @@ use std::time::Instant;
 
 use super::DbError;
 use super::commit::{CommitOutcome, Extracted, commit};
-use crate::fill::cascade::{FillOptions, fill};
+use crate::c3d::C3d;
+use crate::fill::cascade::FillOptions;
+use crate::fill::file::fill_capture;
+use crate::fill::report::FillReport;
 use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture};
 use crate::markerset::MarkerSet;
 
@@ -32,9 +35,15 @@ pub struct BuildOutcome {
     pub created: bool,
 }
 
+/// What a caller may do with each new capture once its gaps are filled
+/// (the pipeline writes the filled copy and its report): the capture's
+/// path, the filled capture, the fill's report; an error stops the build.
+pub type OnFilled<'a> = &'a (dyn Fn(&Path, &C3d, &FillReport) -> Result<(), String> + Sync);
+
 /// Builds captures `paths` (files, or folders searched recursively) into
 /// the database at `root` (created when absent), on `threads` threads,
-/// calling `progress` after each capture.
+/// calling `on_filled` on each new capture once filled and `progress`
+/// after each capture.
 #[allow(clippy::too_many_arguments)]
 pub fn build(
     root: &Path,
@@ -45,6 +54,7 @@ pub fn build(
     message: &str,
     settings: serde_json::Value,
     threads: usize,
+    on_filled: OnFilled<'_>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<BuildOutcome, DbError> {
     let files = crate::ingest::expand(paths, &[])
@@ -80,19 +90,26 @@ pub fn build(
                 return Ok(None);
             }
             let t1 = Instant::now();
-            let mut t = crate::fill::markers::trajectories(&c);
-            t.apply_marker_set(set);
-            let fills = fill(&t.markers(), fill_options);
-            let filled = fills.iter().filter(|g| g.filled.is_some()).count();
-            crate::fill::apply(&mut c, &t, &fills);
-            drop(t);
+            let report = fill_capture(
+                &mut c,
+                &path.display().to_string(),
+                fill_options,
+                false,
+                Some(set),
+            );
             time(1, t1);
+            on_filled(path, &c, &report)
+                .map_err(|e| DbError::Input(format!("{}: {e}", path.display())))?;
             let t2 = Instant::now();
             let mut tables = ExtractTables::default();
             extract_capture(path, &c, sha, set, extract_options, &mut tables)
                 .map_err(|e| DbError::Input(e.to_string()))?;
             time(2, t2);
-            Ok(Some((tables, filled, fills.len() - filled)))
+            Ok(Some((
+                tables,
+                report.gaps.len() - report.unfilled,
+                report.unfilled,
+            )))
         },
         progress,
     );

@@ -21,19 +21,29 @@ pub fn fill_file(
     set: Option<&super::markerset::MarkerSet>,
 ) -> c3d::Result<FillReport> {
     let mut c = c3d::read_file(input)?;
+    let report = fill_capture(&mut c, &input.display().to_string(), o, with_self_test, set);
+    let storage = c.storage;
+    c3d::write_file(&c, output, storage)?;
+    Ok(report)
+}
+
+/// Fills the decoded capture `c` in place (named `name` in the report)
+/// and returns the report: what [`fill_file`] does between reading and
+/// writing, for callers that hold the capture already (`db build`, the
+/// pipeline).
+pub fn fill_capture(
+    c: &mut c3d::C3d,
+    name: &str,
+    o: &FillOptions,
+    with_self_test: bool,
+    set: Option<&super::markerset::MarkerSet>,
+) -> FillReport {
     // The reader refuses a frame rate that is not a positive number.
-    let mut t = markers::trajectories(&c);
+    let mut t = markers::trajectories(c);
     let lacking = set.map(|s| (s.name.clone(), t.apply_marker_set(s)));
     let m = t.markers();
     let fills = fill(&m, o);
-    let mut report = build(
-        &input.display().to_string(),
-        &t,
-        c.first_frame,
-        o.max_gap_s,
-        &o.methods,
-        &fills,
-    );
+    let mut report = build(name, &t, c.first_frame, o.max_gap_s, &o.methods, &fills);
     report.skipped_points = (0..c.points.count)
         .filter(|i| !t.points.contains(i))
         .map(|i| c.normalised_label(i).to_string())
@@ -53,10 +63,8 @@ pub fn fill_file(
     if with_self_test {
         report.self_test = Some(self_test(&m, &LENGTHS_S, &o.methods, 20));
     }
-    apply(&mut c, &t, &fills);
-    let storage = c.storage;
-    c3d::write_file(&c, output, storage)?;
-    Ok(report)
+    apply(c, &t, &fills);
+    report
 }
 
 /// A folder to fill: its captures, found below it recursively, and where
