@@ -487,34 +487,54 @@ fn beyond(c: &P3, q: &P3, d2: f64) -> (f64, P3) {
     )
 }
 
-/// The nearest point of the closed polyline through `path` to `p`, and
-/// the squared distance.
-fn nearest_on_path(p: &P3, path: &[P3]) -> (P3, f64) {
-    nearest_in(p, path, 0, path.len())
+/// The closed polyline through a cycle's samples, with each step's vector
+/// and squared length computed once: a fit measures the curve's distance
+/// to it thousands of times.
+struct Polyline<'a> {
+    points: &'a [P3],
+    steps: Vec<(P3, f64)>,
 }
 
-/// The same over the `count` polyline steps from sample `first` (cyclic).
-fn nearest_in(p: &P3, path: &[P3], first: usize, count: usize) -> (P3, f64) {
-    let n = path.len();
-    let mut best = (path[first % n], f64::INFINITY);
-    for s in 0..count.min(n) {
-        let i = (first + s) % n;
-        let (a, b) = (&path[i], &path[(i + 1) % n]);
-        let ab: P3 = std::array::from_fn(|k| b[k] - a[k]);
-        let len2: f64 = ab.iter().map(|x| x * x).sum();
-        let t = if len2 > 0.0 {
-            (0..3).map(|k| (p[k] - a[k]) * ab[k]).sum::<f64>() / len2
-        } else {
-            0.0
-        }
-        .clamp(0.0, 1.0);
-        let q: P3 = std::array::from_fn(|k| a[k] + t * ab[k]);
-        let d = dist2(p, &q);
-        if d < best.1 {
-            best = (q, d);
-        }
+impl<'a> Polyline<'a> {
+    fn new(points: &'a [P3]) -> Self {
+        let n = points.len();
+        let steps = (0..n)
+            .map(|i| {
+                let (a, b) = (&points[i], &points[(i + 1) % n]);
+                let ab: P3 = std::array::from_fn(|k| b[k] - a[k]);
+                let len2: f64 = ab.iter().map(|x| x * x).sum();
+                (ab, len2)
+            })
+            .collect();
+        Polyline { points, steps }
     }
-    best
+
+    /// The nearest point to `p`, and the squared distance.
+    fn nearest(&self, p: &P3) -> (P3, f64) {
+        self.nearest_in(p, 0, self.points.len())
+    }
+
+    /// The same over the `count` steps from sample `first` (cyclic).
+    fn nearest_in(&self, p: &P3, first: usize, count: usize) -> (P3, f64) {
+        let n = self.points.len();
+        let mut best = (self.points[first % n], f64::INFINITY);
+        for s in 0..count.min(n) {
+            let i = (first + s) % n;
+            let (a, (ab, len2)) = (&self.points[i], &self.steps[i]);
+            let t = if *len2 > 0.0 {
+                (0..3).map(|k| (p[k] - a[k]) * ab[k]).sum::<f64>() / len2
+            } else {
+                0.0
+            }
+            .clamp(0.0, 1.0);
+            let q: P3 = std::array::from_fn(|k| a[k] + t * ab[k]);
+            let d = dist2(p, &q);
+            if d < best.1 {
+                best = (q, d);
+            }
+        }
+        best
+    }
 }
 
 /// The two-sided distance of `model` to the captured `path`: the RMS of
@@ -522,11 +542,13 @@ fn nearest_in(p: &P3, path: &[P3], first: usize, count: usize) -> (P3, f64) {
 /// the path beyond [`PATH_TOLERANCE_MM`] (16 points a segment), each side
 /// weighted equally, mm.
 pub fn symmetric_rms(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
-    two_sided(model, path, params, |k, u| {
+    let polyline = Polyline::new(path);
+    let beyond_path = curve_points().map(|(k, u)| {
         let c = model.point(k, u);
-        let (q, d2) = nearest_on_path(&c, path);
+        let (q, d2) = polyline.nearest(&c);
         beyond(&c, &q, d2).0
-    })
+    });
+    two_sided(model, path, params, beyond_path)
 }
 
 /// The (segment, parameter) of the curve points whose distance to the
@@ -536,13 +558,13 @@ fn curve_points() -> impl Iterator<Item = (usize, f64)> {
     (0..4).flat_map(|k| (0..CURVE_POINTS).map(move |j| (k, (j as f64 + 0.5) / CURVE_POINTS as f64)))
 }
 
-/// The two-sided RMS of `model` to `path`, each curve point's distance
-/// beyond the tolerance given by `beyond_path`.
+/// The two-sided RMS of `model` to `path`, given the curve points'
+/// distances beyond the tolerance (in [`curve_points`] order).
 fn two_sided(
     model: &HermiteLoop,
     path: &[P3],
     params: &[(usize, f64)],
-    beyond_path: impl Fn(usize, f64) -> f64,
+    beyond_path: impl Iterator<Item = f64>,
 ) -> f64 {
     let samples: f64 = path
         .iter()
@@ -550,10 +572,7 @@ fn two_sided(
         .map(|(s, &(k, u))| dist2(&model.point(k, u), s))
         .sum::<f64>()
         / path.len() as f64;
-    let curve: f64 = curve_points()
-        .map(|(k, u)| beyond_path(k, u).powi(2))
-        .sum::<f64>()
-        / (4 * CURVE_POINTS) as f64;
+    let curve: f64 = beyond_path.map(|d| d.powi(2)).sum::<f64>() / (4 * CURVE_POINTS) as f64;
     ((samples + curve) / 2.0).sqrt()
 }
 
@@ -582,31 +601,60 @@ const SEARCH_WINDOW: usize = 8;
 /// with its distance beyond the tolerance, searching near its place.
 fn curve_pair(
     model: &HermiteLoop,
-    path: &[P3],
+    path: &Polyline<'_>,
     ranges: &[(usize, usize); 4],
     k: usize,
     u: f64,
 ) -> (f64, P3) {
     let c = model.point(k, u);
     let (start, len) = ranges[k];
-    let n = path.len();
+    let n = path.points.len();
     let centre = start + (u * len as f64).round() as usize;
     let first = (centre + n - SEARCH_WINDOW) % n;
-    let (q, d2) = nearest_in(&c, path, first, 2 * SEARCH_WINDOW + 1);
+    let (q, d2) = path.nearest_in(&c, first, 2 * SEARCH_WINDOW + 1);
     beyond(&c, &q, d2)
 }
 
-/// [`symmetric_rms`] with the path searched near each curve point.
+/// A curve point's pair: its segment and parameter, the target pulling it
+/// back to the path, and its distance beyond the tolerance.
+type CurvePair = (usize, f64, P3, f64);
+
+/// [`symmetric_rms`] with the path searched near each curve point, and
+/// every curve point's pair, which the next least-squares step of
+/// [`refine_two_sided`] uses (the samples keep their segments there, so
+/// `ranges` hold throughout).
+fn score_and_pairs(
+    model: &HermiteLoop,
+    path: &Polyline<'_>,
+    params: &[(usize, f64)],
+    ranges: &[(usize, usize); 4],
+) -> (f64, Vec<CurvePair>) {
+    let pairs: Vec<CurvePair> = curve_points()
+        .map(|(k, u)| {
+            let (over, target) = curve_pair(model, path, ranges, k, u);
+            (k, u, target, over)
+        })
+        .collect();
+    let score = two_sided(model, path.points, params, pairs.iter().map(|p| p.3));
+    (score, pairs)
+}
+
+/// [`score_and_pairs`]' score alone.
 fn two_sided_score(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
     let ranges = segment_ranges(params);
-    two_sided(model, path, params, |k, u| {
-        curve_pair(model, path, &ranges, k, u).0
-    })
+    score_and_pairs(model, &Polyline::new(path), params, &ranges).0
 }
 
 /// A trial step: the model, the samples' parameters, its two-sided score,
-/// the samples' RMS and max distances.
-type Trial = (HermiteLoop, Vec<(usize, f64)>, f64, f64, f64);
+/// the samples' RMS and max distances, its curve points' pairs.
+type Trial = (
+    HermiteLoop,
+    Vec<(usize, f64)>,
+    f64,
+    f64,
+    f64,
+    Vec<CurvePair>,
+);
 
 /// Refines `start` on the two-sided distance: each iteration projects the
 /// samples onto the curve and the curve's points farther than the
@@ -618,16 +666,15 @@ fn refine_two_sided(path: &[P3], start: &CoonsFit) -> CoonsFit {
     let mut model = start.model;
     let mut params = start.params.clone();
     project_all(&model, path, &mut params);
-    let mut score = two_sided_score(&model, path, &params);
-    let weight = path.len() as f64 / (4 * CURVE_POINTS) as f64;
+    let polyline = Polyline::new(path);
     let ranges = segment_ranges(&params);
+    let (mut score, mut pairs) = score_and_pairs(&model, &polyline, &params, &ranges);
+    let weight = path.len() as f64 / (4 * CURVE_POINTS) as f64;
     for _ in 0..TWO_SIDED_ITERATIONS {
-        let curve_pairs: Vec<(usize, f64, P3, f64)> = curve_points()
-            .filter_map(|(k, u)| {
-                let (over, target) = curve_pair(&model, path, &ranges, k, u);
-                (over > 0.0).then_some((k, u, target, weight))
-            })
-            .collect();
+        let curve_pairs = pairs
+            .iter()
+            .filter(|p| p.3 > 0.0)
+            .map(|&(k, u, target, _)| (k, u, target, weight));
         let rows = path
             .iter()
             .zip(&params)
@@ -651,18 +698,19 @@ fn refine_two_sided(path: &[P3], start: &CoonsFit) -> CoonsFit {
             };
             let mut trial_params = params.clone();
             let (rms, max) = reproject(&trial, path, &mut trial_params);
-            let trial_score = two_sided_score(&trial, path, &trial_params);
+            let (trial_score, trial_pairs) =
+                score_and_pairs(&trial, &polyline, &trial_params, &ranges);
             if pick.as_ref().is_none_or(|p| trial_score < p.2) {
-                pick = Some((trial, trial_params, trial_score, rms, max));
+                pick = Some((trial, trial_params, trial_score, rms, max, trial_pairs));
             }
         }
-        let Some((trial, trial_params, trial_score, rms, max)) = pick else {
+        let Some((trial, trial_params, trial_score, rms, max, trial_pairs)) = pick else {
             break;
         };
         if trial_score.is_nan() || trial_score >= score * (1.0 - 1e-6) {
             break;
         }
-        (model, params, score) = (trial, trial_params, trial_score);
+        (model, params, score, pairs) = (trial, trial_params, trial_score, trial_pairs);
         best = CoonsFit {
             model,
             rms_mm: rms,
