@@ -114,16 +114,33 @@ impl HermiteLoop {
     }
 
     /// Newton's method alone from `u0` (a warm start: the parameter of
-    /// the previous iteration), clamped to [0, 1].
+    /// the previous iteration), clamped to [0, 1]. The segment is taken in
+    /// its power form C(u) = a0 + a1 u + a2 u² + a3 u³ once, so that each
+    /// step's point and two derivatives cost a few multiplications (the
+    /// fit calls this for every sample at every step; the same curve as
+    /// the Hermite form to rounding).
     pub fn newton(&self, segment: usize, s: &P3, u0: f64) -> f64 {
+        let (p0, t0, p1, t1) = self.ends(segment);
+        // Per axis, the coefficients of C(u) - s.
+        let a: [[f64; 4]; 3] = std::array::from_fn(|k| {
+            [
+                p0[k] - s[k],
+                t0[k],
+                3.0 * (p1[k] - p0[k]) - 2.0 * t0[k] - t1[k],
+                2.0 * (p0[k] - p1[k]) + t0[k] + t1[k],
+            ]
+        });
         let mut u = u0.clamp(0.0, 1.0);
         for _ in 0..8 {
-            let c = self.point(segment, u);
-            let d1 = self.derivative(segment, u);
-            let dd = self.second_derivative(segment, u);
-            let r: P3 = std::array::from_fn(|a| c[a] - s[a]);
-            let f = dot(&r, &d1);
-            let df = dot(&d1, &d1) + dot(&r, &dd);
+            // f = (C - s)·C', f' = C'·C' + (C - s)·C''.
+            let (mut f, mut df) = (0.0, 0.0);
+            for c in &a {
+                let r = c[0] + u * (c[1] + u * (c[2] + u * c[3]));
+                let d1 = c[1] + u * (2.0 * c[2] + 3.0 * u * c[3]);
+                let dd = 2.0 * c[2] + 6.0 * u * c[3];
+                f += r * d1;
+                df += d1 * d1 + r * dd;
+            }
             if df <= 0.0 || !df.is_finite() {
                 break;
             }
@@ -151,10 +168,6 @@ impl HermiteLoop {
 /// Squared distance.
 pub fn dist2(a: &P3, b: &P3) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).powi(2)).sum()
-}
-
-fn dot(a: &P3, b: &P3) -> f64 {
-    (0..3).map(|i| a[i] * b[i]).sum()
 }
 
 #[cfg(test)]
@@ -199,5 +212,23 @@ mod tests {
         // Projection finds a point's own parameter.
         let s = l.point(3, 0.37);
         assert!((l.project(3, &s, 0.8) - 0.37).abs() < 1e-9);
+        // Newton in the power form stops where the Hermite form says the
+        // distance is stationary, from points off the curve too.
+        for k in 0..4 {
+            for &(u, off) in &[(0.2, 5.0), (0.5, -12.0), (0.83, 30.0)] {
+                let c = l.point(k, u);
+                let n = l.derivative(k, u);
+                // Off the curve along a normal in the plane y = 0.
+                let normal = [-n[2], 0.0, n[0]];
+                let len = (normal[0] * normal[0] + normal[2] * normal[2]).sqrt();
+                let s = [
+                    c[0] + off * normal[0] / len,
+                    c[1],
+                    c[2] + off * normal[2] / len,
+                ];
+                let found = l.newton(k, &s, u + 0.05);
+                assert!((found - u).abs() < 1e-6, "segment {k}: {found} vs {u}");
+            }
+        }
     }
 }
