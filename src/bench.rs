@@ -272,8 +272,14 @@ pub struct IkBench {
     pub us_per_step_dls: f64,
     /// The damped pseudo-inverse alone, J given, µs.
     pub us_per_dls_solve: f64,
-    /// The largest ankle error over the frames, mm.
+    /// The largest ankle error over the frames with the null-space
+    /// search (the solve `synth` runs), mm.
     pub ankle_error_max_mm: f64,
+    /// The same for the minimum-norm solve alone, mm: without secondary
+    /// tasks the posture drifts in the null space from cycle to cycle
+    /// until the leg straightens and the target leaves its reach (after
+    /// about 48 cycles of this path), which is what the tasks are for.
+    pub ankle_error_max_mm_dls: f64,
     /// Mean secondary-cost evaluations per frame.
     pub evaluations_per_frame: f64,
 }
@@ -341,7 +347,8 @@ pub fn bench_ik(frames: usize) -> IkBench {
         frames_per_s_dls: fps_dls,
         us_per_step_dls: us_step,
         us_per_dls_solve: us_solve,
-        ankle_error_max_mm: worst_mds.max(worst_dls),
+        ankle_error_max_mm: worst_mds,
+        ankle_error_max_mm_dls: worst_dls,
         evaluations_per_frame: evals as f64 / frames as f64,
     }
 }

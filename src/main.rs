@@ -1038,14 +1038,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 emitln!("{}", serde_json::to_string(&r)?);
             } else {
                 emitln!(
-                    "{} frames: {:.0} frames/s with the null-space search ({:.1} evaluations a frame), {:.0} frames/s without; one damped least-squares step {:.2} µs (the solve alone {:.2} µs); largest ankle error {:.2e} mm",
+                    "{} frames: {:.0} frames/s with the null-space search ({:.1} evaluations a frame), {:.0} frames/s without; one damped least-squares step {:.2} µs (the solve alone {:.2} µs); largest ankle error {:.2e} mm with the search, {:.2e} mm without (the minimum-norm posture drifts from cycle to cycle)",
                     r.frames,
                     r.frames_per_s_mds,
                     r.evaluations_per_frame,
                     r.frames_per_s_dls,
                     r.us_per_step_dls,
                     r.us_per_dls_solve,
-                    r.ankle_error_max_mm
+                    r.ankle_error_max_mm,
+                    r.ankle_error_max_mm_dls
                 );
             }
         }
