@@ -160,10 +160,9 @@ pub fn run(
         };
         reports.push(rep);
     }
-    let jobs: Vec<(&PathBuf, &String)> = files.iter().zip(&names).collect();
     let mut rows = Vec::new();
     let (mut gaps_total, mut left_total) = (0, 0);
-    for ((input, name), rep) in jobs.iter().zip(reports) {
+    for ((input, name), rep) in files.iter().zip(&names).zip(reports) {
         let mut json = serde_json::to_string_pretty(&rep)?;
         json.push('\n');
         crate::atomic::write_atomic(&filled.join(format!("{name}.fill.json")), json.as_bytes())?;
