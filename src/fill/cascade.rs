@@ -76,16 +76,24 @@ pub fn probe_error(
     method: Method,
     probes: &[(Gap, std::ops::Range<usize>)],
 ) -> Option<f64> {
+    probe_error_in(m, method, probes, &mut m.valid.to_vec())
+}
+
+/// [`probe_error`] with `valid`, a copy of `m.valid`, as the workspace the
+/// probes are hidden in (given back as it came): one copy serves every
+/// probe of a gap length.
+fn probe_error_in(
+    m: &Markers,
+    method: Method,
+    probes: &[(Gap, std::ops::Range<usize>)],
+    valid: &mut [bool],
+) -> Option<f64> {
     let mut errors = Vec::new();
-    let mut valid = m.valid.to_vec();
     for (probe, measured) in probes {
         for f in probe.range() {
             valid[f * m.count + probe.marker] = false;
         }
-        let hidden = Markers {
-            valid: &valid,
-            ..*m
-        };
+        let hidden = Markers { valid, ..*m };
         if let Ok((p, _)) = method.run(&hidden, probe) {
             let offset = measured.start - probe.first;
             errors.push(rmse(
@@ -123,13 +131,14 @@ pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>
     };
     let stretches = super::self_test::stretches(m, len, probes, 0xf111);
     let mut out = [None; 4];
+    let mut valid = m.valid.to_vec();
     for (i, method) in Method::ALL.into_iter().enumerate() {
         if !o.methods.contains(&method) {
             continue;
         }
         let errors: Vec<f64> = stretches
             .iter()
-            .filter_map(|g| probe_error(m, method, &[(*g, g.first..g.last + 1)]))
+            .filter_map(|g| probe_error_in(m, method, &[(*g, g.first..g.last + 1)], &mut valid))
             .collect();
         if !errors.is_empty() {
             out[i] = Some(errors.iter().sum::<f64>() / errors.len() as f64);

@@ -1,19 +1,20 @@
 //! Low-rank reconstruction from all markers, after Gløersen & Federolf 2016
 //! (PredictMissingMarkers), changed where `poulaine bench fill` showed it
 //! pays: the donors are the markers measured through the gap, trained on
-//! every frame of the trial where the marker and they are all measured;
-//! positions are taken relative to
-//! the donors' centroid in each frame (the walk's translation is not a
-//! shape to learn), for gaps from 0.15 s in axes that turn with the
-//! nearest donors ([`super::local_axes`]: the limb's rotation is not one
-//! either); donors are weighted by their closeness to the gapped
-//! marker; the principal components of the donors over the frames where
-//! the marker is seen are regressed onto it, with ridge shrinkage, and the
-//! regression predicts it through the gap (principal component regression), corrected by the
-//! residuals of the training frames whose donors looked most alike. The
-//! prediction is then offset to meet the measured samples at both ends. Other markers'
-//! simultaneous gaps cost training frames, or remove those markers from the
-//! donors when they miss too much of the window.
+//! the frames of the whole trial where the marker and they are all
+//! measured (about [`FIT_FRAMES`] of them spread over it fit the model);
+//! positions are taken relative to the donors' centroid in each frame (the
+//! walk's translation is not a shape to learn), for gaps from 0.15 s in
+//! axes that turn with the nearest donors ([`super::local_axes`]: the
+//! limb's rotation is not one either); donors are weighted by their
+//! closeness to the gapped marker; the principal components of the donors
+//! over the frames where the marker is seen are regressed onto it, with
+//! ridge shrinkage, and the regression predicts it through the gap
+//! (principal component regression), corrected by the residuals of the
+//! training frames whose donors looked most alike. The prediction is then
+//! offset to meet the measured samples at both ends. Other markers'
+//! simultaneous gaps cost training frames, or remove those markers from
+//! the donors when they miss too much of the window.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
@@ -30,6 +31,16 @@ pub const LEAD_COMPONENTS: usize = 6;
 pub const VELOCITY_LAG: usize = 3;
 /// Weight of that velocity against position.
 pub const VELOCITY_WEIGHT: f64 = 4.0;
+
+/// Training frames the components and the regression are fitted on: every
+/// one of a shorter trial, one in two, three... of a longer one so that
+/// between this many and twice as many remain. Consecutive frames at
+/// 100 Hz add little to a 30 × 30 covariance; the residual correction
+/// still searches every training frame. Measured on the corpus
+/// evaluation (40 windows per line): every line within 0.01 mm of fitting
+/// on all frames, the cascade 11 % fewer instructions (fitting on a third
+/// of the frames *and* searching only those: errors up to 7 % higher).
+pub const FIT_FRAMES: usize = 120;
 
 /// Donors used at most, the nearest.
 pub const MAX_DONORS: usize = 10;
@@ -94,6 +105,9 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         donors.pop();
     };
     donors.sort();
+    // The frames the fit uses: every `stride`th training frame.
+    let stride = (train.len() / FIT_FRAMES).max(1);
+    let fit: Vec<usize> = train.iter().copied().step_by(stride).collect();
     let centroid = |f: usize| -> [f64; 3] {
         let mut c = [0.0; 3];
         for &d in &donors {
@@ -145,8 +159,13 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         match &axes {
             None => v,
             Some(r) => {
-                let r = &r[i];
-                [0, 1, 2].map(|a| r[(0, a)] * v[0] + r[(1, a)] * v[1] + r[(2, a)] * v[2])
+                // Columns of the stored (column-major) rotation.
+                let [x, y, z] = r[i].data.0;
+                [
+                    x[0] * v[0] + x[1] * v[1] + x[2] * v[2],
+                    y[0] * v[0] + y[1] * v[1] + y[2] * v[2],
+                    z[0] * v[0] + z[1] * v[1] + z[2] * v[2],
+                ]
             }
         }
     };
@@ -154,8 +173,8 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         match &axes {
             None => [y[0] + c[0], y[1] + c[1], y[2] + c[2]],
             Some(r) => {
-                let r = &r[i];
-                [0, 1, 2].map(|k| c[k] + r[(k, 0)] * y[0] + r[(k, 1)] * y[1] + r[(k, 2)] * y[2])
+                let [a0, a1, a2] = r[i].data.0;
+                [0, 1, 2].map(|k| c[k] + a0[k] * y[0] + a1[k] * y[1] + a2[k] * y[2])
             }
         }
     };
@@ -163,32 +182,38 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // frames × features matrix (column-major: the centring below works
     // on columns).
     let centroids: Vec<[f64; 3]> = (lo..hi).map(centroid).collect();
-    let mut all = DMatrix::<f64>::zeros(hi - lo, cols);
-    for (i, f) in (lo..hi).enumerate() {
-        let c = centroids[i];
-        for (j, (&d, w)) in donors.iter().zip(&weights).enumerate() {
-            let p = to_local(i, m.at(f, d), c);
-            for k in 0..3 {
-                all[(i, 3 * j + k)] = p[k] * w;
+    let rows = hi - lo;
+    let mut all = DMatrix::<f64>::zeros(rows, cols);
+    {
+        let data = all.as_mut_slice();
+        for (i, f) in (lo..hi).enumerate() {
+            let c = centroids[i];
+            for (j, (&d, w)) in donors.iter().zip(&weights).enumerate() {
+                let p = to_local(i, m.at(f, d), c);
+                for k in 0..3 {
+                    data[(3 * j + k) * rows + i] = p[k] * w;
+                }
             }
         }
     }
-    let x = all.select_rows(train.iter().map(|f| f - lo).collect::<Vec<_>>().iter());
-    let y = DMatrix::from_fn(train.len(), 3, |i, k| {
-        let f = train[i];
+    // The training frames' rows, column by column.
+    let nt = fit.len();
+    let mut xc = DMatrix::<f64>::zeros(nt, cols);
+    for (dst, src) in xc
+        .as_mut_slice()
+        .chunks_exact_mut(nt)
+        .zip(all.as_slice().chunks_exact(rows))
+    {
+        for (x, &f) in dst.iter_mut().zip(&fit) {
+            *x = src[f - lo];
+        }
+    }
+    let mut yc = DMatrix::from_fn(nt, 3, |i, k| {
+        let f = fit[i];
         to_local(f - lo, m.at(f, gap.marker), centroids[f - lo])[k]
     });
-    let mx = x.row_mean();
-    let my = y.row_mean();
-    let centre = |a: &mut DMatrix<f64>, mean: &nalgebra::RowDVector<f64>| {
-        for (j, mut col) in a.column_iter_mut().enumerate() {
-            col.add_scalar_mut(-mean[j]);
-        }
-    };
-    let mut xc = x;
-    centre(&mut xc, &mx);
-    let mut yc = y;
-    centre(&mut yc, &my);
+    let mx = centre_columns(&mut xc, None);
+    let my = centre_columns(&mut yc, None);
     let cov = xc.transpose() * &xc;
     let eig = SymmetricEigen::new(cov);
     let mut order: Vec<usize> = (0..cols).collect();
@@ -197,7 +222,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     if total <= 0.0 {
         return Err(Refusal::TooFewDonors);
     }
-    let cap = (train.len() / 3).clamp(1, cols);
+    let cap = (fit.len() / 3).clamp(1, cols);
     let mut kept = Vec::new();
     let mut weight = Vec::new();
     let mut acc = 0.0;
@@ -218,7 +243,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // shrunk by its ridge weight (the scores' products with the marker,
     // (XV)ᵀY, taken as Vᵀ(XᵀY): the same, with far fewer operations).
     let v = DMatrix::from_fn(cols, kept.len(), |r, c| eig.eigenvectors[(r, kept[c])]);
-    let mut b = v.transpose() * (xc.transpose() * &yc);
+    let mut b = v.tr_mul(&xc.tr_mul(&yc));
     for (c, &i) in kept.iter().enumerate() {
         let l = eig.eigenvalues[i];
         for k in 0..3 {
@@ -227,12 +252,19 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     }
     // Coefficients from features straight to the marker: V·B.
     let vb = &v * &b;
-    // Scores and linear predictions of every window frame, in two products.
-    centre(&mut all, &mx);
+    // Scores and linear predictions of every frame, in one product: the
+    // first components' scores (the neighbour keys; the others are not
+    // used) beside the marker's prediction.
+    centre_columns(&mut all, Some(&mx));
     let lead = kept.len().min(LEAD_COMPONENTS);
-    // Only the first components' scores are used (the neighbour keys).
-    let scores_all = &all * v.columns(0, lead);
-    let yhat_all = &all * &vb;
+    let mut coefficients = DMatrix::<f64>::zeros(cols, lead + 3);
+    coefficients
+        .columns_mut(0, lead)
+        .copy_from(&v.columns(0, lead));
+    coefficients.columns_mut(lead, 3).copy_from(&vb);
+    let products = &all * &coefficients;
+    let scores_all = products.columns(0, lead);
+    let yhat_all = products.columns(lead, 3);
     let linear = |f: usize| -> [f64; 3] {
         let (i, c) = (f - lo, centroids[f - lo]);
         to_global(i, [0, 1, 2].map(|k| yhat_all[(i, k)] + my[k]), c)
@@ -306,6 +338,29 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
     let out = super::blend_to_ends(gap, (a, e0), (bb, e1), predict);
     Ok((out, donors))
+}
+
+/// Subtracts from each column of `a` its mean, or `mean` when given, and
+/// returns what was subtracted. On the matrix's column-major storage
+/// directly: nalgebra's per-column views and `row_mean` go through a
+/// generic strided iterator that cost a tenth of the fill's time.
+fn centre_columns(a: &mut DMatrix<f64>, mean: Option<&[f64]>) -> Vec<f64> {
+    let n = a.nrows();
+    if n == 0 {
+        return vec![0.0; a.ncols()];
+    }
+    let mut out = Vec::with_capacity(a.ncols());
+    for (j, col) in a.as_mut_slice().chunks_exact_mut(n).enumerate() {
+        let m = match mean {
+            Some(mean) => mean[j],
+            None => col.iter().sum::<f64>() / n as f64,
+        };
+        for e in col.iter_mut() {
+            *e -= m;
+        }
+        out.push(m);
+    }
+    out
 }
 
 /// A neighbour-search key: the first components' scores and velocities.

@@ -25,12 +25,18 @@ fn v(p: [f64; 3]) -> V3 {
     V3::new(p[0], p[1], p[2])
 }
 
+/// Frames a distance's standard deviation is taken on, at least: every
+/// frame of a shorter trial, about this many spread over a longer one (the
+/// skin's motion repeats each cycle: on the corpus evaluation the donors
+/// and errors are those of every frame, in a quarter of the time).
+pub const SD_FRAMES: usize = 120;
+
 /// Standard deviation of the distance between markers `a` and `b` over
-/// the frames where both are measured (None with fewer than 10 such
-/// frames).
+/// about [`SD_FRAMES`] frames spread over the trial, those where both are
+/// measured (None with fewer than 10 such frames).
 pub fn distance_sd(m: &Markers, a: usize, b: usize) -> Option<f64> {
     let (mut n, mut s, mut s2) = (0usize, 0.0, 0.0);
-    for f in 0..m.frames {
+    for f in (0..m.frames).step_by((m.frames / SD_FRAMES).max(1)) {
         if m.is_valid(f, a) && m.is_valid(f, b) {
             let d = (v(m.at(f, a)) - v(m.at(f, b))).norm();
             n += 1;
