@@ -9,9 +9,10 @@
 //! limb's rotation is not one either); donors are weighted by their
 //! closeness to the gapped marker; the principal components of the donors
 //! over the frames where the marker is seen are regressed onto it, with
-//! ridge shrinkage, and the regression predicts it through the gap
-//! (principal component regression), corrected by the residuals of the
-//! training frames whose donors looked most alike. The prediction is then
+//! ridge shrinkage (which is ridge regression on the donors: one Cholesky
+//! solve, no eigendecomposition), and the regression predicts it through
+//! the gap, corrected by the residuals of the training frames whose donors
+//! looked most alike in the leading components. The prediction is then
 //! offset to meet the measured samples at both ends. Other markers'
 //! simultaneous gaps cost training frames, or remove those markers from
 //! the donors when they miss too much of the window.
@@ -45,17 +46,16 @@ pub const FIT_FRAMES: usize = 120;
 /// Donors used at most, the nearest.
 pub const MAX_DONORS: usize = 10;
 
-/// Fraction of the donors' variance the kept components explain: nearly
-/// all of it. On gait data the small components still carry the marker
-/// (measured: 99.9 % gives errors 2-3 times those of 99.999 %).
-pub const VARIANCE_KEPT: f64 = 0.99999;
-
 /// Ridge shrinkage of the regression on the components, as a share of
 /// the donors' total variance: component i's coefficient is scaled by
 /// λi / (λi + RIDGE · Σλ), so the small components, which the few
 /// training frames estimate worst and which carry the marker less, weigh
-/// less instead of all or nothing (measured on the corpus evaluation: the
-/// errors of 0.25-2 s gaps 4-14 % lower than with the truncation alone).
+/// less instead of all or nothing. Every component is kept: on gait data
+/// the small ones still carry the marker (measured on the corpus
+/// evaluation: keeping 99.9 % of the variance gave errors 2-3 times those
+/// of 99.999 %; shrinking instead of truncating, 4-14 % lower errors from
+/// 0.25 s; shrinking all of them instead of those up to 99.999 %, every
+/// line within 0.04 mm, 1 s single 2.53 -> 2.57 mm, 2 s 1.82 -> 1.78).
 pub const RIDGE: f64 = 1e-5;
 
 /// Fills `gap` by principal component regression on its donors.
@@ -215,52 +215,32 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     let mx = centre_columns(&mut xc, None);
     let my = centre_columns(&mut yc, None);
     let cov = xc.transpose() * &xc;
-    let eig = SymmetricEigen::new(cov);
-    let mut order: Vec<usize> = (0..cols).collect();
-    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let total: f64 = eig.eigenvalues.iter().map(|v| v.max(0.0)).sum();
-    if total <= 0.0 {
+    // The donors' total variance: the trace (the sum of the eigenvalues).
+    let total: f64 = cov.diagonal().sum();
+    if total <= 0.0 || !total.is_finite() {
         return Err(Refusal::TooFewDonors);
     }
-    let cap = (fit.len() / 3).clamp(1, cols);
-    let mut kept = Vec::new();
-    let mut weight = Vec::new();
-    let mut acc = 0.0;
-    for &i in &order {
-        if kept.len() >= cap || acc >= VARIANCE_KEPT * total {
-            break;
-        }
-        let l = eig.eigenvalues[i];
-        if l <= 1e-9 * total {
-            break;
-        }
-        kept.push(i);
-        weight.push(l / (l + RIDGE * total));
-        acc += l;
+    // Principal component regression with ridge shrinkage, every component
+    // kept: component i's coefficient vᵢᵀXᵀY / λᵢ scaled by λᵢ / (λᵢ +
+    // RIDGE·Σλ) is vᵢᵀXᵀY / (λᵢ + RIDGE·Σλ), so the coefficients from the
+    // features to the marker are (XᵀX + RIDGE·Σλ·I)⁻¹ XᵀY, one Cholesky
+    // solve instead of an eigendecomposition.
+    let mut regularised = cov.clone();
+    for k in 0..cols {
+        regularised[(k, k)] += RIDGE * total;
     }
-    // Regression of the marker on the kept components' scores: the
-    // components are orthogonal, so each coefficient is a projection,
-    // shrunk by its ridge weight (the scores' products with the marker,
-    // (XV)ᵀY, taken as Vᵀ(XᵀY): the same, with far fewer operations).
-    let v = DMatrix::from_fn(cols, kept.len(), |r, c| eig.eigenvectors[(r, kept[c])]);
-    let mut b = v.tr_mul(&xc.tr_mul(&yc));
-    for (c, &i) in kept.iter().enumerate() {
-        let l = eig.eigenvalues[i];
-        for k in 0..3 {
-            b[(c, k)] *= weight[c] / l;
-        }
-    }
-    // Coefficients from features straight to the marker: V·B.
-    let vb = &v * &b;
+    let Some(cholesky) = regularised.cholesky() else {
+        return Err(Refusal::TooFewDonors);
+    };
+    let vb = cholesky.solve(&xc.tr_mul(&yc));
     // Scores and linear predictions of every frame, in one product: the
-    // first components' scores (the neighbour keys; the others are not
-    // used) beside the marker's prediction.
+    // first components' scores (the neighbour keys) beside the marker's
+    // prediction.
     centre_columns(&mut all, Some(&mx));
-    let lead = kept.len().min(LEAD_COMPONENTS);
+    let leading = leading_subspace(&cov, LEAD_COMPONENTS);
+    let lead = leading.ncols();
     let mut coefficients = DMatrix::<f64>::zeros(cols, lead + 3);
-    coefficients
-        .columns_mut(0, lead)
-        .copy_from(&v.columns(0, lead));
+    coefficients.columns_mut(0, lead).copy_from(&leading);
     coefficients.columns_mut(lead, 3).copy_from(&vb);
     let products = &all * &coefficients;
     let scores_all = products.columns(0, lead);
@@ -340,6 +320,74 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     Ok((out, donors))
 }
 
+/// Iterations of [`leading_subspace`].
+pub const SUBSPACE_ITERATIONS: usize = 6;
+
+/// Directions beyond the `k` wanted that [`leading_subspace`] iterates
+/// with (the k-th converges as (λ(k+p+1) / λk) per iteration).
+pub const OVERSAMPLING: usize = 2;
+
+/// An orthonormal basis (columns, the largest first) of the span of the
+/// `k` leading eigenvectors of the symmetric positive semi-definite `c`
+/// (at most its size), by subspace iteration: k + [`OVERSAMPLING`]
+/// columns of `c` (those of its largest diagonal entries) multiplied by
+/// `c` [`SUBSPACE_ITERATIONS`] times with a QR between each, then the
+/// Rayleigh–Ritz step on them. The neighbour keys need only that span
+/// (their distances do not change under a rotation within it), and this
+/// costs a fifth of the full eigendecomposition it replaced.
+fn leading_subspace(c: &DMatrix<f64>, k: usize) -> DMatrix<f64> {
+    let n = c.nrows();
+    let k = k.min(n);
+    let width = (k + OVERSAMPLING).min(n);
+    let mut diagonal: Vec<usize> = (0..n).collect();
+    diagonal.sort_by(|&a, &b| c[(b, b)].total_cmp(&c[(a, a)]));
+    let mut q = DMatrix::from_fn(n, width, |r, j| c[(r, diagonal[j])]);
+    orthonormalise(&mut q, 1);
+    for i in 0..SUBSPACE_ITERATIONS {
+        q = c * &q;
+        // Between multiplications the columns need only stay apart; the
+        // basis returned must be orthonormal to rounding.
+        orthonormalise(&mut q, if i + 1 == SUBSPACE_ITERATIONS { 2 } else { 1 });
+    }
+    let ritz = SymmetricEigen::new(q.tr_mul(&(c * &q)));
+    let mut order: Vec<usize> = (0..width).collect();
+    order.sort_by(|&a, &b| ritz.eigenvalues[b].total_cmp(&ritz.eigenvalues[a]));
+    let u = DMatrix::from_fn(width, k, |r, j| ritz.eigenvectors[(r, order[j])]);
+    q * u
+}
+
+/// Makes the columns of `q` orthonormal, in order, by `passes` of
+/// modified Gram–Schmidt (one loses orthogonality in proportion to how
+/// nearly parallel they are, which the multiplications by the covariance
+/// make them; two restore it to rounding); a column left without length
+/// (dependent on those before) becomes zero.
+fn orthonormalise(q: &mut DMatrix<f64>, passes: usize) {
+    let n = q.nrows();
+    if n == 0 {
+        return;
+    }
+    let data = q.as_mut_slice();
+    let w = data.len() / n;
+    for _ in 0..passes {
+        for j in 0..w {
+            let (done, rest) = data.split_at_mut(j * n);
+            let col = &mut rest[..n];
+            for i in 0..j {
+                let prev = &done[i * n..(i + 1) * n];
+                let d: f64 = prev.iter().zip(col.iter()).map(|(a, b)| a * b).sum();
+                for (x, p) in col.iter_mut().zip(prev) {
+                    *x -= d * p;
+                }
+            }
+            let norm = col.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let scale = if norm > 1e-300 { 1.0 / norm } else { 0.0 };
+            for x in col.iter_mut() {
+                *x *= scale;
+            }
+        }
+    }
+}
+
 /// Subtracts from each column of `a` its mean, or `mean` when given, and
 /// returns what was subtracted. On the matrix's column-major storage
 /// directly: nalgebra's per-column views and `row_mean` go through a
@@ -374,21 +422,24 @@ type Key = [f64; 2 * LEAD_COMPONENTS];
 /// the eighth nearest so far. Each candidate's distance is summed by
 /// chunks of four and abandoned once it exceeds that eighth (every term is
 /// positive).
-struct NeighbourSearch<'a> {
-    keys: &'a [Key],
+struct NeighbourSearch {
+    /// The keys in the order of their first coordinate (walked in memory
+    /// order).
+    sorted: Vec<Key>,
+    /// The index of each of them among the keys given.
     order: Vec<usize>,
+    /// Their first coordinates.
     firsts: Vec<f64>,
 }
 
-impl<'a> NeighbourSearch<'a> {
-    fn new(keys: &'a [Key]) -> Self {
+impl NeighbourSearch {
+    fn new(keys: &[Key]) -> Self {
         let mut order: Vec<usize> = (0..keys.len()).collect();
         order.sort_by(|&a, &b| keys[a][0].total_cmp(&keys[b][0]));
-        let firsts = order.iter().map(|&t| keys[t][0]).collect();
         NeighbourSearch {
-            keys,
+            sorted: order.iter().map(|&t| keys[t]).collect(),
+            firsts: order.iter().map(|&t| keys[t][0]).collect(),
             order,
-            firsts,
         }
     }
 
@@ -396,18 +447,55 @@ impl<'a> NeighbourSearch<'a> {
     /// first (index `usize::MAX` past the last found), `skip` left out.
     fn nearest(&self, query: &Key, skip: Option<usize>) -> [(f64, usize); NEIGHBOURS] {
         let mut best = [(f64::INFINITY, usize::MAX); NEIGHBOURS];
-        let consider = |t: usize, best: &mut [(f64, usize); NEIGHBOURS]| {
-            if Some(t) == skip {
-                return;
-            }
+        let q0 = query[0];
+        let n = self.sorted.len();
+        let start = self.firsts.partition_point(|&x| x < q0);
+        let (mut left, mut right) = (start, start);
+        loop {
             let worst = best[NEIGHBOURS - 1].0;
+            let bound = |x: f64| (q0 - x) * (q0 - x);
+            let dl = if left > 0 {
+                bound(self.firsts[left - 1])
+            } else {
+                f64::INFINITY
+            };
+            let dr = if right < n {
+                bound(self.firsts[right])
+            } else {
+                f64::INFINITY
+            };
+            // The nearer side's next key, unless even its first coordinate
+            // puts it beyond the eighth nearest (then the other side's too).
+            let pos = if dl <= dr {
+                if dl >= worst {
+                    break;
+                }
+                left -= 1;
+                left
+            } else {
+                if dr >= worst {
+                    break;
+                }
+                right += 1;
+                right - 1
+            };
+            let t = self.order[pos];
+            if Some(t) == skip {
+                continue;
+            }
+            let key = &self.sorted[pos];
             let mut d = 0.0;
-            for (ka, kb) in query.chunks_exact(4).zip(self.keys[t].chunks_exact(4)) {
+            let mut beyond = false;
+            for (ka, kb) in query.chunks_exact(4).zip(key.chunks_exact(4)) {
                 let (e0, e1, e2, e3) = (ka[0] - kb[0], ka[1] - kb[1], ka[2] - kb[2], ka[3] - kb[3]);
                 d += (e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3);
                 if d >= worst {
-                    return;
+                    beyond = true;
+                    break;
                 }
+            }
+            if beyond {
+                continue;
             }
             let mut j = NEIGHBOURS - 1;
             while j > 0 && best[j - 1].0 > d {
@@ -415,33 +503,6 @@ impl<'a> NeighbourSearch<'a> {
                 j -= 1;
             }
             best[j] = (d, t);
-        };
-        let start = self.firsts.partition_point(|&x| x < query[0]);
-        let (mut left, mut right) = (start, start);
-        loop {
-            let worst = best[NEIGHBOURS - 1].0;
-            let bound = |x: f64| (query[0] - x) * (query[0] - x);
-            let l = (left > 0)
-                .then(|| bound(self.firsts[left - 1]))
-                .filter(|&b| b < worst);
-            let r = (right < self.firsts.len())
-                .then(|| bound(self.firsts[right]))
-                .filter(|&b| b < worst);
-            match (l, r) {
-                (None, None) => break,
-                (Some(a), Some(b)) if a <= b => {
-                    left -= 1;
-                    consider(self.order[left], &mut best);
-                }
-                (Some(_), None) => {
-                    left -= 1;
-                    consider(self.order[left], &mut best);
-                }
-                _ => {
-                    consider(self.order[right], &mut best);
-                    right += 1;
-                }
-            }
         }
         best
     }
@@ -451,6 +512,64 @@ impl<'a> NeighbourSearch<'a> {
 mod tests {
     use super::*;
     use crate::fixtures::rng::Rng;
+
+    #[test]
+    fn the_leading_subspace_is_the_leading_eigenvectors_span() {
+        let mut rng = Rng::new(11);
+        // A covariance like the donors': 30 features from a few dominant
+        // directions, a decaying tail and noise; then one of rank 4 < 6.
+        for rank in [30, 4] {
+            let (n, frames) = (30, 200);
+            // Component c: a sinusoid in time on random loadings, its
+            // amplitude decaying with c (distinct eigenvalues).
+            let loadings: Vec<f64> = (0..rank * n).map(|_| rng.uniform() - 0.5).collect();
+            let noise: Vec<f64> = (0..frames * n).map(|_| rng.uniform() - 0.5).collect();
+            let x = DMatrix::from_fn(frames, n, |f, j| {
+                (0..rank)
+                    .map(|c| {
+                        let amplitude = 100.0 / (1.0 + c as f64).powf(1.5);
+                        amplitude
+                            * (f as f64 * 0.05 * (c + 1) as f64 + c as f64).sin()
+                            * loadings[c * n + j]
+                    })
+                    .sum::<f64>()
+                    + if rank == n {
+                        0.01 * noise[f * n + j]
+                    } else {
+                        0.0
+                    }
+            });
+            let c = x.transpose() * &x;
+            let basis = leading_subspace(&c, LEAD_COMPONENTS);
+            assert_eq!(basis.ncols(), LEAD_COMPONENTS);
+            assert!(basis.iter().all(|v| v.is_finite()));
+            let eig = SymmetricEigen::new(c.clone());
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+            let k = LEAD_COMPONENTS.min(rank);
+            let v = DMatrix::from_fn(n, k, |r, j| eig.eigenvectors[(r, order[j])]);
+            // Every leading eigenvector lies in the span found (its
+            // projection keeps its length), and what is found is
+            // orthonormal.
+            for j in 0..k {
+                let e = v.column(j);
+                let projected = &basis * (basis.transpose() * e);
+                assert!(
+                    (projected - e).norm() < 1e-3,
+                    "rank {rank}, eigenvector {j}"
+                );
+            }
+            let gram = basis.transpose() * &basis;
+            for i in 0..k {
+                assert!((gram[(i, i)] - 1.0).abs() < 1e-9);
+                for j in 0..k {
+                    if i != j {
+                        assert!(gram[(i, j)].abs() < 1e-9);
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_neighbour_search_finds_what_a_full_scan_finds() {
