@@ -283,7 +283,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         })
         .collect();
     let train_keys: Vec<[f64; 2 * LEAD_COMPONENTS]> = train.iter().map(|&g| keys[g - lo]).collect();
-    let search = NeighbourSearch::new(&train_keys);
+    let search = NeighbourSearch::new(&train_keys, gap.len() + 2);
     let predict = |f: usize| -> [f64; 3] {
         let base = linear(f);
         // A training frame is not its own neighbour (the end points of the
@@ -415,14 +415,72 @@ fn centre_columns(a: &mut DMatrix<f64>, mean: Option<&[f64]>) -> Vec<f64> {
 type Key = [f64; 2 * LEAD_COMPONENTS];
 
 /// The [`NEIGHBOURS`] nearest training frames of a key, found exactly
-/// without scanning them all: the keys are kept in the order of their first
-/// coordinate (the largest component's score); a search starts at the
-/// query's place in that order and walks outwards, the nearer side first,
-/// and stops on a side once that coordinate alone puts its next key beyond
-/// the eighth nearest so far. Each candidate's distance is summed by
-/// chunks of four and abandoned once it exceeds that eighth (every term is
+/// without scanning them all, by the structure that suits the number of
+/// queries: a [`SortedWalk`] for a few (short gaps), a [`KdTree`] from
+/// [`TREE_MIN_QUERIES`] (measured on the corpus evaluation: 2 s gaps
+/// filled about a fifth faster, while for 0.1 s gaps building the tree
+/// cost more than it saved). Either way each candidate's distance is
+/// summed by chunks of four and abandoned once it exceeds the eighth
+/// nearest so far (every term is positive).
+enum NeighbourSearch {
+    /// For a few queries.
+    Walk(SortedWalk),
+    /// For many.
+    Tree(KdTree),
+}
+
+/// Queries from which the [`KdTree`] is built.
+pub const TREE_MIN_QUERIES: usize = 60;
+
+impl NeighbourSearch {
+    /// The search over `keys` for about `queries` queries.
+    fn new(keys: &[Key], queries: usize) -> Self {
+        if queries >= TREE_MIN_QUERIES {
+            NeighbourSearch::Tree(KdTree::new(keys))
+        } else {
+            NeighbourSearch::Walk(SortedWalk::new(keys))
+        }
+    }
+
+    /// The nearest keys to `query` as (squared distance, index), nearest
+    /// first (index `usize::MAX` past the last found), `skip` left out.
+    fn nearest(&self, query: &Key, skip: Option<usize>) -> [(f64, usize); NEIGHBOURS] {
+        match self {
+            NeighbourSearch::Walk(w) => w.nearest(query, skip),
+            NeighbourSearch::Tree(t) => t.nearest(query, skip),
+        }
+    }
+}
+
+/// Puts key `t` (`key`) among the `best` so far (nearest first) if it is
+/// nearer to `query` than the last of them; its squared distance summed by
+/// chunks of four and abandoned once it exceeds that last (every term is
 /// positive).
-struct NeighbourSearch {
+#[inline(always)]
+fn consider(query: &Key, key: &Key, t: usize, best: &mut [(f64, usize); NEIGHBOURS]) {
+    let worst = best[NEIGHBOURS - 1].0;
+    let mut d = 0.0;
+    for (ka, kb) in query.chunks_exact(4).zip(key.chunks_exact(4)) {
+        let (e0, e1, e2, e3) = (ka[0] - kb[0], ka[1] - kb[1], ka[2] - kb[2], ka[3] - kb[3]);
+        d += (e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3);
+        if d >= worst {
+            return;
+        }
+    }
+    let mut j = NEIGHBOURS - 1;
+    while j > 0 && best[j - 1].0 > d {
+        best[j] = best[j - 1];
+        j -= 1;
+    }
+    best[j] = (d, t);
+}
+
+/// Exact nearest keys by a walk over the keys sorted on their first
+/// coordinate (the largest component's score): from the query's place in
+/// that order outwards, the nearer side first, stopping on a side once that
+/// coordinate alone puts its next key beyond the eighth nearest so far.
+/// Cheap to build; the k-d tree answers faster once there are many queries.
+struct SortedWalk {
     /// The keys in the order of their first coordinate (walked in memory
     /// order).
     sorted: Vec<Key>,
@@ -432,11 +490,11 @@ struct NeighbourSearch {
     firsts: Vec<f64>,
 }
 
-impl NeighbourSearch {
+impl SortedWalk {
     fn new(keys: &[Key]) -> Self {
         let mut order: Vec<usize> = (0..keys.len()).collect();
         order.sort_by(|&a, &b| keys[a][0].total_cmp(&keys[b][0]));
-        NeighbourSearch {
+        SortedWalk {
             sorted: order.iter().map(|&t| keys[t]).collect(),
             firsts: order.iter().map(|&t| keys[t][0]).collect(),
             order,
@@ -483,26 +541,142 @@ impl NeighbourSearch {
             if Some(t) == skip {
                 continue;
             }
-            let key = &self.sorted[pos];
-            let mut d = 0.0;
-            let mut beyond = false;
-            for (ka, kb) in query.chunks_exact(4).zip(key.chunks_exact(4)) {
-                let (e0, e1, e2, e3) = (ka[0] - kb[0], ka[1] - kb[1], ka[2] - kb[2], ka[3] - kb[3]);
-                d += (e0 * e0 + e1 * e1) + (e2 * e2 + e3 * e3);
-                if d >= worst {
-                    beyond = true;
-                    break;
+            consider(query, &self.sorted[pos], t, &mut best);
+        }
+        best
+    }
+}
+
+/// Exact nearest keys by a k-d tree: each node splits its keys at the
+/// median of their widest coordinate, down to leaves of at most
+/// [`LEAF_KEYS`]; searched nearer side first, a far side skipped once its
+/// splitting plane lies beyond the eighth nearest so far. The keys of a
+/// gait trial lie near one closed curve (the cycle, repeated), so few
+/// leaves are opened.
+struct KdTree {
+    /// The keys, those of each leaf contiguous.
+    keys: Vec<Key>,
+    /// The index of each of them among the keys given.
+    index: Vec<usize>,
+    /// The tree, its root first.
+    nodes: Vec<Node>,
+}
+
+/// Keys per leaf of the [`KdTree`], at most.
+const LEAF_KEYS: usize = 8;
+
+/// A node of the [`KdTree`].
+enum Node {
+    /// Keys `start..end`.
+    Leaf { start: usize, end: usize },
+    /// Keys with coordinate `axis` at most `value` under `low`, at least
+    /// `value` under `high`.
+    Split {
+        axis: usize,
+        value: f64,
+        low: usize,
+        high: usize,
+    },
+}
+
+impl KdTree {
+    fn new(keys: &[Key]) -> Self {
+        let mut index: Vec<usize> = (0..keys.len()).collect();
+        let mut nodes = Vec::new();
+        Self::build(keys, &mut index, 0, &mut nodes);
+        KdTree {
+            keys: index.iter().map(|&t| keys[t]).collect(),
+            index,
+            nodes,
+        }
+    }
+
+    /// Builds the subtree of `index` (the keys at `offset..` of the final
+    /// order), returning its node.
+    fn build(keys: &[Key], index: &mut [usize], offset: usize, nodes: &mut Vec<Node>) -> usize {
+        let id = nodes.len();
+        let n = index.len();
+        if n <= LEAF_KEYS {
+            nodes.push(Node::Leaf {
+                start: offset,
+                end: offset + n,
+            });
+            return id;
+        }
+        // The widest coordinate, over about 32 of the keys (which one is
+        // split changes only how fast the search is, never what it finds).
+        let mut lo = [f64::INFINITY; 2 * LEAD_COMPONENTS];
+        let mut hi = [f64::NEG_INFINITY; 2 * LEAD_COMPONENTS];
+        for &t in index.iter().step_by((n / 32).max(1)) {
+            for (a, &x) in keys[t].iter().enumerate() {
+                if x < lo[a] {
+                    lo[a] = x;
+                }
+                if x > hi[a] {
+                    hi[a] = x;
                 }
             }
-            if beyond {
+        }
+        let axis = (0..2 * LEAD_COMPONENTS)
+            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+            .unwrap_or(0);
+        let mid = n / 2;
+        // The median on (coordinate, key) pairs side by side in memory.
+        let mut pairs: Vec<(f64, usize)> = index.iter().map(|&t| (keys[t][axis], t)).collect();
+        pairs.select_nth_unstable_by(mid, |a, b| a.0.total_cmp(&b.0));
+        for (slot, p) in index.iter_mut().zip(&pairs) {
+            *slot = p.1;
+        }
+        let value = pairs[mid].0;
+        nodes.push(Node::Leaf { start: 0, end: 0 });
+        let (low_keys, high_keys) = index.split_at_mut(mid);
+        let low = Self::build(keys, low_keys, offset, nodes);
+        let high = Self::build(keys, high_keys, offset + mid, nodes);
+        nodes[id] = Node::Split {
+            axis,
+            value,
+            low,
+            high,
+        };
+        id
+    }
+
+    /// The nearest keys to `query` as (squared distance, index), nearest
+    /// first (index `usize::MAX` past the last found), `skip` left out.
+    fn nearest(&self, query: &Key, skip: Option<usize>) -> [(f64, usize); NEIGHBOURS] {
+        let mut best = [(f64::INFINITY, usize::MAX); NEIGHBOURS];
+        if self.keys.is_empty() {
+            return best;
+        }
+        // Nodes still to open, with a lower bound on their keys' distance.
+        let mut stack: Vec<(usize, f64)> = Vec::with_capacity(32);
+        stack.push((0, 0.0));
+        while let Some((node, bound)) = stack.pop() {
+            if bound >= best[NEIGHBOURS - 1].0 {
                 continue;
             }
-            let mut j = NEIGHBOURS - 1;
-            while j > 0 && best[j - 1].0 > d {
-                best[j] = best[j - 1];
-                j -= 1;
+            match self.nodes[node] {
+                Node::Split {
+                    axis,
+                    value,
+                    low,
+                    high,
+                } => {
+                    let diff = query[axis] - value;
+                    let (near, far) = if diff < 0.0 { (low, high) } else { (high, low) };
+                    stack.push((far, bound.max(diff * diff)));
+                    stack.push((near, bound));
+                }
+                Node::Leaf { start, end } => {
+                    for pos in start..end {
+                        let t = self.index[pos];
+                        if Some(t) == skip {
+                            continue;
+                        }
+                        consider(query, &self.keys[pos], t, &mut best);
+                    }
+                }
             }
-            best[j] = (d, t);
         }
         best
     }
@@ -589,13 +763,11 @@ mod tests {
                     })
                 })
                 .collect();
-            let search = NeighbourSearch::new(&keys);
             for q in 0..20 {
                 let query: Key = std::array::from_fn(|c| {
                     (rng.uniform() * 2.0 - 1.0) * if c == 0 { 120.0 } else { 12.0 }
                 });
                 let skip = (n > 0 && q % 2 == 0).then(|| q % n);
-                let found = search.nearest(&query, skip);
                 let mut all: Vec<(f64, usize)> = (0..n)
                     .filter(|&t| Some(t) != skip)
                     .map(|t| {
@@ -608,12 +780,16 @@ mod tests {
                     })
                     .collect();
                 all.sort_by(|a, b| a.0.total_cmp(&b.0));
-                for (j, want) in all.iter().take(NEIGHBOURS).enumerate() {
-                    assert_eq!(found[j].1, want.1, "n {n}, query {q}, rank {j}");
-                    assert!((found[j].0 - want.0).abs() <= 1e-9 * want.0.max(1.0));
-                }
-                for b in found.iter().skip(all.len().min(NEIGHBOURS)) {
-                    assert_eq!(b.1, usize::MAX);
+                // Both structures: the walk (few queries), the tree (many).
+                for queries in [1, TREE_MIN_QUERIES] {
+                    let found = NeighbourSearch::new(&keys, queries).nearest(&query, skip);
+                    for (j, want) in all.iter().take(NEIGHBOURS).enumerate() {
+                        assert_eq!(found[j].1, want.1, "n {n}, query {q}, rank {j}");
+                        assert!((found[j].0 - want.0).abs() <= 1e-9 * want.0.max(1.0));
+                    }
+                    for b in found.iter().skip(all.len().min(NEIGHBOURS)) {
+                        assert_eq!(b.1, usize::MAX);
+                    }
                 }
             }
         }
