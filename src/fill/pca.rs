@@ -220,19 +220,17 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     if total <= 0.0 || !total.is_finite() {
         return Err(Refusal::TooFewDonors);
     }
-    // Principal component regression with ridge shrinkage, every component
-    // kept: component i's coefficient vᵢᵀXᵀY / λᵢ scaled by λᵢ / (λᵢ +
-    // RIDGE·Σλ) is vᵢᵀXᵀY / (λᵢ + RIDGE·Σλ), so the coefficients from the
-    // features to the marker are (XᵀX + RIDGE·Σλ·I)⁻¹ XᵀY, one Cholesky
-    // solve instead of an eigendecomposition.
-    let mut regularised = cov.clone();
-    for k in 0..cols {
-        regularised[(k, k)] += RIDGE * total;
-    }
-    let Some(cholesky) = regularised.cholesky() else {
+    // Principal component regression with ridge shrinkage: from features
+    // to the marker.
+    let xty = xc.tr_mul(&yc);
+    let vb = if fit.len() / 3 >= cols {
+        ridge_regression(&cov, &xty, total)
+    } else {
+        truncated_regression(&cov, &xty, total, fit.len() / 3)
+    };
+    let Some(vb) = vb else {
         return Err(Refusal::TooFewDonors);
     };
-    let vb = cholesky.solve(&xc.tr_mul(&yc));
     // Scores and linear predictions of every frame, in one product: the
     // first components' scores (the neighbour keys) beside the marker's
     // prediction.
@@ -318,6 +316,46 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
     let out = super::blend_to_ends(gap, (a, e0), (bb, e1), predict);
     Ok((out, donors))
+}
+
+/// The coefficients from the features to the marker of the principal
+/// component regression with every component kept, each shrunk by its
+/// ridge weight: component i's coefficient vᵢᵀXᵀY / λᵢ scaled by λᵢ / (λᵢ +
+/// RIDGE·Σλ) is vᵢᵀXᵀY / (λᵢ + RIDGE·Σλ), so the whole is (XᵀX +
+/// RIDGE·Σλ·I)⁻¹ XᵀY: one Cholesky solve, no eigendecomposition. `cov` is
+/// XᵀX, `xty` XᵀY, `total` Σλ (the trace). None if not positive definite.
+fn ridge_regression(cov: &DMatrix<f64>, xty: &DMatrix<f64>, total: f64) -> Option<DMatrix<f64>> {
+    let mut regularised = cov.clone();
+    for k in 0..cov.nrows() {
+        regularised[(k, k)] += RIDGE * total;
+    }
+    Some(regularised.cholesky()?.solve(xty))
+}
+
+/// [`ridge_regression`] on the `cap` largest components only (and those
+/// above 10⁻⁹ of the variance): for fewer training frames than three per
+/// feature, where keeping every component fits their noise. By the
+/// eigendecomposition, which the few frames make the exception.
+fn truncated_regression(
+    cov: &DMatrix<f64>,
+    xty: &DMatrix<f64>,
+    total: f64,
+    cap: usize,
+) -> Option<DMatrix<f64>> {
+    let eig = SymmetricEigen::try_new(cov.clone(), f64::EPSILON, 0)?;
+    let mut order: Vec<usize> = (0..cov.nrows()).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let mut vb = DMatrix::<f64>::zeros(cov.nrows(), xty.ncols());
+    for &i in order.iter().take(cap.max(1)) {
+        let l = eig.eigenvalues[i];
+        if l <= 1e-9 * total {
+            break;
+        }
+        let v = eig.eigenvectors.column(i);
+        let b = v.tr_mul(xty) / (l + RIDGE * total);
+        vb += v * b;
+    }
+    Some(vb)
 }
 
 /// Iterations of [`leading_subspace`].
@@ -686,6 +724,28 @@ impl KdTree {
 mod tests {
     use super::*;
     use crate::fixtures::rng::Rng;
+
+    #[test]
+    fn ridge_regression_is_the_shrunk_regression_on_every_component() {
+        let mut rng = Rng::new(5);
+        let (frames, n) = (60, 9);
+        let x = DMatrix::from_fn(frames, n, |_, j| (rng.uniform() - 0.5) * (1.0 + j as f64));
+        let y = DMatrix::from_fn(frames, 3, |f, k| x[(f, k)] - 0.5 * x[(f, k + 3)]);
+        let cov = x.transpose() * &x;
+        let xty = x.transpose() * &y;
+        let total = cov.diagonal().sum();
+        let ridge = ridge_regression(&cov, &xty, total).unwrap();
+        // Component by component through the eigendecomposition.
+        let all = truncated_regression(&cov, &xty, total, n).unwrap();
+        assert!((&ridge - &all).norm() < 1e-9 * ridge.norm());
+        // Nearly the least-squares solution (the shrinkage, 1e-5 of the
+        // total variance, is a few thousandths of the smallest component's
+        // here): the marker's coefficients come back.
+        assert!((ridge[(0, 0)] - 1.0).abs() < 1e-2 && (ridge[(3, 0)] + 0.5).abs() < 1e-2);
+        // Fewer components: another, smaller fit.
+        let two = truncated_regression(&cov, &xty, total, 2).unwrap();
+        assert!((&two - &ridge).norm() > 0.1 * ridge.norm());
+    }
 
     #[test]
     fn the_leading_subspace_is_the_leading_eigenvectors_span() {
