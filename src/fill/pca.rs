@@ -43,6 +43,10 @@ pub const VELOCITY_WEIGHT: f64 = 4.0;
 /// of the frames *and* searching only those: errors up to 7 % higher).
 pub const FIT_FRAMES: usize = 120;
 
+/// Training frames a fill needs at least (donors missing more often are
+/// dropped until this many remain).
+pub const MIN_TRAINING_FRAMES: usize = 20;
+
 /// Donors used at most, the nearest.
 pub const MAX_DONORS: usize = 10;
 
@@ -91,7 +95,14 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         .collect();
     let missing = |d: usize| (lo..hi).filter(|&f| !m.is_valid(f, d)).count();
     donors.sort_by_cached_key(|&d| missing(d));
-    let needed = gap.len().clamp(20, 200);
+    // Training frames needed: as many as the gap has, at least 20, at most
+    // about a second's (a gait cycle's phases; asking a 2 s gap's 200 of a
+    // 3-4 s trial left its PCA refused and pattern filling it 38 mm off on
+    // the fixtures, against 1.6 mm now).
+    let needed = gap.len().clamp(
+        MIN_TRAINING_FRAMES,
+        (m.rate.round() as usize).max(MIN_TRAINING_FRAMES),
+    );
     let train = loop {
         if donors.len() < 3 {
             return Err(Refusal::TooFewDonors);

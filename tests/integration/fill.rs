@@ -559,3 +559,41 @@ fn every_readable_corpus_file_is_filled_or_refused_cleanly() {
     assert!(filled >= 40, "only {filled} corpus files filled");
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn long_gaps_in_short_trials_are_filled_from_the_whole_walk() {
+    // The fixtures' walks last 3-4 s: a 2 s gap leaves about a second of
+    // training frames, which the PCA must accept (it once asked for as
+    // many as the gap had, refused, and pattern filled the gap 38 mm off
+    // while the noise-free truth is known to the millimetre).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/walks");
+    let files: Vec<String> = ["S01_W1.c3d", "S05_W2.c3d", "S09_W1.c3d"]
+        .iter()
+        .map(|f| dir.join(f).to_str().unwrap().to_string())
+        .collect();
+    let mut args = vec!["bench", "fill", "--json", "--windows", "10"];
+    args.extend(files.iter().map(String::as_str));
+    let o = poulaine(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = r["mean"].as_array().unwrap();
+    for scenario in ["single", "triple"] {
+        for length in [1.0, 2.0] {
+            let row = |method: &str| {
+                rows.iter()
+                    .find(|x| {
+                        x["scenario"] == scenario
+                            && x["length_s"].as_f64() == Some(length)
+                            && x["method"] == method
+                    })
+                    .and_then(|x| x["mean_rmse_mm"].as_f64())
+            };
+            let c = row("cascade").unwrap();
+            assert!(c < 4.0, "{scenario} {length} s: cascade {c} mm");
+            assert!(
+                row("pca").is_some(),
+                "{scenario} {length} s: the PCA refused"
+            );
+        }
+    }
+}
