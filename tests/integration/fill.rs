@@ -379,6 +379,18 @@ fn bad_input_fails_cleanly() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// The mean RMSE of `method` on the `scenario` line of `length` s among
+/// the rows of `bench fill --json`'s `mean` (None where it filled nothing).
+fn mean_rmse(rows: &[Value], scenario: &str, length: f64, method: &str) -> Option<f64> {
+    rows.iter()
+        .find(|x| {
+            x["scenario"] == scenario
+                && x["length_s"].as_f64() == Some(length)
+                && x["method"] == method
+        })
+        .and_then(|x| x["mean_rmse_mm"].as_f64())
+}
+
 #[test]
 fn the_cascade_holds_its_own_on_real_gait_trials() {
     // The evaluation protocol of `poulaine bench fill` on the two complete
@@ -403,15 +415,7 @@ fn the_cascade_holds_its_own_on_real_gait_trials() {
     assert_eq!(r["files"][0]["markers"].as_array().unwrap().len(), 28);
     assert_eq!(r["files"][1]["markers"].as_array().unwrap().len(), 13);
     let rows = r["mean"].as_array().unwrap();
-    let get = |scenario: &str, length: f64, method: &str| -> Option<f64> {
-        rows.iter()
-            .find(|x| {
-                x["scenario"] == scenario
-                    && x["length_s"].as_f64() == Some(length)
-                    && x["method"] == method
-            })
-            .and_then(|x| x["mean_rmse_mm"].as_f64())
-    };
+    let get = |scenario: &str, length: f64, method: &str| mean_rmse(rows, scenario, length, method);
     for scenario in ["single", "triple"] {
         // At 0.1 s, as good as the spline (within the windows' spread).
         let (c, s) = (
@@ -579,15 +583,7 @@ fn long_gaps_in_short_trials_are_filled_from_the_whole_walk() {
     let rows = r["mean"].as_array().unwrap();
     for scenario in ["single", "triple"] {
         for length in [1.0, 2.0] {
-            let row = |method: &str| {
-                rows.iter()
-                    .find(|x| {
-                        x["scenario"] == scenario
-                            && x["length_s"].as_f64() == Some(length)
-                            && x["method"] == method
-                    })
-                    .and_then(|x| x["mean_rmse_mm"].as_f64())
-            };
+            let row = |method: &str| mean_rmse(rows, scenario, length, method);
             let c = row("cascade").unwrap();
             assert!(c < 4.0, "{scenario} {length} s: cascade {c} mm");
             assert!(
