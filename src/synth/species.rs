@@ -169,6 +169,7 @@ mod tests {
             e.contains("rest_deg.knee_angle_r") && e.contains("outside"),
             "{e}"
         );
+        std::fs::remove_dir_all(&dir).ok();
         assert!(
             Species::load("/nonexistent/x.json")
                 .unwrap_err()

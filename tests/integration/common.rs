@@ -73,11 +73,48 @@ pub fn poulaine(args: &[&str]) -> std::process::Output {
 }
 
 /// A fresh temporary folder path (not created) for `tag`, unique to
-/// this test process.
-pub fn tmp(tag: &str) -> PathBuf {
+/// this test process, removed with everything in it when the test ends,
+/// unless the test failed: then it stays for a look, and its path is
+/// printed.
+pub fn tmp(tag: &str) -> TmpPath {
     let d = std::env::temp_dir().join(format!("poulaine-test-{}-{tag}", std::process::id()));
     std::fs::remove_dir_all(&d).ok();
-    d
+    TmpPath(d)
+}
+
+/// A path under the temporary folder that [`tmp`] gave; see there.
+#[derive(Debug)]
+pub struct TmpPath(PathBuf);
+
+impl std::ops::Deref for TmpPath {
+    type Target = PathBuf;
+    fn deref(&self) -> &PathBuf {
+        &self.0
+    }
+}
+
+impl AsRef<std::path::Path> for TmpPath {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TmpPath {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for TmpPath {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept for a look: {}", self.0.display());
+        } else if self.0.is_dir() {
+            std::fs::remove_dir_all(&self.0).ok();
+        } else {
+            std::fs::remove_file(&self.0).ok();
+        }
+    }
 }
 
 /// The default walk database without noise (optionally another vertical

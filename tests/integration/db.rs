@@ -5,10 +5,10 @@
 
 use crate::common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-use common::{poulaine, root, tmp};
+use common::{TmpPath, poulaine, root, tmp};
 use serde_json::Value;
 
 fn ok(o: &std::process::Output) -> String {
@@ -27,7 +27,7 @@ fn s(p: &Path) -> &str {
 
 /// The fixture captures of subjects `subjects` (1-based), copied into a
 /// fresh folder.
-fn captures(tag: &str, subjects: &[usize]) -> PathBuf {
+fn captures(tag: &str, subjects: &[usize]) -> TmpPath {
     let d = tmp(tag);
     std::fs::create_dir_all(&d).unwrap();
     for &k in subjects {
@@ -40,7 +40,7 @@ fn captures(tag: &str, subjects: &[usize]) -> PathBuf {
 }
 
 /// An extract folder of subjects `subjects`.
-fn extracted(tag: &str, subjects: &[usize]) -> PathBuf {
+fn extracted(tag: &str, subjects: &[usize]) -> TmpPath {
     let c = captures(&format!("{tag}-c3d"), subjects);
     let out = tmp(tag);
     ok(&poulaine(&["extract", s(&c), "-o", s(&out)]));

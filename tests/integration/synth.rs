@@ -3,7 +3,7 @@
 
 use crate::common;
 
-use common::{poulaine, root, tmp};
+use common::{TmpPath, poulaine, root, tmp};
 use poulaine::db::{Db, read_table};
 use poulaine::synth::interpolate::{
     Hypotheses, Method, Posture, StoredWalk, interpolate, load_walks,
@@ -11,7 +11,7 @@ use poulaine::synth::interpolate::{
 
 /// The fixtures' database, built into a folder of its own for `tag` (the
 /// tests run in parallel).
-fn database(tag: &str) -> std::path::PathBuf {
+fn database(tag: &str) -> TmpPath {
     let db = tmp(&format!("synth-db-{tag}"));
     let o = poulaine(&[
         "db",
@@ -25,7 +25,8 @@ fn database(tag: &str) -> std::path::PathBuf {
 
 #[test]
 fn a_stored_walks_own_hypotheses_give_back_its_model_and_timing_follows_the_profile() {
-    let db = Db::at(&database("interpolate"));
+    let folder = database("interpolate");
+    let db = Db::at(&folder);
     let walks = load_walks(&db, None).unwrap();
     assert!(walks.len() >= 70, "{} walks", walks.len());
     let mut checked = 0;
