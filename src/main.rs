@@ -402,6 +402,10 @@ enum DbCommand {
         /// Fill methods allowed, comma-separated, from spline,rigid,pattern,pca.
         #[arg(long, value_delimiter = ',')]
         methods: Option<Vec<String>>,
+        /// Commit the captures that could be built when others fail (each
+        /// failure is listed, and the exit status is still an error).
+        #[arg(long)]
+        keep_going: bool,
         #[command(flatten)]
         x: ExtractArgs,
     },
@@ -1308,6 +1312,7 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
             markerset,
             max_gap,
             methods,
+            keep_going,
             x,
         } => {
             let set = load_markerset(&markerset)?;
@@ -1340,10 +1345,14 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
                 message.as_deref().unwrap_or(""),
                 settings,
                 poulaine::parallel::threads(),
+                keep_going,
                 &|_, _, _| Ok(()),
                 &|| bar.inc(1),
             )?;
             bar.finish_and_clear();
+            for (_, why) in &o.failed {
+                eprintln!("poulaine: {why}");
+            }
             if o.created {
                 emitln!("{}: new database", db.display());
             }
@@ -1357,6 +1366,15 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
                 o.seconds[1],
                 o.seconds[2],
                 o.seconds[3]
+            );
+            anyhow::ensure!(
+                o.failed.is_empty(),
+                "{} of {} captures could not be built; the others are in {}",
+                o.failed.len(),
+                files.len(),
+                o.commit
+                    .version
+                    .map_or("no new version".to_string(), |v| format!("v{v:04}"))
             );
         }
         DbCommand::Log { db } => {

@@ -138,6 +138,7 @@ pub fn run(
         "poulaine pipeline",
         serde_json::json!({"pipeline": true}),
         crate::parallel::threads(),
+        false,
         &keep,
         &step,
     )?;

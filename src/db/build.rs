@@ -33,6 +33,9 @@ pub struct BuildOutcome {
     pub seconds: [f64; 4],
     /// Whether the database was created.
     pub created: bool,
+    /// Captures that could not be read, filled or extracted, with why
+    /// (only with `keep_going`; otherwise the build fails on them).
+    pub failed: Vec<(PathBuf, String)>,
 }
 
 /// What a caller may do with each new capture once its gaps are filled
@@ -44,6 +47,12 @@ pub type OnFilled<'a> = &'a (dyn Fn(&Path, &C3d, &FillReport) -> Result<(), Stri
 /// the database at `root` (created when absent), on `threads` threads,
 /// calling `on_filled` on each new capture once filled and `progress`
 /// after each capture.
+///
+/// Every capture is tried. When some fail, the build fails naming each
+/// of them and commits nothing, unless `keep_going`: then the others are
+/// committed and the failures listed in [`BuildOutcome::failed`] (a
+/// failed capture is not in the database, so the next build tries it
+/// again).
 #[allow(clippy::too_many_arguments)]
 pub fn build(
     root: &Path,
@@ -54,6 +63,7 @@ pub fn build(
     message: &str,
     settings: serde_json::Value,
     threads: usize,
+    keep_going: bool,
     on_filled: OnFilled<'_>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<BuildOutcome, DbError> {
@@ -114,8 +124,16 @@ pub fn build(
         progress,
     );
     let mut all = ExtractTables::default();
+    let mut failed = Vec::new();
     for (p, path) in parts.into_iter().zip(&files) {
-        match p? {
+        let p = match p {
+            Ok(p) => p,
+            Err(e) => {
+                failed.push((path.clone(), e.to_string()));
+                continue;
+            }
+        };
+        match p {
             Some((t, filled, left)) => {
                 out.captures += 1;
                 out.gaps_filled += filled;
@@ -128,6 +146,21 @@ pub fn build(
             )),
         }
     }
+    if !failed.is_empty() && (!keep_going || out.captures == 0) {
+        let list: Vec<&str> = failed.iter().map(|f| f.1.as_str()).collect();
+        return Err(DbError::Input(format!(
+            "{}\n{} of {} captures could not be built; nothing was committed{}",
+            list.join("\n"),
+            failed.len(),
+            files.len(),
+            if keep_going {
+                ""
+            } else {
+                " (--keep-going commits the others)"
+            }
+        )));
+    }
+    out.failed = failed;
     let warnings = std::mem::take(&mut all.warnings);
     let (db, created) = super::read::init_if_absent(root)?;
     out.created = created;

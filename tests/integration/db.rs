@@ -321,6 +321,62 @@ fn a_build_that_fails_on_a_bad_capture_leaves_nothing_behind() {
 }
 
 #[test]
+fn every_bad_capture_is_named_and_keep_going_commits_the_others() {
+    // Two bad captures (one truncated, one not a C3D file at all) among
+    // four: both are named, and nothing is committed...
+    let c = captures("db-kg-c", &[5, 6]);
+    let good = std::fs::read(c.join("S05_W1.c3d")).unwrap();
+    std::fs::write(c.join("S05_W1.c3d"), &good[..good.len() / 2]).unwrap();
+    std::fs::write(c.join("S06_W2.c3d"), b"not a capture").unwrap();
+    let db = tmp("db-kg");
+    let o = poulaine(&["db", "build", s(&db), s(&c)]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for name in [
+        "S05_W1.c3d",
+        "S06_W2.c3d",
+        "2 of 4 captures",
+        "nothing was committed",
+    ] {
+        assert!(err.contains(name), "{name}: {err}");
+    }
+    assert!(!db.exists());
+    // ...unless asked to keep going: the two good ones make v0001, the
+    // bad ones are named and the exit status still says something failed.
+    let o = poulaine(&["db", "build", s(&db), s(&c), "--keep-going"]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for name in ["S05_W1.c3d", "S06_W2.c3d", "2 of 4 captures", "in v0001"] {
+        assert!(err.contains(name), "{name}: {err}");
+    }
+    assert_eq!(current(&db), "v0001");
+    let v = show(&db, None);
+    assert_eq!(v["tables"]["trials"]["rows"], 2);
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    // The failed captures are not in the database: once repaired, the
+    // next build adds them (and skips the two it has).
+    std::fs::write(c.join("S05_W1.c3d"), &good).unwrap();
+    std::fs::copy(
+        root().join("fixtures/walks/S06_W2.c3d"),
+        c.join("S06_W2.c3d"),
+    )
+    .unwrap();
+    let out = ok(&poulaine(&["db", "build", s(&db), s(&c)]));
+    assert_eq!(current(&db), "v0002", "{out}");
+    assert_eq!(show(&db, None)["tables"]["trials"]["rows"], 4);
+    // Nothing buildable at all: no database is made, even when keeping
+    // going.
+    let bad = tmp("db-kg-bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::write(bad.join("x.c3d"), b"not a capture").unwrap();
+    let empty = tmp("db-kg-none");
+    let o = poulaine(&["db", "build", s(&empty), s(&bad), "--keep-going"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("x.c3d"));
+    assert!(!empty.exists());
+}
+
+#[test]
 fn a_corrupted_or_missing_object_is_named_and_refused() {
     let db = tmp("db-corrupt");
     ok(&poulaine(&[
