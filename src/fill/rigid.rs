@@ -33,10 +33,22 @@ pub const SD_FRAMES: usize = 120;
 
 /// Standard deviation of the distance between markers `a` and `b` over
 /// about [`SD_FRAMES`] frames spread over the trial, those where both are
-/// measured (None with fewer than 10 such frames).
+/// measured; over every frame when fewer than 10 of those are (two
+/// markers seen together only now and then), and None with fewer than 10
+/// even then.
 pub fn distance_sd(m: &Markers, a: usize, b: usize) -> Option<f64> {
+    let stride = (m.frames / SD_FRAMES).max(1);
+    distance_sd_every(m, a, b, stride).or_else(|| {
+        (stride > 1)
+            .then(|| distance_sd_every(m, a, b, 1))
+            .flatten()
+    })
+}
+
+/// [`distance_sd`] over every `stride`-th frame.
+fn distance_sd_every(m: &Markers, a: usize, b: usize, stride: usize) -> Option<f64> {
     let (mut n, mut s, mut s2) = (0usize, 0.0, 0.0);
-    for f in (0..m.frames).step_by((m.frames / SD_FRAMES).max(1)) {
+    for f in (0..m.frames).step_by(stride) {
         if m.is_valid(f, a) && m.is_valid(f, b) {
             let d = (v(m.at(f, a)) - v(m.at(f, b))).norm();
             n += 1;
@@ -165,5 +177,46 @@ mod tests {
         let to: Vec<V3> = from.iter().map(|p| r * p + t).collect();
         let (r2, t2) = kabsch(&from, &to);
         assert!((r2 - r).norm() < 1e-12 && (t2 - t).norm() < 1e-9);
+    }
+
+    #[test]
+    fn markers_seen_together_rarely_still_get_a_distance_sd() {
+        // 3,000 frames (a stride of 25): marker 1 is measured only on 40
+        // frames off the stride's grid, its distance to marker 0 varying
+        // by ±1 mm.
+        let frames = 3_000;
+        let mut xyz = vec![[0.0; 3]; frames * 2];
+        let mut valid = vec![false; frames * 2];
+        for f in 0..frames {
+            xyz[2 * f] = [f as f64, 0.0, 0.0];
+            valid[2 * f] = true;
+        }
+        for j in 0..40 {
+            let f = 70 * j + 7;
+            let wobble = if j % 2 == 0 { 1.0 } else { -1.0 };
+            xyz[2 * f + 1] = [f as f64 + 50.0 + wobble, 0.0, 0.0];
+            valid[2 * f + 1] = true;
+        }
+        let m = Markers {
+            frames,
+            count: 2,
+            rate: 100.0,
+            xyz: &xyz,
+            valid: &valid,
+            segments: &[],
+        };
+        assert_eq!(distance_sd_every(&m, 0, 1, 25), None);
+        let sd = distance_sd(&m, 0, 1).expect("every frame is searched");
+        assert!((sd - 1.0).abs() < 1e-9, "{sd}");
+        // Fewer than 10 frames together even then: no SD.
+        let mut sparse = valid.clone();
+        for j in 9..40 {
+            sparse[2 * (70 * j + 7) + 1] = false;
+        }
+        let m = Markers {
+            valid: &sparse,
+            ..m
+        };
+        assert_eq!(distance_sd(&m, 0, 1), None);
     }
 }
