@@ -170,6 +170,25 @@ fn truth_file(source: &Path) -> Option<serde_json::Value> {
     serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()
 }
 
+/// `a` (degrees, [`TruthCycle`]'s order) with its pelvis angles, which
+/// the walker gives as R = Ry(tilt)·Rx(obliquity)·Rz(rotation) (Plug-in
+/// Gait's sequence), re-expressed in the chain's sequence R = Rz(rotation)·
+/// Rx(obliquity)·Ry(tilt), the same orientation, so that the IK's angles
+/// are compared with angles of the same definition (with the pelvis
+/// tilted by 20°, a crouched walker's, the two sequences' obliquities
+/// differ by a third of the rotation). The hip angles are relative to the
+/// pelvis's orientation, which is the same, so they stay.
+fn pelvis_in_chain_order(mut a: [f64; 7]) -> [f64; 7] {
+    use crate::fixtures::gait::{rot_x, rot_y, rot_z};
+    let r = rot_y(a[0].to_radians()) * rot_x(a[1].to_radians()) * rot_z(a[2].to_radians());
+    // Rz(c)·Rx(b)·Ry(a): r[(2, 1)] = sin b, r[(2, 0)] = −cos b sin a,
+    // r[(2, 2)] = cos b cos a, r[(0, 1)] = −sin c cos b, r[(1, 1)] = cos c cos b.
+    a[1] = r[(2, 1)].clamp(-1.0, 1.0).asin().to_degrees();
+    a[0] = (-r[(2, 0)]).atan2(r[(2, 2)]).to_degrees();
+    a[2] = (-r[(0, 1)]).atan2(r[(1, 1)]).to_degrees();
+    a
+}
+
 /// The [`TruthCycle`] of the walker's `side` leg over its cycle of `n`
 /// frames from `first_frame`, taken from P1 round to P1 as the poulaine
 /// is, from its parsed truth file `v`.
@@ -207,6 +226,7 @@ fn truth_cycle(
             })
         })
         .collect::<Option<Vec<[f64; 7]>>>()?;
+    let angles = angles.into_iter().map(pelvis_in_chain_order).collect();
     let hips = &v["frames"]["hip_joint_centre"];
     let (l, r) = (hips["left"].as_array()?, hips["right"].as_array()?);
     let widths: Vec<f64> = (0..l.len().min(r.len()))
@@ -593,4 +613,32 @@ pub fn render(v: &Validation) -> String {
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::gait::{rot_x, rot_y, rot_z};
+
+    #[test]
+    fn the_walkers_pelvis_angles_are_re_expressed_in_the_chains_sequence() {
+        for (t, o, r) in [
+            (21.6, 3.5, -2.8),
+            (-5.0, -4.0, 6.0),
+            (0.0, 2.0, 3.0),
+            (35.0, 0.0, 0.0),
+        ] {
+            let walker =
+                rot_y(f64::to_radians(t)) * rot_x(f64::to_radians(o)) * rot_z(f64::to_radians(r));
+            let a = pelvis_in_chain_order([t, o, r, 1.0, 2.0, 3.0, 4.0]);
+            // The chain's forward kinematics builds Rz(rotation)·Rx(obliquity)·Ry(tilt).
+            let chain =
+                rot_z(a[2].to_radians()) * rot_x(a[1].to_radians()) * rot_y(a[0].to_radians());
+            assert!((chain - walker).norm() < 1e-12, "{t} {o} {r}: {a:?}");
+            assert_eq!(&a[3..], &[1.0, 2.0, 3.0, 4.0]);
+        }
+        // Tilted 21.6°, the sequences differ by degrees, not rounding.
+        let a = pelvis_in_chain_order([21.6, 3.5, -2.8, 0.0, 0.0, 0.0, 0.0]);
+        assert!((a[1] - 3.5).abs() > 0.5, "{a:?}");
+    }
 }
