@@ -274,6 +274,14 @@ impl WalkArgs {
     ) -> anyhow::Result<poulaine::synth::Request> {
         use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
         use poulaine::synth::{Pace, Request};
+        anyhow::ensure!(
+            (1..=100).contains(&cycles),
+            "--cycles must be between 1 and 100, not {cycles}"
+        );
+        anyhow::ensure!(
+            self.k >= 1 || matches!(self.method, MethodArg::Nearest),
+            "--k must be at least 1"
+        );
         let posture = match (&self.posture_angles, self.posture_distance) {
             (Some(a), _) if a.len() == 2 => Posture::Angles {
                 hip_deg: a[0],

@@ -205,6 +205,11 @@ pub fn p3_depth_mm(femur: f64, tibia: f64, hip_deg: f64, knee_deg: f64) -> f64 {
     femur * h.cos() + tibia * (h + k).cos()
 }
 
+/// Femur and tibia lengths accepted, mm: from a toddler's (or a small
+/// hominin's: AL 288-1's femur is about 280 mm) to well beyond the
+/// tallest human's; outside, the numbers are another unit or a typo.
+pub const SEGMENT_MM: std::ops::RangeInclusive<f64> = 50.0..=1500.0;
+
 /// Interpolates a poulaine for `h` from `walks`.
 /// `walks` may be the walks or references to them (a validation's pool
 /// without the walk left out), so no walk is copied.
@@ -223,6 +228,15 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
         if !(v.is_finite() && v > 0.0) {
             return Err(InterpolateError::Hypothesis(format!(
                 "the {name} must be a positive number of mm, not {v}"
+            )));
+        }
+    }
+    for (name, v) in [("femur", h.femur_mm), ("tibia", h.tibia_mm)] {
+        if !SEGMENT_MM.contains(&v) {
+            return Err(InterpolateError::Hypothesis(format!(
+                "a {name} of {v:?} mm is not a leg segment's length ({} to {} mm; lengths are in mm, not m)",
+                SEGMENT_MM.start(),
+                SEGMENT_MM.end()
             )));
         }
     }

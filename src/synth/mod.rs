@@ -201,7 +201,12 @@ pub fn synthesise_from(
     };
     if !(duration.is_finite() && (0.2..=10.0).contains(&duration)) {
         return Err(SynthError::Request(format!(
-            "a cycle of {duration:.2} s is not a walk (0.2 to 10 s)"
+            "a cycle of {} s is not a walk (0.2 to 10 s)",
+            if (1e-3..1e4).contains(&duration) {
+                format!("{duration:.2}")
+            } else {
+                format!("{duration:.3e}")
+            }
         )));
     }
     let frames = ((duration * request.rate).round() as usize).max(20);

@@ -152,14 +152,24 @@ fn a_stored_walks_own_hypotheses_give_back_its_model_and_timing_follows_the_prof
 
 /// Runs the binary's `synth` with the paper's subject 3 (Table 1).
 fn subject_3(db: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    subject_3_with_legs(db, out, ["479", "458"], extra)
+}
+
+/// [`subject_3`] with another femur and tibia, as typed.
+fn subject_3_with_legs(
+    db: &std::path::Path,
+    out: &std::path::Path,
+    legs: [&str; 2],
+    extra: &[&str],
+) -> std::process::Output {
     let mut args = vec![
         "synth",
         "--db",
         db.to_str().unwrap(),
         "--femur",
-        "479",
+        legs[0],
         "--tibia",
-        "458",
+        legs[1],
         "--step-length",
         "477",
         "--step-width",
@@ -302,6 +312,27 @@ fn synth_writes_every_output_and_meets_its_targets() {
     let o = subject_3(&db, &tmp("synth-z"), &["--species", "/nonexistent.json"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--species"));
+    // Zero cycles, knn with no neighbour: refused, not rounded up.
+    for (extra, says) in [
+        (&["--cycles", "0"][..], "--cycles"),
+        (&["--method", "knn", "--k", "0"][..], "--k"),
+    ] {
+        let out = tmp("synth-w");
+        let o = subject_3(&db, &out, extra);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains(says));
+        assert!(!out.exists());
+    }
+    // Lengths in metres: named, with the unit.
+    let out = tmp("synth-m");
+    let o = subject_3_with_legs(&db, &out, ["0.479", "0.458"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("femur of 0.479 mm") && err.contains("not m"),
+        "{err}"
+    );
+    assert!(!out.exists());
     // The hominin template runs too.
     let t = root().join("species/hominin-template.json");
     let o = subject_3(&db, &tmp("synth-t"), &["--species", t.to_str().unwrap()]);
