@@ -153,17 +153,7 @@ pub fn build(
             m.frames += g.gap.len();
         }
     }
-    let warnings = t
-        .non_finite
-        .iter()
-        .map(|&(m, f)| {
-            format!(
-                "{} frame {}: valid sample with non-finite coordinates, treated as missing",
-                t.labels[m],
-                frame(f)
-            )
-        })
-        .collect();
+    let warnings = non_finite_warnings(&t.non_finite, &t.labels, first_frame as usize);
     FillReport {
         file: file.to_string(),
         frames: t.frames,
@@ -179,6 +169,64 @@ pub fn build(
         warnings,
         self_test: None,
     }
+}
+
+/// Most runs of frames a warning lists before "and N more".
+const RUNS_LISTED: usize = 3;
+
+/// One warning per marker with valid samples whose coordinates are not
+/// finite (`non_finite`: marker, data index), giving how many and the
+/// C3D frames they span as runs: a marker exported as NaN over a whole
+/// trial (as some pipelines write an unlabelled marker) is one line, not
+/// one per frame.
+fn non_finite_warnings(
+    non_finite: &[(usize, usize)],
+    labels: &[String],
+    first_frame: usize,
+) -> Vec<String> {
+    let mut by_marker: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for &(m, f) in non_finite {
+        by_marker.entry(m).or_default().push(f);
+    }
+    by_marker
+        .into_iter()
+        .map(|(m, mut frames)| {
+            frames.sort_unstable();
+            frames.dedup();
+            let mut runs: Vec<(usize, usize)> = Vec::new();
+            for &f in &frames {
+                match runs.last_mut() {
+                    Some(r) if r.1 + 1 == f => r.1 = f,
+                    _ => runs.push((f, f)),
+                }
+            }
+            let shown: Vec<String> = runs
+                .iter()
+                .take(RUNS_LISTED)
+                .map(|&(a, b)| {
+                    if a == b {
+                        format!("{}", a + first_frame)
+                    } else {
+                        format!("{}-{}", a + first_frame, b + first_frame)
+                    }
+                })
+                .collect();
+            let more = runs.len().saturating_sub(RUNS_LISTED);
+            format!(
+                "{}: {} valid sample{} with non-finite coordinates, treated as missing (frame{} {}{})",
+                labels.get(m).map_or("?", |l| l.as_str()),
+                frames.len(),
+                if frames.len() == 1 { "" } else { "s" },
+                if frames.len() == 1 { "" } else { "s" },
+                shown.join(", "),
+                if more > 0 {
+                    format!(" and {more} more run{}", if more == 1 { "" } else { "s" })
+                } else {
+                    String::new()
+                }
+            )
+        })
+        .collect()
 }
 
 /// The readable table printed on stdout.
@@ -264,4 +312,36 @@ pub fn render_text(r: &FillReport) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_samples_are_one_warning_per_marker_with_their_runs() {
+        let labels = vec!["LTOE".to_string(), "RTOE".to_string(), "LHEE".to_string()];
+        // LTOE over data indices 62..=554 (a whole trial), RTOE at one
+        // frame, LHEE in five runs; given frame by frame, markers mixed.
+        let mut nf = Vec::new();
+        for f in 62..=554 {
+            nf.push((0, f));
+            if f == 100 {
+                nf.push((1, f));
+            }
+        }
+        for f in [3, 4, 5, 9, 20, 21, 30, 40] {
+            nf.push((2, f));
+        }
+        let w = non_finite_warnings(&nf, &labels, 1);
+        assert_eq!(
+            w,
+            [
+                "LTOE: 493 valid samples with non-finite coordinates, treated as missing (frames 63-555)",
+                "RTOE: 1 valid sample with non-finite coordinates, treated as missing (frame 101)",
+                "LHEE: 8 valid samples with non-finite coordinates, treated as missing (frames 4-6, 10, 21-22 and 2 more runs)",
+            ]
+        );
+        assert!(non_finite_warnings(&[], &labels, 1).is_empty());
+    }
 }
