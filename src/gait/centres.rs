@@ -57,11 +57,19 @@ pub enum CentreError {
     /// A leg length is missing (Davis).
     #[error("PROCESSING has no {0}: the Davis hip joint centre needs it")]
     MissingLegLength(String),
-    /// A width is missing.
+    /// A joint's centre can be computed neither from a medial marker (the
+    /// marker named) nor from the lateral one, which lacks what is named.
     #[error(
-        "PROCESSING has no {0} and there is no medial marker: the joint centre needs one or the other"
+        "the {joint} joint centre needs the medial marker {medial} or, from the lateral marker, {needs}"
     )]
-    MissingWidth(String),
+    MissingWidth {
+        /// "left knee", "right ankle"...
+        joint: String,
+        /// The medial marker's role.
+        medial: String,
+        /// What the lateral method lacks, and where to give it.
+        needs: String,
+    },
 }
 
 /// The pelvis frame and origin from ASIS and PSIS (or SACR).
@@ -148,15 +156,50 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
         let lateral = |role: &str| format!("{side}{role}");
         let medial_knee = g.has(&lateral("KNM"));
         let medial_ankle = g.has(&lateral("MED"));
-        if !medial_knee && (g.body.knee_width[s].is_none() || !g.has(&lateral("THI"))) {
-            return Err(CentreError::MissingWidth(format!(
-                "{side}KneeWidth (or {side}THI)"
-            )));
-        }
-        if !medial_ankle && (g.body.ankle_width[s].is_none() || !g.has(&lateral("TIB"))) {
-            return Err(CentreError::MissingWidth(format!(
-                "{side}AnkleWidth (or {side}TIB)"
-            )));
+        let name = if s == 0 { "left" } else { "right" };
+        let lower = side.to_lowercase();
+        for (medial, has_medial, width, wand, joint, column) in [
+            (
+                "KNM",
+                medial_knee,
+                g.body.knee_width[s],
+                "THI",
+                "knee",
+                "knee_width",
+            ),
+            (
+                "MED",
+                medial_ankle,
+                g.body.ankle_width[s],
+                "TIB",
+                "ankle",
+                "ankle_width",
+            ),
+        ] {
+            if has_medial {
+                continue;
+            }
+            let mut needs = Vec::new();
+            if width.is_none() {
+                let p = if joint == "knee" {
+                    "KneeWidth"
+                } else {
+                    "AnkleWidth"
+                };
+                needs.push(format!(
+                    "the joint's width: PROCESSING has no {side}{p} (give it as {column}_{lower}_mm in a --subjects sheet)"
+                ));
+            }
+            if !g.has(&lateral(wand)) {
+                needs.push(format!("the {} marker", lateral(wand)));
+            }
+            if !needs.is_empty() {
+                return Err(CentreError::MissingWidth {
+                    joint: format!("{name} {joint}"),
+                    medial: lateral(medial),
+                    needs: needs.join(" and "),
+                });
+            }
         }
     }
     for f in 0..n {

@@ -339,3 +339,49 @@ fn automatic_events_under_noise() {
     }
     eprintln!("largest automatic event error under 0.5 mm noise: {worst} frames");
 }
+
+#[test]
+fn a_capture_without_joint_widths_says_what_is_missing_and_a_subjects_sheet_fixes_it() {
+    // c3d.org's gait-pig-nz.c3d has lateral knee and ankle markers, their
+    // THI and TIB wands, and no PROCESSING: the knee centre can be found
+    // neither way. The error names the joint, the medial marker and the
+    // sheet's column; the sheet then lets it through.
+    let capture = corpus_dir().join("c3d-org/sample_03/gait-pig-nz.c3d");
+    let out = common::tmp("gait-widths");
+    let o = common::poulaine(&[
+        "extract",
+        capture.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    for part in [
+        "gait-pig-nz.c3d",
+        "left knee",
+        "LKNM",
+        "LKneeWidth",
+        "knee_width_l_mm",
+    ] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    assert!(!out.exists());
+    let sheet = common::tmp("gait-widths-sheet");
+    std::fs::create_dir_all(&sheet).unwrap();
+    let csv = sheet.join("subjects.csv");
+    std::fs::write(
+        &csv,
+        "subject,knee_width_l_mm,knee_width_r_mm,ankle_width_l_mm,ankle_width_r_mm\nSylvia,100,100,70,70\n",
+    )
+    .unwrap();
+    let o = common::poulaine(&[
+        "extract",
+        capture.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--subjects",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("cycles.parquet").exists());
+}
