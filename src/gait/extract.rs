@@ -190,6 +190,7 @@ pub fn extract_capture(
             // Name the markers with gaps there, and their frames.
             let side = super::SIDES[s.side];
             let mut gaps = Vec::new();
+            let mut at_origin = Vec::new();
             for role in g.roles.keys() {
                 // The markers the joint centres are made from.
                 let pelvis = PELVIS_ROLES.contains(role);
@@ -199,6 +200,11 @@ pub fn extract_capture(
                     continue;
                 }
                 let (label, series) = &g.roles[role];
+                if (first..=last)
+                    .all(|f| series[f].is_some_and(|p| p == nalgebra::Vector3::zeros()))
+                {
+                    at_origin.push(label.as_str());
+                }
                 let hidden: Vec<usize> = (first..=last).filter(|&f| series[f].is_none()).collect();
                 if let (Some(a), Some(b)) = (hidden.first(), hidden.last()) {
                     gaps.push(format!(
@@ -209,10 +215,21 @@ pub fn extract_capture(
                     ));
                 }
             }
-            reason = format!(
-                "{reason}: {}; fill the gaps first (poulaine fill)",
-                gaps.join(", ")
-            );
+            reason = if !gaps.is_empty() {
+                format!(
+                    "{reason}: {}; fill the gaps first (poulaine fill)",
+                    gaps.join(", ")
+                )
+            } else if !at_origin.is_empty() {
+                format!(
+                    "{reason}: {} measured but at exactly (0, 0, 0) over the whole cycle (as some exporters write a missing marker)",
+                    at_origin.join(", ")
+                )
+            } else {
+                format!(
+                    "{reason}: every marker they are made from is measured there, but the pelvis or limb markers are degenerate (coincident or collinear)"
+                )
+            };
         }
         out.warnings.push(format!(
             "{}: {} cycle at frames {}-{} skipped: {reason}",

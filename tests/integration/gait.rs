@@ -385,3 +385,29 @@ fn a_capture_without_joint_widths_says_what_is_missing_and_a_subjects_sheet_fixe
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("cycles.parquet").exists());
 }
+
+#[test]
+fn markers_stored_at_the_origin_are_named_when_a_cycle_is_skipped() {
+    // BTK's parameterOverflow.c3d: every marker is "measured" at exactly
+    // (0, 0, 0). Both cycles are skipped, and the warning says why
+    // instead of listing no gap.
+    let capture = corpus_dir().join("btk/others/parameterOverflow.c3d");
+    let out = common::tmp("gait-origin");
+    let o = common::poulaine(&[
+        "extract",
+        capture.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let skipped: Vec<&str> = err.lines().filter(|l| l.contains("skipped")).collect();
+    assert_eq!(skipped.len(), 2, "{err}");
+    for l in skipped {
+        assert!(
+            l.contains("LASI") && l.contains("at exactly (0, 0, 0)"),
+            "{l}"
+        );
+        assert!(!l.contains("fill the gaps"), "{l}");
+    }
+}
