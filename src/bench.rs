@@ -237,7 +237,7 @@ pub fn bench_extract(
         let o = crate::gait::extract::ExtractOptions::default();
         let run = || -> usize {
             let g = gait_input(&c, set);
-            crate::gait::extract::analyse(&g, &o).map_or(0, |(cycles, _, _)| cycles.len())
+            crate::gait::extract::analyse(&g, &o).map_or(0, |a| a.cycles.len())
         };
         let cycles = run();
         let start = Instant::now();

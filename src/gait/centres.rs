@@ -17,7 +17,10 @@
 //!   both are there; otherwise the Plug-in Gait chord: the joint centre
 //!   lies half the joint width plus the marker radius medial of the
 //!   lateral marker, at right angles to the segment above it (hip to
-//!   knee, knee to ankle), in the plane of that segment's wand marker.
+//!   knee, knee to ankle), in the plane of that segment's wand marker;
+//!   when the width is missing, the joint centres the file already holds
+//!   (`LKJC`, `LAJC` roles: Plug-in Gait's and CGM's `LFEO`, `LTIO`, the
+//!   femur's and tibia's origins), with a note.
 
 use super::V3;
 use super::input::GaitInput;
@@ -46,6 +49,20 @@ pub struct JointCentres {
     /// The pelvis frame per frame (x anterior, y left, z up), when ASIS
     /// and PSIS or SACR are there.
     pub pelvis: Vec<Option<nalgebra::Matrix3<f64>>>,
+    /// How a joint centre was found when it was not from the markers
+    /// (the file's own joint centres), for the warnings.
+    pub notes: Vec<String>,
+}
+
+/// Where a knee or ankle joint centre comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum JointSource {
+    /// The midpoint of the lateral and medial markers.
+    Medial,
+    /// The Plug-in Gait chord from the lateral marker and the width.
+    Chord,
+    /// The joint centre the file holds (a model's output).
+    File,
 }
 
 /// Why joint centres cannot be computed.
@@ -151,14 +168,17 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
         knee: [vec![None; n], vec![None; n]],
         ankle: [vec![None; n], vec![None; n]],
         pelvis: vec![None; n],
+        notes: Vec::new(),
     };
+    // [side][knee, ankle].
+    let mut sources = [[JointSource::Medial; 2]; 2];
     for (s, side) in ["L", "R"].iter().enumerate() {
         let lateral = |role: &str| format!("{side}{role}");
         let medial_knee = g.has(&lateral("KNM"));
         let medial_ankle = g.has(&lateral("MED"));
         let name = if s == 0 { "left" } else { "right" };
         let lower = side.to_lowercase();
-        for (medial, has_medial, width, wand, joint, column) in [
+        for (j, (medial, has_medial, width, wand, joint, column, centre)) in [
             (
                 "KNM",
                 medial_knee,
@@ -166,6 +186,7 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
                 "THI",
                 "knee",
                 "knee_width",
+                "KJC",
             ),
             (
                 "MED",
@@ -174,11 +195,16 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
                 "TIB",
                 "ankle",
                 "ankle_width",
+                "AJC",
             ),
-        ] {
+        ]
+        .into_iter()
+        .enumerate()
+        {
             if has_medial {
                 continue;
             }
+            sources[s][j] = JointSource::Chord;
             let mut needs = Vec::new();
             if width.is_none() {
                 let p = if joint == "knee" {
@@ -193,7 +219,18 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
             if !g.has(&lateral(wand)) {
                 needs.push(format!("the {} marker", lateral(wand)));
             }
-            if !needs.is_empty() {
+            if !needs.is_empty() && g.has(&lateral(centre)) {
+                sources[s][j] = JointSource::File;
+                let label = g
+                    .roles
+                    .get(lateral(centre).as_str())
+                    .map_or("", |r| r.0.as_str());
+                out.notes.push(format!(
+                    "the {name} {joint} joint centre is the file's {label} (there is no medial marker {}, and the lateral marker lacks {})",
+                    lateral(medial),
+                    needs.join(" and ")
+                ));
+            } else if !needs.is_empty() {
                 return Err(CentreError::MissingWidth {
                     joint: format!("{name} {joint}"),
                     medial: lateral(medial),
@@ -238,27 +275,30 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
                 HipMethod::Markers => g.at(&role("HJC"), f),
             };
             out.hip[s][f] = hjc;
-            let kjc = match (g.at(&role("KNE"), f), g.at(&role("KNM"), f)) {
-                (Some(a), Some(b)) => Some((a + b) / 2.0),
-                (Some(kne), None) if !g.has(&role("KNM")) => {
-                    match (hjc, g.at(&role("THI"), f), g.body.knee_width[s]) {
-                        (Some(h), Some(thi), Some(w)) => chord(h, kne, thi, w / 2.0 + r),
-                        _ => None,
+            // The knee from the hip, the ankle from the knee; roles after
+            // the side letter: lateral, medial, wand, centre in the file.
+            let at = |x: &str| g.at(&role(x), f);
+            let joint =
+                |source, proximal: Option<V3>, roles: [&str; 4], width: Option<f64>| match source {
+                    JointSource::Medial => Some((at(roles[0])? + at(roles[1])?) / 2.0),
+                    JointSource::Chord => {
+                        chord(proximal?, at(roles[0])?, at(roles[2])?, width? / 2.0 + r)
                     }
-                }
-                _ => None,
-            };
+                    JointSource::File => at(roles[3]),
+                };
+            let kjc = joint(
+                sources[s][0],
+                hjc,
+                ["KNE", "KNM", "THI", "KJC"],
+                g.body.knee_width[s],
+            );
             out.knee[s][f] = kjc;
-            out.ankle[s][f] = match (g.at(&role("ANK"), f), g.at(&role("MED"), f)) {
-                (Some(a), Some(b)) => Some((a + b) / 2.0),
-                (Some(ank), None) if !g.has(&role("MED")) => {
-                    match (kjc, g.at(&role("TIB"), f), g.body.ankle_width[s]) {
-                        (Some(k), Some(tib), Some(w)) => chord(k, ank, tib, w / 2.0 + r),
-                        _ => None,
-                    }
-                }
-                _ => None,
-            };
+            out.ankle[s][f] = joint(
+                sources[s][1],
+                kjc,
+                ["ANK", "MED", "TIB", "AJC"],
+                g.body.ankle_width[s],
+            );
         }
     }
     Ok(out)

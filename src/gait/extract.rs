@@ -117,13 +117,23 @@ struct PoulaineRow {
     filled: bool,
 }
 
+/// What [`analyse`] found in a capture.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    /// The complete gait cycles.
+    pub cycles: Vec<Cycle>,
+    /// The cycles skipped, and why.
+    pub skipped: Vec<Skipped>,
+    /// Where the events came from: "file" or "auto".
+    pub events_source: &'static str,
+    /// How joint centres were found when not from the markers alone.
+    pub notes: Vec<String>,
+}
+
 /// The cycles of a decoded capture `g` (joint centres, vertical, events,
-/// cycles), those skipped, and where the events came from ("file" or
-/// "auto"); the error says what the capture lacks.
-pub fn analyse(
-    g: &super::GaitInput,
-    o: &ExtractOptions,
-) -> Result<(Vec<Cycle>, Vec<Skipped>, &'static str), String> {
+/// cycles), those skipped, and where the events came from; the error says
+/// what the capture lacks.
+pub fn analyse(g: &super::GaitInput, o: &ExtractOptions) -> Result<Analysis, String> {
     let jc = joint_centres(g, o.hip).map_err(|e| e.to_string())?;
     let vertical = o
         .vertical
@@ -140,7 +150,12 @@ pub fn analyse(
     };
     let (cycles, skipped) =
         super::cycles::extract_cycles_towards(&jc, &events, vertical, g.rate, o.direction);
-    Ok((cycles, skipped, source))
+    Ok(Analysis {
+        cycles,
+        skipped,
+        events_source: source,
+        notes: jc.notes,
+    })
 }
 
 /// Extracts the capture at `path` into `out`.
@@ -177,10 +192,18 @@ pub fn extract_capture(
             ));
         }
     }
-    let (cycles, skipped, source) = analyse(&g, o).map_err(|message| ExtractError::Capture {
+    let Analysis {
+        cycles,
+        skipped,
+        events_source: source,
+        notes,
+    } = analyse(&g, o).map_err(|message| ExtractError::Capture {
         path: path.display().to_string(),
         message,
     })?;
+    for n in notes {
+        out.warnings.push(format!("{}: {n}", path.display()));
+    }
     let markers = crate::fill::markers::marker_count(c);
     out.trials.push(path, c, sha, &g, markers);
     let ff = c.first_frame as usize;

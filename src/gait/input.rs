@@ -9,9 +9,10 @@ use crate::c3d::C3d;
 use crate::markerset::MarkerSet;
 
 /// The roles gait analysis uses, per side where sided.
-pub const ROLES: [&str; 23] = [
+pub const ROLES: [&str; 27] = [
     "LASI", "RASI", "LPSI", "RPSI", "SACR", "LTHI", "RTHI", "LKNE", "RKNE", "LKNM", "RKNM", "LTIB",
-    "RTIB", "LANK", "RANK", "LMED", "RMED", "LHEE", "RHEE", "LTOE", "RTOE", "LHJC", "RHJC",
+    "RTIB", "LANK", "RANK", "LMED", "RMED", "LHEE", "RHEE", "LTOE", "RTOE", "LHJC", "RHJC", "LKJC",
+    "RKJC", "LAJC", "RAJC",
 ];
 
 /// The pelvis roles the hip joint centres are made from.

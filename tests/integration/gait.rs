@@ -342,22 +342,27 @@ fn automatic_events_under_noise() {
 
 #[test]
 fn a_capture_without_joint_widths_says_what_is_missing_and_a_subjects_sheet_fixes_it() {
-    // c3d.org's gait-pig-nz.c3d has lateral knee and ankle markers, their
-    // THI and TIB wands, and no PROCESSING: the knee centre can be found
-    // neither way. The error names the joint, the medial marker and the
-    // sheet's column; the sheet then lets it through.
-    let capture = corpus_dir().join("c3d-org/sample_03/gait-pig-nz.c3d");
+    // c3d.org's gait-raw.c3d has lateral knee and ankle markers, their
+    // THI and TIB wands, no PROCESSING and no model outputs: the knee
+    // centre can be found no way. The error names the joint, the medial
+    // marker and the sheet's column; the sheet then lets it through.
+    let capture = corpus_dir().join("c3d-org/sample_03/gait-raw.c3d");
     let out = common::tmp("gait-widths");
-    let o = common::poulaine(&[
-        "extract",
-        capture.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let extract = |extra: &[&str]| {
+        let mut args = vec![
+            "extract",
+            capture.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        common::poulaine(&args)
+    };
+    let o = extract(&[]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     for part in [
-        "gait-pig-nz.c3d",
+        "gait-raw.c3d",
         "left knee",
         "LKNM",
         "LKneeWidth",
@@ -371,19 +376,66 @@ fn a_capture_without_joint_widths_says_what_is_missing_and_a_subjects_sheet_fixe
     let csv = sheet.join("subjects.csv");
     std::fs::write(
         &csv,
-        "subject,knee_width_l_mm,knee_width_r_mm,ankle_width_l_mm,ankle_width_r_mm\nSylvia,100,100,70,70\n",
+        "subject,knee_width_l_mm,knee_width_r_mm,ankle_width_l_mm,ankle_width_r_mm\nA22,100,100,70,70\n",
     )
     .unwrap();
+    let o = extract(&["--subjects", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("cycles.parquet").exists());
+}
+
+#[test]
+fn a_plug_in_gait_export_without_widths_uses_its_own_knee_and_ankle_centres() {
+    // gait-pig-nz.c3d: no PROCESSING either, but Plug-in Gait's outputs,
+    // among them each femur's origin (LFEO, the knee joint centre) and
+    // tibia's (LTIO, the ankle's). Extract uses them, says so, and the
+    // tibia it measures is the distance between those two outputs in the
+    // file (read here with the C3D reader alone).
+    let capture = corpus_dir().join("c3d-org/sample_03/gait-pig-nz.c3d");
+    let out = common::tmp("gait-pig-centres");
     let o = common::poulaine(&[
         "extract",
         capture.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
-        "--subjects",
-        csv.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(out.join("cycles.parquet").exists());
+    let err = String::from_utf8_lossy(&o.stderr);
+    for part in [
+        "the left knee joint centre is the file's LFEO",
+        "the right ankle joint centre is the file's RTIO",
+        "LKneeWidth",
+    ] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    let c = c3d::read_file(&capture).unwrap();
+    let scale = c.mm_per_unit();
+    let (feo, tio) = (
+        c.point_index("LFEO").unwrap(),
+        c.point_index("LTIO").unwrap(),
+    );
+    let mut lengths: Vec<f64> = (0..c.points.frames)
+        .filter(|&f| c.points.is_valid(f, feo) && c.points.is_valid(f, tio))
+        .map(|f| {
+            let (a, b) = (c.points.sample(f, feo), c.points.sample(f, tio));
+            (0..3)
+                .map(|k| (f64::from(a[k] - b[k]) * scale).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .filter(|d| *d > 0.0)
+        .collect();
+    lengths.sort_by(f64::total_cmp);
+    let file_tibia = lengths[lengths.len() / 2];
+    let cycles = poulaine::tables::read_parquet(&out.join("cycles.parquet"), "cycles").unwrap();
+    let sides = cycles.str("side").unwrap();
+    let tibia = cycles.f64s("tibia_mm").unwrap();
+    let left = sides.iter().position(|s| s == "L").expect("a left cycle");
+    assert!(
+        (tibia[left] - file_tibia).abs() < 3.0,
+        "{} against the file's {file_tibia}",
+        tibia[left]
+    );
 }
 
 #[test]

@@ -18,7 +18,9 @@ fn cycles_of(path: &std::path::Path) -> Vec<Sampled> {
     let c = poulaine::c3d::read_file(path).expect("capture");
     let set = MarkerSet::load("plug-in-gait").unwrap();
     let g = poulaine::gait::gait_input(&c, &set);
-    let (cycles, _, _) = analyse(&g, &ExtractOptions::default()).expect("analysis");
+    let cycles = analyse(&g, &ExtractOptions::default())
+        .expect("analysis")
+        .cycles;
     cycles
         .into_iter()
         .map(|cy| {
