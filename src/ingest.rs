@@ -336,7 +336,23 @@ pub fn ingest_files(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> c3d::Result<IngestTables> {
-    let parts = crate::parallel::map(
+    let mut out = IngestTables::default();
+    for part in ingest_each(files, set, threads, progress) {
+        out.append(part?);
+    }
+    Ok(out)
+}
+
+/// Ingests every file of `files` on `threads` threads (calling `progress`
+/// after each): each file's tables or why it could not be read, in the
+/// files' order.
+pub fn ingest_each(
+    files: &[PathBuf],
+    set: &MarkerSet,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<c3d::Result<IngestTables>> {
+    crate::parallel::map(
         files,
         threads,
         &|path: &PathBuf| {
@@ -344,17 +360,12 @@ pub fn ingest_files(
             ingest_file(path, set, &mut t).map(|()| t)
         },
         progress,
-    );
-    let mut out = IngestTables::default();
-    for part in parts {
-        out.append(part?);
-    }
-    Ok(out)
+    )
 }
 
 impl IngestTables {
     /// Appends the rows of `o`.
-    fn append(&mut self, o: IngestTables) {
+    pub fn append(&mut self, o: IngestTables) {
         self.trials.append(o.trials);
         let (m, n) = (&mut self.markers, o.markers);
         m.trial.extend(n.trial);

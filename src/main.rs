@@ -464,6 +464,11 @@ struct TableIo {
     /// qualisys-lower-body (built in) or a JSON file.
     #[arg(long, default_value = "plug-in-gait")]
     markerset: String,
+    /// Write the tables of the captures that could be read when others
+    /// fail (each failure is listed, and the exit status is still an
+    /// error); without it a failure writes nothing.
+    #[arg(long)]
+    keep_going: bool,
 }
 
 #[derive(Subcommand)]
@@ -776,10 +781,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             self_test,
             markerset.as_deref(),
         )?,
-        Command::Ingest { io } => run_ingest(&io.inputs, &io.output, &io.markerset)?,
-        Command::Extract { io, x } => {
-            run_extract(&io.inputs, &io.output, &io.markerset, x.options()?)?
-        }
+        Command::Ingest { io } => run_ingest(&io)?,
+        Command::Extract { io, x } => run_extract(&io, x.options()?)?,
         Command::Db { what } => run_db(what)?,
         Command::Pipeline { inputs, output } => {
             let root = std::env::current_dir()?;
@@ -1229,22 +1232,73 @@ fn c3d_inputs(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn run_ingest(inputs: &[PathBuf], output: &std::path::Path, markerset: &str) -> anyhow::Result<()> {
-    let set = load_markerset(markerset)?;
-    let files = c3d_inputs(inputs)?;
-    let bar = indicatif::ProgressBar::new(files.len() as u64);
-    let tables =
-        poulaine::ingest::ingest_files(&files, &set, poulaine::parallel::threads(), &|| {
-            bar.inc(1)
-        })?;
-    bar.finish_and_clear();
-    poulaine::tables::write_all(output, &tables.tables())?;
-    emitln!(
-        "{} captures ingested into {}",
+/// The captures that could be read among `parts` (one per file of
+/// `files`, in order) and why each other one could not; with failures and
+/// without `keep_going`, the error naming every one of them.
+fn split_failures<T, E: std::fmt::Display>(
+    parts: Vec<Result<T, E>>,
+    files: &[PathBuf],
+    keep_going: bool,
+) -> anyhow::Result<(Vec<T>, Vec<String>)> {
+    let mut good = Vec::new();
+    let mut failed = Vec::new();
+    for part in parts {
+        match part {
+            Ok(t) => good.push(t),
+            Err(e) => failed.push(e.to_string()),
+        }
+    }
+    anyhow::ensure!(
+        failed.is_empty() || (keep_going && !good.is_empty()),
+        "{}\n{} of {} captures could not be read; nothing was written{}",
+        failed.join("\n"),
+        failed.len(),
+        files.len(),
+        if keep_going {
+            ""
+        } else {
+            " (--keep-going writes the others)"
+        }
+    );
+    for why in &failed {
+        eprintln!("poulaine: {why}");
+    }
+    Ok((good, failed))
+}
+
+/// After a `--keep-going` run that wrote the other captures' tables into
+/// `output`: the error saying how many failed.
+fn kept_going(
+    failed: &[String],
+    files: &[PathBuf],
+    output: &std::path::Path,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        failed.is_empty(),
+        "{} of {} captures could not be read; the others are in {}",
+        failed.len(),
         files.len(),
         output.display()
     );
     Ok(())
+}
+
+fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
+    let set = load_markerset(&io.markerset)?;
+    let files = c3d_inputs(&io.inputs)?;
+    let bar = indicatif::ProgressBar::new(files.len() as u64);
+    let parts =
+        poulaine::ingest::ingest_each(&files, &set, poulaine::parallel::threads(), &|| bar.inc(1));
+    bar.finish_and_clear();
+    let (good, failed) = split_failures(parts, &files, io.keep_going)?;
+    let mut tables = poulaine::ingest::IngestTables::default();
+    let read = good.len();
+    for t in good {
+        tables.append(t);
+    }
+    poulaine::tables::write_all(&io.output, &tables.tables())?;
+    emitln!("{read} captures ingested into {}", io.output.display());
+    kept_going(&failed, &files, &io.output)
 }
 
 fn parse_methods(methods: Option<Vec<String>>) -> anyhow::Result<Vec<poulaine::fill::Method>> {
@@ -1486,15 +1540,10 @@ fn extract_options(
     })
 }
 
-fn run_extract(
-    inputs: &[PathBuf],
-    output: &std::path::Path,
-    markerset: &str,
-    o: poulaine::gait::extract::ExtractOptions,
-) -> anyhow::Result<()> {
+fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyhow::Result<()> {
     use poulaine::gait::extract::{ExtractTables, extract_file};
-    let set = load_markerset(markerset)?;
-    let files = c3d_inputs(inputs)?;
+    let (output, set) = (&io.output, load_markerset(&io.markerset)?);
+    let files = c3d_inputs(&io.inputs)?;
     let bar = indicatif::ProgressBar::new(files.len() as u64);
     let parts = poulaine::parallel::map(
         &files,
@@ -1506,9 +1555,11 @@ fn run_extract(
         &|| bar.inc(1),
     );
     bar.finish_and_clear();
+    let (good, failed) = split_failures(parts, &files, io.keep_going)?;
+    let read = good.len();
     let mut all = ExtractTables::default();
-    for part in parts {
-        all.append(part?);
+    for part in good {
+        all.append(part);
     }
     for w in &all.warnings {
         eprintln!("warning: {w}");
@@ -1516,9 +1567,8 @@ fn run_extract(
     let cycles = all.cycle_count();
     poulaine::tables::write_all(output, &all.tables())?;
     emitln!(
-        "{} captures, {cycles} cycles extracted into {}",
-        files.len(),
+        "{read} captures, {cycles} cycles extracted into {}",
         output.display()
     );
-    Ok(())
+    kept_going(&failed, &files, output)
 }

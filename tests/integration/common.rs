@@ -72,6 +72,17 @@ pub fn poulaine(args: &[&str]) -> std::process::Output {
         .expect("run poulaine")
 }
 
+/// Asserts that `o` exited 2 with every one of `parts` in its stderr, and
+/// gives the stderr back.
+pub fn assert_fails_naming(o: &std::process::Output, parts: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for part in parts {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    err
+}
+
 /// A fresh temporary folder path (not created) for `tag`, unique to
 /// this test process, removed with everything in it when the test ends,
 /// unless the test failed: then it stays for a look, and its path is

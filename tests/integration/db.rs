@@ -329,26 +329,14 @@ fn every_bad_capture_is_named_and_keep_going_commits_the_others() {
     std::fs::write(c.join("S05_W1.c3d"), &good[..good.len() / 2]).unwrap();
     std::fs::write(c.join("S06_W2.c3d"), b"not a capture").unwrap();
     let db = tmp("db-kg");
+    let bad = ["S05_W1.c3d", "S06_W2.c3d", "2 of 4 captures"];
     let o = poulaine(&["db", "build", s(&db), s(&c)]);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    for name in [
-        "S05_W1.c3d",
-        "S06_W2.c3d",
-        "2 of 4 captures",
-        "nothing was committed",
-    ] {
-        assert!(err.contains(name), "{name}: {err}");
-    }
+    common::assert_fails_naming(&o, &[&bad[..], &["nothing was committed"]].concat());
     assert!(!db.exists());
     // ...unless asked to keep going: the two good ones make v0001, the
     // bad ones are named and the exit status still says something failed.
     let o = poulaine(&["db", "build", s(&db), s(&c), "--keep-going"]);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    for name in ["S05_W1.c3d", "S06_W2.c3d", "2 of 4 captures", "in v0001"] {
-        assert!(err.contains(name), "{name}: {err}");
-    }
+    common::assert_fails_naming(&o, &[&bad[..], &["in v0001"]].concat());
     assert_eq!(current(&db), "v0001");
     let v = show(&db, None);
     assert_eq!(v["tables"]["trials"]["rows"], 2);

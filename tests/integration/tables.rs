@@ -304,6 +304,37 @@ fn extract_after_fill_marks_filled_samples_and_bad_input_fails_cleanly() {
 }
 
 #[test]
+fn ingest_and_extract_name_every_bad_capture_and_keep_going_writes_the_others() {
+    // Two good captures, a truncated one and one that is not a C3D file.
+    let dir = tmp("kg-inputs");
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["S03_W1.c3d", "S03_W2.c3d"] {
+        std::fs::copy(root().join("fixtures/walks").join(name), dir.join(name)).unwrap();
+    }
+    let good = std::fs::read(dir.join("S03_W1.c3d")).unwrap();
+    std::fs::write(dir.join("cut.c3d"), &good[..good.len() / 2]).unwrap();
+    std::fs::write(dir.join("text.c3d"), b"not a capture").unwrap();
+    for command in ["ingest", "extract"] {
+        let out = tmp(&format!("kg-{command}"));
+        let run = |extra: &[&str]| {
+            let mut args = vec![command, dir.to_str().unwrap(), "-o", out.to_str().unwrap()];
+            args.extend(extra);
+            poulaine(&args)
+        };
+        for (extra, outcome) in [
+            (&[][..], "nothing was written"),
+            (&["--keep-going"][..], "the others are in"),
+        ] {
+            let parts = ["cut.c3d", "text.c3d", "2 of 4 captures", outcome];
+            common::assert_fails_naming(&run(extra), &parts);
+            assert_eq!(out.exists(), !extra.is_empty(), "{command} {extra:?}");
+        }
+        let trials = pyarrow(&out.join("trials.parquet"), &["trial"]);
+        assert_eq!(trials["rows"], 2, "{command}: {trials}");
+    }
+}
+
+#[test]
 fn a_subject_sheet_overrides_processing() {
     let out = tmp("subjects");
     std::fs::create_dir_all(&out).unwrap();
