@@ -19,8 +19,8 @@
 //!   lateral marker, at right angles to the segment above it (hip to
 //!   knee, knee to ankle), in the plane of that segment's wand marker;
 //!   when the width is missing, the joint centres the file already holds
-//!   (`LKJC`, `LAJC` roles: Plug-in Gait's and CGM's `LFEO`, `LTIO`, the
-//!   femur's and tibia's origins), with a note.
+//!   (`LKJC`, `LAJC` roles: CGM 2.x's, or Plug-in Gait's `LFEO`, `LTIO`,
+//!   the femur's and tibia's origins), with a note.
 
 use super::V3;
 use super::input::GaitInput;
