@@ -345,6 +345,12 @@ struct ExtractArgs {
     /// (default: each cycle's own travel, so back-and-forth trials come out alike).
     #[arg(long, allow_hyphen_values = true)]
     direction: Option<String>,
+    /// A treadmill walk: the belt's speed in m/s, or `auto` to measure it from the ankle
+    /// markers. The belt's travel is added back to every marker, so the walk comes out as
+    /// over the ground (step length, speed); the direction of walking is opposite the
+    /// ankles' stance motion unless --direction says it.
+    #[arg(long)]
+    treadmill: Option<String>,
 }
 
 impl ExtractArgs {
@@ -355,6 +361,7 @@ impl ExtractArgs {
             self.events,
             self.subjects.as_deref(),
             self.direction.as_deref(),
+            self.treadmill.as_deref(),
         )
     }
 
@@ -366,6 +373,7 @@ impl ExtractArgs {
             "events": self.events.map_or("default".to_string(), |e| format!("{:?}", e).to_lowercase()),
             "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
             "direction": self.direction,
+            "treadmill": self.treadmill,
         })
     }
 }
@@ -1490,7 +1498,20 @@ fn extract_options(
     events: Option<EventsArg>,
     subjects: Option<&std::path::Path>,
     direction: Option<&str>,
+    treadmill: Option<&str>,
 ) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
+    use poulaine::gait::treadmill::Belt;
+    let treadmill = treadmill
+        .map(|t| match t.trim() {
+            "auto" => Ok(Belt::Auto),
+            v => match v.parse::<f64>() {
+                Ok(x) if x.is_finite() && x > 0.0 && x < 20.0 => Ok(Belt::Speed(x)),
+                _ => anyhow::bail!(
+                    "--treadmill: {v:?} is neither a belt speed in m/s (0 to 20) nor auto"
+                ),
+            },
+        })
+        .transpose()?;
     let direction = direction
         .map(|d| {
             let (sign, axis) = match d.trim().to_ascii_lowercase().as_str() {
@@ -1537,6 +1558,7 @@ fn extract_options(
         },
         subjects,
         direction,
+        treadmill,
     })
 }
 

@@ -103,6 +103,12 @@ pub fn extract_cycles(
     extract_cycles_towards(c, events, vertical, rate, None)
 }
 
+/// Least horizontal travel of the mid-hip over a cycle, mm: below, the
+/// walk is not over the ground (a treadmill's, or walking on the spot),
+/// and the direction of travel, the step length and the speed would come
+/// from noise. The slowest overground walks travel about 300 mm a cycle.
+pub const MIN_TRAVEL_MM: f64 = 100.0;
+
 /// [`extract_cycles`] with F's x forced to the horizontal part of
 /// `direction` (a lab direction) instead of each cycle's own travel.
 pub fn extract_cycles_towards(
@@ -157,6 +163,14 @@ pub fn extract_cycles_towards(
             let (Some(h0), Some(h1)) = (mid_hip(a), mid_hip(b)) else {
                 continue;
             };
+            let travel = (h1 - h0) - up * (h1 - h0).dot(&up);
+            if travel.norm() < MIN_TRAVEL_MM {
+                skipped.push(skip(format!(
+                    "the pelvis travels {:.0} mm over the cycle, not a walk over the ground (a treadmill walk? give --treadmill M_S or --treadmill auto)",
+                    travel.norm()
+                )));
+                continue;
+            }
             let Some(f_frame) = poulaine_frame(direction.unwrap_or(h1 - h0), vertical) else {
                 skipped.push(skip("the pelvis does not travel over the cycle".into()));
                 continue;

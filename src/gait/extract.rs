@@ -38,6 +38,9 @@ pub struct ExtractOptions {
     pub subjects: Option<super::subjects::SubjectSheet>,
     /// Forced direction of travel (a lab direction; None: each cycle's own).
     pub direction: Option<super::V3>,
+    /// A treadmill walk: the belt's motion, added back to every marker
+    /// ([`super::treadmill`]). None: an overground walk.
+    pub treadmill: Option<super::treadmill::Belt>,
 }
 
 impl Default for ExtractOptions {
@@ -48,6 +51,7 @@ impl Default for ExtractOptions {
             events: EventSource::Default,
             subjects: None,
             direction: None,
+            treadmill: None,
         }
     }
 }
@@ -190,6 +194,36 @@ pub fn extract_capture(
                 "{}: subject {name:?} is not in the subject sheet; PROCESSING values used",
                 path.display()
             ));
+        }
+    }
+    if let Some(belt) = o.treadmill {
+        let capture_error = |message: String| ExtractError::Capture {
+            path: path.display().to_string(),
+            message,
+        };
+        let vertical = o.vertical.or_else(|| find_vertical(&g)).ok_or_else(|| {
+            capture_error(
+                "cannot find the vertical (no ASIS and ankle markers measured together)".into(),
+            )
+        })?;
+        let (velocity, measured) =
+            super::treadmill::belt_velocity(&g, vertical.up(), belt, o.direction)
+                .map_err(capture_error)?;
+        super::treadmill::to_ground_frame(&mut g, velocity);
+        let speed = velocity.norm() / 1000.0;
+        match (belt, measured) {
+            (super::treadmill::Belt::Auto, _) => out.warnings.push(format!(
+                "{}: treadmill belt measured from the feet at {speed:.3} m/s",
+                path.display()
+            )),
+            (super::treadmill::Belt::Speed(_), Some(m)) if (m.norm() / 1000.0 - speed).abs() > 0.1 * speed => {
+                out.warnings.push(format!(
+                    "{}: the belt speed given is {speed:.3} m/s, but the feet move at {:.3} m/s in stance",
+                    path.display(),
+                    m.norm() / 1000.0
+                ))
+            }
+            _ => {}
         }
     }
     let Analysis {

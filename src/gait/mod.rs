@@ -14,6 +14,7 @@ pub mod extract;
 pub mod frame;
 pub mod input;
 pub mod subjects;
+pub mod treadmill;
 
 pub use cycles::{Cycle, extract_cycles};
 pub use input::{GaitInput, gait_input};

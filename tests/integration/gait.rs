@@ -463,3 +463,107 @@ fn markers_stored_at_the_origin_are_named_when_a_cycle_is_skipped() {
         assert!(!l.contains("fill the gaps"), "{l}");
     }
 }
+
+#[test]
+fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
+    // The fixture walk S01_W1 moved onto a treadmill: every marker minus
+    // the walker's mean travel (speed × t along its heading), so the
+    // pelvis stays in place and the belt carries each stance foot back.
+    let root = common::root();
+    let source = root.join("fixtures/walks/S01_W1.c3d");
+    let truth: Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("fixtures/walks/truth/S01_W1.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(truth["trial"]["vertical"], "z");
+    let speed = truth["walk"]["speed_mm_s"].as_f64().unwrap();
+    let heading = truth["trial"]["heading_deg"].as_f64().unwrap().to_radians();
+    let mut c = c3d::read_file(&source).unwrap();
+    let per_unit = c.mm_per_unit();
+    for f in 0..c.points.frames {
+        let shift = speed * f as f64 / c.rate / per_unit;
+        for p in 0..c.points.count {
+            if c.points.is_valid(f, p) {
+                let i = c.points.index(f, p);
+                c.points.values[i] -= (shift * heading.cos()) as f32;
+                c.points.values[i + 1] -= (shift * heading.sin()) as f32;
+            }
+        }
+    }
+    let dir = common::tmp("treadmill");
+    std::fs::create_dir_all(&dir).unwrap();
+    let treadmill = dir.join("S01_W1_treadmill.c3d");
+    c3d::write_file(&c, &treadmill, c.storage).unwrap();
+    let extract = |input: &std::path::Path, tag: &str, extra: &[&str]| {
+        let out = dir.join(tag);
+        let mut args = vec![
+            "extract",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = common::poulaine(&args);
+        assert!(
+            o.status.success(),
+            "{tag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        (
+            poulaine::tables::read_parquet(&out.join("cycles.parquet"), "cycles").unwrap(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (ground, _) = extract(&source, "ground", &[]);
+    let n = ground.f64s("duration_s").unwrap().len();
+    assert!(n >= 4, "{n} cycles over the ground");
+    // Without saying it is a treadmill: every cycle skipped, and why.
+    let (none, err) = extract(&treadmill, "unsaid", &[]);
+    assert_eq!(none.f64s("duration_s").unwrap().len(), 0);
+    assert!(err.contains("--treadmill"), "{err}");
+    // With the belt's speed and direction: the same cycles, to float
+    // rounding (0.05 mm, 0.05 mm/s); with its speed alone, the direction
+    // measured from the feet (within 0.5 %); measured from the feet
+    // altogether (within 3 %).
+    let belt = format!("{}", speed / 1000.0);
+    let (exact, err) = extract(
+        &treadmill,
+        "exact",
+        &["--treadmill", &belt, "--direction", "+x"],
+    );
+    assert!(!err.contains("feet move"), "{err}");
+    let (given, _) = extract(&treadmill, "given", &["--treadmill", &belt]);
+    let (auto, err) = extract(&treadmill, "auto", &["--treadmill", "auto"]);
+    assert!(err.contains("treadmill belt measured"), "{err}");
+    for (got, absolute, relative) in [
+        (&exact, 0.05, 0.0),
+        (&given, 0.0, 0.005),
+        (&auto, 0.0, 0.03),
+    ] {
+        for column in [
+            "step_length_mm",
+            "step_width_mm",
+            "posture_mm",
+            "femur_mm",
+            "speed_m_s",
+        ] {
+            let (a, b) = (ground.f64s(column).unwrap(), got.f64s(column).unwrap());
+            assert_eq!(a.len(), b.len(), "{column}");
+            let absolute = if column == "speed_m_s" {
+                absolute / 1000.0
+            } else {
+                absolute
+            };
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (x - y).abs() <= absolute + relative * x.abs() || (x.is_nan() && y.is_nan()),
+                    "{column}: {x} over the ground, {y} on the treadmill ({absolute} + {relative} relative)"
+                );
+            }
+        }
+        assert_eq!(
+            ground.i64s("p2_frame").unwrap(),
+            got.i64s("p2_frame").unwrap()
+        );
+    }
+}

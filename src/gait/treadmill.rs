@@ -1,0 +1,130 @@
+//! Treadmill walks. The belt carries each stance foot backward at its
+//! speed, so the pelvis stays where it is in the lab while the walk is an
+//! overground one seen from a frame that moves with the belt. Adding the
+//! belt's travel since the first frame to every marker gives that
+//! overground walk back, exactly: the poulaine (the ankle relative to the
+//! mid-hip, the same at every frame whatever is added to both) is
+//! unchanged, and the step length, the speed and the line of travel come
+//! out as on the ground, with no other stage knowing.
+
+use super::V3;
+use super::input::GaitInput;
+
+/// What the belt does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Belt {
+    /// The belt's speed, m/s, as the treadmill's controller gave it.
+    Speed(f64),
+    /// Measured from the ankle markers ([`measured_belt_velocity`]).
+    Auto,
+}
+
+/// Least speed a belt is taken to run at, mm/s: below, the ankles'
+/// motion says nothing about a direction.
+pub const MIN_BELT_MM_S: f64 = 50.0;
+
+/// Radius of the velocity neighbourhoods [`measured_belt_velocity`]
+/// counts, mm/s: about twice the spread central differences give 0.5 mm
+/// of marker noise at 100 Hz.
+pub const MODE_RADIUS_MM_S: f64 = 50.0;
+
+/// Foot markers whose velocity shows the belt's: each rests on the belt,
+/// and so moves with it, for part of every stance (the heel from strike to
+/// heel off, the toe from foot flat to foot off, the ankle while the foot
+/// is flat).
+const FOOT_ROLES: [&str; 6] = ["LANK", "RANK", "LHEE", "RHEE", "LTOE", "RTOE"];
+
+/// The belt's velocity (mm/s, lab frame, horizontal to `up`) measured from
+/// the foot markers: the most common of their horizontal velocities (the
+/// centre of the densest [`MODE_RADIUS_MM_S`] neighbourhood, then the
+/// mean of that neighbourhood), since each rests on the belt for a while
+/// in every stance. No single marker is still for half the cycle (the
+/// ankle only while the foot is flat, a third of it), so a median would
+/// not do: on a fixture walk it gave 0.41 m/s for a 0.60 m/s belt. None
+/// without foot markers, or when that velocity is slower than
+/// [`MIN_BELT_MM_S`].
+pub fn measured_belt_velocity(g: &GaitInput, up: V3) -> Option<V3> {
+    let mut velocities: Vec<V3> = Vec::new();
+    for role in FOOT_ROLES {
+        let Some((_, series)) = g.roles.get(role) else {
+            continue;
+        };
+        for f in 1..series.len().saturating_sub(1) {
+            if let (Some(a), Some(b)) = (series[f - 1], series[f + 1]) {
+                let v = (b - a) * g.rate / 2.0;
+                velocities.push(v - up * v.dot(&up));
+            }
+        }
+    }
+    // Every n-th sample as a candidate centre keeps this O(n × 400).
+    let step = (velocities.len() / 400).max(1);
+    let r2 = MODE_RADIUS_MM_S * MODE_RADIUS_MM_S;
+    let near = |c: V3| -> Vec<V3> {
+        velocities
+            .iter()
+            .copied()
+            .filter(|v| (v - c).norm_squared() <= r2)
+            .collect()
+    };
+    let count = |c: V3| {
+        velocities
+            .iter()
+            .filter(|v| (*v - c).norm_squared() <= r2)
+            .count()
+    };
+    let centre = *velocities.iter().step_by(step).max_by_key(|c| count(**c))?;
+    let neighbours = near(centre);
+    let v = neighbours.iter().sum::<V3>() / neighbours.len() as f64;
+    (v.norm() >= MIN_BELT_MM_S).then_some(v)
+}
+
+/// The belt's velocity for `belt` (mm/s, the way the stance foot moves):
+/// measured, or the speed given along the walking direction `direction`
+/// (a horizontal lab direction; None: opposite the measured velocity).
+/// Also what the ankles measured, when they could. Err says why it cannot
+/// be known.
+pub fn belt_velocity(
+    g: &GaitInput,
+    up: V3,
+    belt: Belt,
+    direction: Option<V3>,
+) -> Result<(V3, Option<V3>), String> {
+    let measured = measured_belt_velocity(g, up);
+    let velocity = match belt {
+        Belt::Auto => measured.ok_or(
+            "treadmill: the ankle markers do not show a belt moving (give its speed: --treadmill M_S)",
+        )?,
+        Belt::Speed(v) => {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "treadmill: the belt speed must be a positive number of m/s, not {v}"
+                ));
+            }
+            let walking = match direction {
+                Some(d) => (d - up * d.dot(&up)).try_normalize(1e-9).ok_or(
+                    "treadmill: the direction of travel given is vertical",
+                )?,
+                None => -measured
+                    .ok_or(
+                        "treadmill: the ankle markers do not show which way the belt runs (give --direction)",
+                    )?
+                    .normalize(),
+            };
+            -walking * v * 1000.0
+        }
+    };
+    Ok((velocity, measured))
+}
+
+/// Moves every marker of `g` from the lab to the ground the belt is: at
+/// frame f, minus the belt's travel `velocity` × f / rate.
+pub fn to_ground_frame(g: &mut GaitInput, velocity: V3) {
+    let rate = g.rate;
+    for (_, series) in g.roles.values_mut() {
+        for (f, p) in series.iter_mut().enumerate() {
+            if let Some(p) = p {
+                *p -= velocity * (f as f64 / rate);
+            }
+        }
+    }
+}
