@@ -1247,6 +1247,7 @@ fn split_failures<T, E: std::fmt::Display>(
     parts: Vec<Result<T, E>>,
     files: &[PathBuf],
     keep_going: bool,
+    verb: &str,
 ) -> anyhow::Result<(Vec<T>, Vec<String>)> {
     let mut good = Vec::new();
     let mut failed = Vec::new();
@@ -1256,9 +1257,14 @@ fn split_failures<T, E: std::fmt::Display>(
             Err(e) => failed.push(e.to_string()),
         }
     }
+    if files.len() == 1
+        && let Some(why) = failed.first()
+    {
+        anyhow::bail!("{why}");
+    }
     anyhow::ensure!(
         failed.is_empty() || (keep_going && !good.is_empty()),
-        "{}\n{} of {} captures could not be read; nothing was written{}",
+        "{}\n{} of {} captures could not be {verb}; nothing was written{}",
         failed.join("\n"),
         failed.len(),
         files.len(),
@@ -1280,10 +1286,11 @@ fn kept_going(
     failed: &[String],
     files: &[PathBuf],
     output: &std::path::Path,
+    verb: &str,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(
         failed.is_empty(),
-        "{} of {} captures could not be read; the others are in {}",
+        "{} of {} captures could not be {verb}; the others are in {}",
         failed.len(),
         files.len(),
         output.display()
@@ -1298,7 +1305,7 @@ fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
     let parts =
         poulaine::ingest::ingest_each(&files, &set, poulaine::parallel::threads(), &|| bar.inc(1));
     bar.finish_and_clear();
-    let (good, failed) = split_failures(parts, &files, io.keep_going)?;
+    let (good, failed) = split_failures(parts, &files, io.keep_going, "read")?;
     let mut tables = poulaine::ingest::IngestTables::default();
     let read = good.len();
     for t in good {
@@ -1306,7 +1313,7 @@ fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
     }
     poulaine::tables::write_all(&io.output, &tables.tables())?;
     emitln!("{read} captures ingested into {}", io.output.display());
-    kept_going(&failed, &files, &io.output)
+    kept_going(&failed, &files, &io.output, "read")
 }
 
 fn parse_methods(methods: Option<Vec<String>>) -> anyhow::Result<Vec<poulaine::fill::Method>> {
@@ -1577,7 +1584,7 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
         &|| bar.inc(1),
     );
     bar.finish_and_clear();
-    let (good, failed) = split_failures(parts, &files, io.keep_going)?;
+    let (good, failed) = split_failures(parts, &files, io.keep_going, "extracted")?;
     let read = good.len();
     let mut all = ExtractTables::default();
     for part in good {
@@ -1592,5 +1599,5 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
         "{read} captures, {cycles} cycles extracted into {}",
         output.display()
     );
-    kept_going(&failed, &files, output)
+    kept_going(&failed, &files, output, "extracted")
 }

@@ -15,7 +15,7 @@ use super::input::GaitInput;
 pub enum Belt {
     /// The belt's speed, m/s, as the treadmill's controller gave it.
     Speed(f64),
-    /// Measured from the ankle markers ([`measured_belt_velocity`]).
+    /// Measured from the foot markers ([`measured_belt_velocity`]).
     Auto,
 }
 
@@ -92,7 +92,7 @@ pub fn belt_velocity(
     let measured = measured_belt_velocity(g, up);
     let velocity = match belt {
         Belt::Auto => measured.ok_or(
-            "treadmill: the ankle markers do not show a belt moving (give its speed: --treadmill M_S)",
+            "treadmill: the foot markers do not show a belt moving (give its speed: --treadmill M_S)",
         )?,
         Belt::Speed(v) => {
             if !(v.is_finite() && v > 0.0) {
@@ -106,7 +106,7 @@ pub fn belt_velocity(
                 )?,
                 None => -measured
                     .ok_or(
-                        "treadmill: the ankle markers do not show which way the belt runs (give --direction)",
+                        "treadmill: the foot markers do not show which way the belt runs (give --direction)",
                     )?
                     .normalize(),
             };
