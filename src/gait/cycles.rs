@@ -147,6 +147,14 @@ pub fn extract_cycles_towards(
                 skipped.push(skip("no foot off between the two foot strikes".into()));
                 continue;
             };
+            // Two foot offs: a strike between them is missing, and the
+            // "cycle" is two strides (its poulaine two loops).
+            if offs.iter().filter(|&&o| o > a && o < b).count() > 1 {
+                skipped.push(skip(
+                    "two foot offs between the two foot strikes: a foot strike between them is missing (the cycle would be two strides)".into(),
+                ));
+                continue;
+            }
             // The cycle's frames, and the next strike's mid-hip (its travel).
             let missing: Vec<usize> = (a..=b)
                 .filter(|&f| {

@@ -567,3 +567,50 @@ fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
         );
     }
 }
+
+#[test]
+fn a_missing_foot_strike_skips_the_double_stride_it_would_make() {
+    // The first walk's file events with one left foot strike taken out:
+    // the two cycles around it would merge into one of two strides (two
+    // foot offs, a poulaine of two loops); it is skipped, saying why, and
+    // every other cycle stays.
+    let set = MarkerSet::plug_in_gait();
+    let (c, _) = common::noise_free_walks(CaptureVertical::Z, None)
+        .into_iter()
+        .next()
+        .unwrap();
+    let g = gait_input(&c, &set);
+    let jc = joint_centres(&g, HipMethod::Harrington).unwrap();
+    let v = find_vertical(&g).unwrap();
+    let (all, _) = extract_cycles(&jc, &g.events, v, g.rate);
+    let strikes: Vec<usize> = g
+        .events
+        .iter()
+        .filter(|e| e.side == 0 && e.strike)
+        .map(|e| e.frame)
+        .collect();
+    assert!(strikes.len() >= 3, "{strikes:?}");
+    let gone = strikes[1];
+    let events: Vec<_> = g
+        .events
+        .iter()
+        .filter(|e| !(e.side == 0 && e.strike && e.frame == gone))
+        .cloned()
+        .collect();
+    let (cycles, skipped) = extract_cycles(&jc, &events, v, g.rate);
+    assert_eq!(cycles.len(), all.len() - 2, "the two cycles around it go");
+    let merged: Vec<_> = skipped.iter().filter(|s| s.first == strikes[0]).collect();
+    assert_eq!(merged.len(), 1, "{skipped:?}");
+    assert!(
+        merged[0]
+            .reason
+            .contains("foot strike between them is missing"),
+        "{:?}",
+        merged[0]
+    );
+    assert!(
+        cycles
+            .iter()
+            .all(|cy| cy.first != strikes[0] && cy.first != gone)
+    );
+}
