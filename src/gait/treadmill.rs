@@ -28,6 +28,9 @@ pub const MIN_BELT_MM_S: f64 = 50.0;
 /// of marker noise at 100 Hz.
 pub const MODE_RADIUS_MM_S: f64 = 50.0;
 
+/// Most foot-marker velocities [`measured_belt_velocity`] looks at.
+const MAX_VELOCITIES: usize = 24_000;
+
 /// Foot markers whose velocity shows the belt's: each rests on the belt,
 /// and so moves with it, for part of every stance (the heel from strike to
 /// heel off, the toe from foot flat to foot off, the ankle while the foot
@@ -45,11 +48,15 @@ const FOOT_ROLES: [&str; 6] = ["LANK", "RANK", "LHEE", "RHEE", "LTOE", "RTOE"];
 /// [`MIN_BELT_MM_S`].
 pub fn measured_belt_velocity(g: &GaitInput, up: V3) -> Option<V3> {
     let mut velocities: Vec<V3> = Vec::new();
+    // At most about MAX_VELOCITIES of them over the trial: a 70,000-frame
+    // capture costs what a 4,000-frame one does.
+    let frames = g.frames.max(1);
+    let stride = (frames * FOOT_ROLES.len() / MAX_VELOCITIES).max(1);
     for role in FOOT_ROLES {
         let Some((_, series)) = g.roles.get(role) else {
             continue;
         };
-        for f in 1..series.len().saturating_sub(1) {
+        for f in (1..series.len().saturating_sub(1)).step_by(stride) {
             if let (Some(a), Some(b)) = (series[f - 1], series[f + 1]) {
                 let v = (b - a) * g.rate / 2.0;
                 velocities.push(v - up * v.dot(&up));
