@@ -103,6 +103,11 @@ pub fn extract_cycles(
     extract_cycles_towards(c, events, vertical, rate, None)
 }
 
+/// Longest a cycle may last against the median of the trial's others:
+/// stride durations within a walk vary by about a tenth; two strides
+/// taken as one last twice as long.
+pub const MAX_DURATION_RATIO: f64 = 1.6;
+
 /// Least horizontal travel of the mid-hip over a cycle, mm: below, the
 /// walk is not over the ground (a treadmill's, or walking on the spot),
 /// and the direction of travel, the step length and the speed would come
@@ -260,6 +265,34 @@ pub fn extract_cycles_towards(
             });
         }
     }
+    // A cycle far longer than the trial's others is two strides whose
+    // middle strike and foot off are both missing, or a pause: not a
+    // stride. Judged against the median of the others (at least two).
+    let durations: Vec<f64> = cycles.iter().map(|c| c.duration_s).collect();
+    let mut kept = Vec::with_capacity(cycles.len());
+    for (i, cy) in cycles.into_iter().enumerate() {
+        let others: Vec<f64> = (0..durations.len())
+            .filter(|&j| j != i)
+            .map(|j| durations[j])
+            .collect();
+        let enough = others.len() >= 2;
+        let typical = median(others);
+        if enough && cy.duration_s > MAX_DURATION_RATIO * typical {
+            skipped.push(Skipped {
+                side: cy.side,
+                first: cy.first,
+                next: cy.next,
+                reason: format!(
+                    "the cycle lasts {:.2} s against {typical:.2} s for the trial's others: two strides with their middle events missing, or a pause",
+                    cy.duration_s
+                ),
+                missing: None,
+            });
+        } else {
+            kept.push(cy);
+        }
+    }
+    let mut cycles = kept;
     // Step length: the travel, along this cycle's direction, of the ankle
     // joint centre at P3 (mid-stance, the foot flat) from this cycle to the
     // next of the same side (for the last, from the previous one), each the

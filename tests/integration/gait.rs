@@ -568,12 +568,14 @@ fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
     }
 }
 
-#[test]
-fn a_missing_foot_strike_skips_the_double_stride_it_would_make() {
-    // The first walk's file events with one left foot strike taken out:
-    // the two cycles around it would merge into one of two strides (two
-    // foot offs, a poulaine of two loops); it is skipped, saying why, and
-    // every other cycle stays.
+/// The first noise-free fixture walk: its gait input, joint centres,
+/// vertical, and the cycles of its own events.
+fn first_walk() -> (
+    poulaine::gait::GaitInput,
+    poulaine::gait::centres::JointCentres,
+    poulaine::gait::frame::Vertical,
+    Vec<poulaine::gait::Cycle>,
+) {
     let set = MarkerSet::plug_in_gait();
     let (c, _) = common::noise_free_walks(CaptureVertical::Z, None)
         .into_iter()
@@ -583,6 +585,16 @@ fn a_missing_foot_strike_skips_the_double_stride_it_would_make() {
     let jc = joint_centres(&g, HipMethod::Harrington).unwrap();
     let v = find_vertical(&g).unwrap();
     let (all, _) = extract_cycles(&jc, &g.events, v, g.rate);
+    (g, jc, v, all)
+}
+
+#[test]
+fn a_missing_foot_strike_skips_the_double_stride_it_would_make() {
+    // The first walk's file events with one left foot strike taken out:
+    // the two cycles around it would merge into one of two strides (two
+    // foot offs, a poulaine of two loops); it is skipped, saying why, and
+    // every other cycle stays.
+    let (g, jc, v, all) = first_walk();
     let strikes: Vec<usize> = g
         .events
         .iter()
@@ -613,4 +625,38 @@ fn a_missing_foot_strike_skips_the_double_stride_it_would_make() {
             .iter()
             .all(|cy| cy.first != strikes[0] && cy.first != gone)
     );
+}
+
+#[test]
+fn a_cycle_twice_as_long_as_the_others_is_skipped() {
+    // One left foot strike and the foot off before it taken out: the two
+    // strides around them have one foot off between the remaining
+    // strikes, and last twice the others. Skipped, saying how long.
+    let (g, jc, v, all) = first_walk();
+    let left = |strike: bool| -> Vec<usize> {
+        g.events
+            .iter()
+            .filter(|e| e.side == 0 && e.strike == strike)
+            .map(|e| e.frame)
+            .collect()
+    };
+    let (strikes, offs) = (left(true), left(false));
+    let gone = strikes[1];
+    let off = *offs
+        .iter()
+        .find(|&&o| o > strikes[0] && o < gone)
+        .expect("a foot off in the first stride");
+    let events: Vec<_> = g
+        .events
+        .iter()
+        .filter(|e| {
+            !(e.side == 0 && ((e.strike && e.frame == gone) || (!e.strike && e.frame == off)))
+        })
+        .cloned()
+        .collect();
+    let (cycles, skipped) = extract_cycles(&jc, &events, v, g.rate);
+    assert_eq!(cycles.len(), all.len() - 2);
+    let long: Vec<_> = skipped.iter().filter(|s| s.first == strikes[0]).collect();
+    assert_eq!(long.len(), 1, "{skipped:?}");
+    assert!(long[0].reason.contains("the cycle lasts"), "{:?}", long[0]);
 }
