@@ -345,10 +345,10 @@ struct ExtractArgs {
     /// (default: each cycle's own travel, so back-and-forth trials come out alike).
     #[arg(long, allow_hyphen_values = true)]
     direction: Option<String>,
-    /// A treadmill walk: the belt's speed in m/s, or `auto` to measure it from the ankle
+    /// A treadmill walk: the belt's speed in m/s, or `auto` to measure it from the foot
     /// markers. The belt's travel is added back to every marker, so the walk comes out as
     /// over the ground (step length, speed); the direction of walking is opposite the
-    /// ankles' stance motion unless --direction says it.
+    /// feet's stance motion unless --direction says it.
     #[arg(long)]
     treadmill: Option<String>,
 }

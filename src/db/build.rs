@@ -146,6 +146,11 @@ pub fn build(
             )),
         }
     }
+    if files.len() == 1
+        && let Some((_, why)) = failed.first()
+    {
+        return Err(DbError::Input(why.clone()));
+    }
     if !failed.is_empty() && (!keep_going || out.captures == 0) {
         let list: Vec<&str> = failed.iter().map(|f| f.1.as_str()).collect();
         return Err(DbError::Input(format!(

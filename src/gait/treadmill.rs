@@ -19,7 +19,7 @@ pub enum Belt {
     Auto,
 }
 
-/// Least speed a belt is taken to run at, mm/s: below, the ankles'
+/// Least speed a belt is taken to run at, mm/s: below, the feet's
 /// motion says nothing about a direction.
 pub const MIN_BELT_MM_S: f64 = 50.0;
 
