@@ -83,6 +83,10 @@ enum Command {
         /// Add medial knee and ankle markers (LKNM, LMED, RKNM, RMED).
         #[arg(long)]
         medial: bool,
+        /// Walk on a treadmill: the belt runs at the walk's mean speed and the pelvis stays
+        /// in place (`extract --treadmill auto` gives the overground walk back).
+        #[arg(long)]
+        treadmill: bool,
     },
     /// Reconstruct occluded markers: a cascade of spline, rigid-body, pattern and PCA fills,
     /// chosen per gap by the error each makes on this trial. Measured samples are never changed.
@@ -724,6 +728,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             vertical,
             no_prefix,
             medial,
+            treadmill,
         } => {
             use poulaine::fixtures::{capture, database, skeleton::Kind};
             anyhow::ensure!(
@@ -766,6 +771,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     prefix: !no_prefix,
                     medial,
                     storage: storage.storage(),
+                    treadmill,
                 },
             };
             let trials = database::generate(&o)?;

@@ -24,9 +24,14 @@ pub enum Belt {
 pub const MIN_BELT_MM_S: f64 = 50.0;
 
 /// Radius of the velocity neighbourhoods [`measured_belt_velocity`]
-/// counts, mm/s: about twice the spread central differences give 0.5 mm
-/// of marker noise at 100 Hz.
-pub const MODE_RADIUS_MM_S: f64 = 50.0;
+/// counts, mm/s.
+pub const MODE_RADIUS_MM_S: f64 = 20.0;
+
+/// Half the time over which [`measured_belt_velocity`] differentiates, s.
+pub const SPAN_S: f64 = 0.05;
+
+/// Mean shifts after the densest neighbourhood is found.
+const MEAN_SHIFTS: usize = 5;
 
 /// Most foot-marker velocities [`measured_belt_velocity`] looks at.
 const MAX_VELOCITIES: usize = 24_000;
@@ -52,13 +57,18 @@ pub fn measured_belt_velocity(g: &GaitInput, up: V3) -> Option<V3> {
     // capture costs what a 4,000-frame one does.
     let frames = g.frames.max(1);
     let stride = (frames * FOOT_ROLES.len() / MAX_VELOCITIES).max(1);
+    // Differences over ±SPAN_S: the noise of a 2-frame difference (35 mm/s
+    // for 0.5 mm of noise at 100 Hz) would blur the mode, and a foot rests
+    // on the belt for longer than 2 × SPAN_S in each stance.
+    let half = ((SPAN_S * g.rate).round() as usize).max(1);
     for role in FOOT_ROLES {
         let Some((_, series)) = g.roles.get(role) else {
             continue;
         };
-        for f in (1..series.len().saturating_sub(1)).step_by(stride) {
-            if let (Some(a), Some(b)) = (series[f - 1], series[f + 1]) {
-                let v = (b - a) * g.rate / 2.0;
+        let n = series.len();
+        for f in (half..n.saturating_sub(half)).step_by(stride) {
+            if let (Some(a), Some(b)) = (series[f - half], series[f + half]) {
+                let v = (b - a) * g.rate / (2 * half) as f64;
                 velocities.push(v - up * v.dot(&up));
             }
         }
@@ -79,9 +89,13 @@ pub fn measured_belt_velocity(g: &GaitInput, up: V3) -> Option<V3> {
             .filter(|v| (*v - c).norm_squared() <= r2)
             .count()
     };
-    let centre = *velocities.iter().step_by(step).max_by_key(|c| count(**c))?;
-    let neighbours = near(centre);
-    let v = neighbours.iter().sum::<V3>() / neighbours.len() as f64;
+    let mut centre = *velocities.iter().step_by(step).max_by_key(|c| count(**c))?;
+    // Then a few mean shifts: the neighbourhood's mean, again.
+    for _ in 0..MEAN_SHIFTS {
+        let neighbours = near(centre);
+        centre = neighbours.iter().sum::<V3>() / neighbours.len().max(1) as f64;
+    }
+    let v = centre;
     (v.norm() >= MIN_BELT_MM_S).then_some(v)
 }
 

@@ -524,7 +524,7 @@ fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
     // With the belt's speed and direction: the same cycles, to float
     // rounding (0.05 mm, 0.05 mm/s); with its speed alone, the direction
     // measured from the feet (within 0.5 %); measured from the feet
-    // altogether (within 3 %).
+    // altogether (within 0.5 % too).
     let belt = format!("{}", speed / 1000.0);
     let (exact, err) = extract(
         &treadmill,
@@ -538,7 +538,7 @@ fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
     for (got, absolute, relative) in [
         (&exact, 0.05, 0.0),
         (&given, 0.0, 0.005),
-        (&auto, 0.0, 0.03),
+        (&auto, 0.0, 0.005),
     ] {
         for column in [
             "step_length_mm",
@@ -659,4 +659,101 @@ fn a_cycle_twice_as_long_as_the_others_is_skipped() {
     let long: Vec<_> = skipped.iter().filter(|s| s.first == strikes[0]).collect();
     assert_eq!(long.len(), 1, "{skipped:?}");
     assert!(long[0].reason.contains("the cycle lasts"), "{:?}", long[0]);
+}
+
+#[test]
+fn treadmill_fixtures_extract_to_their_truth() {
+    // `poulaine fixtures --treadmill` writes walks whose pelvis stays in
+    // place; `extract --treadmill auto` measures each belt from the feet
+    // and gives back the truth's overground cycles.
+    let dir = common::tmp("treadmill-fixtures");
+    let (captures, out) = (dir.join("c3d"), dir.join("x"));
+    let o = common::poulaine(&[
+        "fixtures",
+        "--out",
+        captures.to_str().unwrap(),
+        "--subjects",
+        "2",
+        "--walks",
+        "2",
+        "--treadmill",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = common::poulaine(&[
+        "extract",
+        captures.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--treadmill",
+        "auto",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let trials = poulaine::tables::read_parquet(&out.join("trials.parquet"), "trials").unwrap();
+    let cycles = poulaine::tables::read_parquet(&out.join("cycles.parquet"), "cycles").unwrap();
+    let (ids, paths) = (trials.str("trial").unwrap(), trials.str("path").unwrap());
+    let (trial, side, first) = (
+        cycles.str("trial").unwrap(),
+        cycles.str("side").unwrap(),
+        cycles.i64s("first_frame").unwrap(),
+    );
+    let (step, width, posture) = (
+        cycles.f64s("step_length_mm").unwrap(),
+        cycles.f64s("step_width_mm").unwrap(),
+        cycles.f64s("posture_mm").unwrap(),
+    );
+    assert!(trial.len() >= 16, "{} cycles", trial.len());
+    for i in 0..trial.len() {
+        let path = std::path::Path::new(&paths[ids.iter().position(|t| *t == trial[i]).unwrap()]);
+        let stem = path.file_stem().unwrap().to_str().unwrap();
+        let truth: Value = serde_json::from_str(
+            &std::fs::read_to_string(
+                path.parent()
+                    .unwrap()
+                    .join("truth")
+                    .join(format!("{stem}.json")),
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        // The belt the feet show is the one the walk was made on.
+        let belt = truth["trial"]["treadmill_mm_s"]
+            .as_f64()
+            .expect("a treadmill walk")
+            / 1000.0;
+        let line = err
+            .lines()
+            .find(|l| l.contains(stem) && l.contains("belt measured"))
+            .unwrap();
+        let measured: f64 = line
+            .rsplit("at ")
+            .next()
+            .unwrap()
+            .trim_end_matches(" m/s")
+            .parse()
+            .unwrap();
+        assert!(
+            (measured - belt).abs() <= 0.005 * belt + 0.001,
+            "{stem}: {measured} for {belt}"
+        );
+        let sd = if side[i] == "L" { "Left" } else { "Right" };
+        let frame = first[i] - truth["trial"]["first_frame"].as_i64().unwrap();
+        let tc = truth["cycles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["side"] == sd && c["foot_strike_frame"].as_i64() == Some(frame))
+            .unwrap_or_else(|| panic!("{stem} {sd} {frame}: no true cycle"));
+        for (got, key, tolerance) in [
+            (step[i], "step_length_mm", 4.0),
+            (width[i], "step_width_mm", 1.0),
+            (posture[i], "posture_distance_mm", 2.5),
+        ] {
+            let want = tc[key].as_f64().unwrap();
+            assert!(
+                got.is_nan() || (got - want).abs() <= tolerance,
+                "{stem} {sd} {key}: {got} vs {want}"
+            );
+        }
+    }
 }
