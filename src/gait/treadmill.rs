@@ -102,7 +102,7 @@ pub fn measured_belt_velocity(g: &GaitInput, up: V3) -> Option<V3> {
 /// The belt's velocity for `belt` (mm/s, the way the stance foot moves):
 /// measured, or the speed given along the walking direction `direction`
 /// (a horizontal lab direction; None: opposite the measured velocity).
-/// Also what the ankles measured, when they could. Err says why it cannot
+/// Also what the feet measured, when they could. Err says why it cannot
 /// be known.
 pub fn belt_velocity(
     g: &GaitInput,
@@ -137,8 +137,9 @@ pub fn belt_velocity(
     Ok((velocity, measured))
 }
 
-/// Moves every marker of `g` from the lab to the ground the belt is: at
-/// frame f, minus the belt's travel `velocity` × f / rate.
+/// Moves every marker of `g` from the lab into the frame of the ground
+/// the belt stands for: at frame f, minus the belt's travel `velocity` ×
+/// f / rate.
 pub fn to_ground_frame(g: &mut GaitInput, velocity: V3) {
     let rate = g.rate;
     for (_, series) in g.roles.values_mut() {
