@@ -269,6 +269,54 @@ impl IngestTables {
     }
 }
 
+/// What a run over a folder of captures did with the ones that failed,
+/// for its messages: `verb` is what they could not be ("read",
+/// "extracted", "built"), `kept` what the others were ("written",
+/// "committed"), `keeps` what `--keep-going` does with them ("writes",
+/// "commits").
+#[derive(Clone, Copy, Debug)]
+pub struct RunWords {
+    /// What a failed capture could not be.
+    pub verb: &'static str,
+    /// What happens to the others' outputs.
+    pub kept: &'static str,
+    /// What `--keep-going` does with the others.
+    pub keeps: &'static str,
+}
+
+/// The error of a run over `total` captures of which those of `failed`
+/// (each message naming its file) failed and nothing was kept: with one
+/// capture, its failure alone; else every failure, then how many, with
+/// the hint that `--keep-going` keeps the others when it was not given.
+pub fn failed_captures_message(
+    failed: &[&str],
+    total: usize,
+    words: RunWords,
+    keep_going: bool,
+) -> String {
+    if let ([one], 1) = (failed, total) {
+        return one.to_string();
+    }
+    format!(
+        "{}\n{} of {total} captures could not be {}; nothing was {}{}",
+        failed.join("\n"),
+        failed.len(),
+        words.verb,
+        words.kept,
+        if keep_going {
+            String::new()
+        } else {
+            format!(" (--keep-going {} the others)", words.keeps)
+        }
+    )
+}
+
+/// The error closing a `--keep-going` run over `total` captures whose
+/// `failed` ones could not be `verb`, the others' output being `place`.
+pub fn kept_going_message(failed: usize, total: usize, verb: &str, place: &str) -> String {
+    format!("{failed} of {total} captures could not be {verb}; the others are in {place}")
+}
+
 /// The C3D files of `paths`: files as given, folders' `.c3d` files
 /// (sorted), recursively, except below the folders of `exclude` (an output
 /// folder inside an input one: its copies are not captures).

@@ -1253,7 +1253,7 @@ fn split_failures<T, E: std::fmt::Display>(
     parts: Vec<Result<T, E>>,
     files: &[PathBuf],
     keep_going: bool,
-    verb: &str,
+    verb: &'static str,
 ) -> anyhow::Result<(Vec<T>, Vec<String>)> {
     let mut good = Vec::new();
     let mut failed = Vec::new();
@@ -1263,43 +1263,31 @@ fn split_failures<T, E: std::fmt::Display>(
             Err(e) => failed.push(e.to_string()),
         }
     }
-    if files.len() == 1
-        && let Some(why) = failed.first()
-    {
-        anyhow::bail!("{why}");
+    if !failed.is_empty() && (!keep_going || good.is_empty()) {
+        let list: Vec<&str> = failed.iter().map(String::as_str).collect();
+        let words = poulaine::ingest::RunWords {
+            verb,
+            kept: "written",
+            keeps: "writes",
+        };
+        anyhow::bail!(
+            "{}",
+            poulaine::ingest::failed_captures_message(&list, files.len(), words, keep_going)
+        );
     }
-    anyhow::ensure!(
-        failed.is_empty() || (keep_going && !good.is_empty()),
-        "{}\n{} of {} captures could not be {verb}; nothing was written{}",
-        failed.join("\n"),
-        failed.len(),
-        files.len(),
-        if keep_going {
-            ""
-        } else {
-            " (--keep-going writes the others)"
-        }
-    );
     for why in &failed {
         eprintln!("poulaine: {why}");
     }
     Ok((good, failed))
 }
 
-/// After a `--keep-going` run that wrote the other captures' tables into
-/// `output`: the error saying how many failed.
-fn kept_going(
-    failed: &[String],
-    files: &[PathBuf],
-    output: &std::path::Path,
-    verb: &str,
-) -> anyhow::Result<()> {
+/// After a `--keep-going` run whose other captures' output is `place`:
+/// the error saying how many of `files` could not be `verb`.
+fn kept_going(failed: usize, files: &[PathBuf], verb: &str, place: &str) -> anyhow::Result<()> {
     anyhow::ensure!(
-        failed.is_empty(),
-        "{} of {} captures could not be {verb}; the others are in {}",
-        failed.len(),
-        files.len(),
-        output.display()
+        failed == 0,
+        "{}",
+        poulaine::ingest::kept_going_message(failed, files.len(), verb, place)
     );
     Ok(())
 }
@@ -1319,7 +1307,12 @@ fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
     }
     poulaine::tables::write_all(&io.output, &tables.tables())?;
     emitln!("{read} captures ingested into {}", io.output.display());
-    kept_going(&failed, &files, &io.output, "read")
+    kept_going(
+        failed.len(),
+        &files,
+        "read",
+        &io.output.display().to_string(),
+    )
 }
 
 fn parse_methods(methods: Option<Vec<String>>) -> anyhow::Result<Vec<poulaine::fill::Method>> {
@@ -1450,15 +1443,16 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
                 o.seconds[2],
                 o.seconds[3]
             );
-            anyhow::ensure!(
-                o.failed.is_empty(),
-                "{} of {} captures could not be built; the others are in {}",
+            let place = o
+                .commit
+                .version
+                .map_or("no new version".to_string(), |v| format!("v{v:04}"));
+            kept_going(
                 o.failed.len(),
-                files.len(),
-                o.commit
-                    .version
-                    .map_or("no new version".to_string(), |v| format!("v{v:04}"))
-            );
+                &files,
+                poulaine::db::build::BUILD_WORDS.verb,
+                &place,
+            )?;
         }
         DbCommand::Log { db } => {
             for line in db::log(&Db::at(&db))? {
@@ -1605,5 +1599,10 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
         "{read} captures, {cycles} cycles extracted into {}",
         output.display()
     );
-    kept_going(&failed, &files, output, "extracted")
+    kept_going(
+        failed.len(),
+        &files,
+        "extracted",
+        &output.display().to_string(),
+    )
 }

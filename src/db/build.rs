@@ -17,6 +17,13 @@ use crate::fill::report::FillReport;
 use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture};
 use crate::markerset::MarkerSet;
 
+/// How `db build`'s messages name what it does with a failed capture.
+pub const BUILD_WORDS: crate::ingest::RunWords = crate::ingest::RunWords {
+    verb: "built",
+    kept: "committed",
+    keeps: "commits",
+};
+
 /// What `db build` did, and where its time went.
 #[derive(Clone, Debug, Default)]
 pub struct BuildOutcome {
@@ -146,23 +153,13 @@ pub fn build(
             )),
         }
     }
-    if files.len() == 1
-        && let Some((_, why)) = failed.first()
-    {
-        return Err(DbError::Input(why.clone()));
-    }
     if !failed.is_empty() && (!keep_going || out.captures == 0) {
         let list: Vec<&str> = failed.iter().map(|f| f.1.as_str()).collect();
-        return Err(DbError::Input(format!(
-            "{}\n{} of {} captures could not be built; nothing was committed{}",
-            list.join("\n"),
-            failed.len(),
+        return Err(DbError::Input(crate::ingest::failed_captures_message(
+            &list,
             files.len(),
-            if keep_going {
-                ""
-            } else {
-                " (--keep-going commits the others)"
-            }
+            BUILD_WORDS,
+            keep_going,
         )));
     }
     out.failed = failed;
