@@ -22,6 +22,26 @@ fn xyz(v: &Value) -> nalgebra::Vector3<f64> {
     )
 }
 
+/// `poulaine extract INPUT -o OUT EXTRA…` through the binary.
+fn extract(input: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "extract",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    common::poulaine(&args)
+}
+
+/// [`extract`], which must succeed: its stderr (the warnings).
+fn extract_ok(input: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> String {
+    let o = extract(input, out, extra);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{}: {err}", input.display());
+    err
+}
+
 #[test]
 fn joint_centres_match_the_truth() {
     let set = MarkerSet::plug_in_gait();
@@ -348,17 +368,7 @@ fn a_capture_without_joint_widths_says_what_is_missing_and_a_subjects_sheet_fixe
     // marker and the sheet's column; the sheet then lets it through.
     let capture = corpus_dir().join("c3d-org/sample_03/gait-raw.c3d");
     let out = common::tmp("gait-widths");
-    let extract = |extra: &[&str]| {
-        let mut args = vec![
-            "extract",
-            capture.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        common::poulaine(&args)
-    };
-    let o = extract(&[]);
+    let o = extract(&capture, &out, &[]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     for part in [
@@ -379,7 +389,7 @@ fn a_capture_without_joint_widths_says_what_is_missing_and_a_subjects_sheet_fixe
         "subject,knee_width_l_mm,knee_width_r_mm,ankle_width_l_mm,ankle_width_r_mm\nA22,100,100,70,70\n",
     )
     .unwrap();
-    let o = extract(&["--subjects", csv.to_str().unwrap()]);
+    let o = extract(&capture, &out, &["--subjects", csv.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("cycles.parquet").exists());
 }
@@ -393,14 +403,7 @@ fn a_plug_in_gait_export_without_widths_uses_its_own_knee_and_ankle_centres() {
     // file (read here with the C3D reader alone).
     let capture = corpus_dir().join("c3d-org/sample_03/gait-pig-nz.c3d");
     let out = common::tmp("gait-pig-centres");
-    let o = common::poulaine(&[
-        "extract",
-        capture.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = extract_ok(&capture, &out, &[]);
     for part in [
         "the left knee joint centre is the file's LFEO",
         "the right ankle joint centre is the file's RTIO",
@@ -445,14 +448,7 @@ fn markers_stored_at_the_origin_are_named_when_a_cycle_is_skipped() {
     // instead of listing no gap.
     let capture = corpus_dir().join("btk/others/parameterOverflow.c3d");
     let out = common::tmp("gait-origin");
-    let o = common::poulaine(&[
-        "extract",
-        capture.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = extract_ok(&capture, &out, &[]);
     let skipped: Vec<&str> = err.lines().filter(|l| l.contains("skipped")).collect();
     assert_eq!(skipped.len(), 2, "{err}");
     for l in skipped {
@@ -496,22 +492,10 @@ fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
     c3d::write_file(&c, &treadmill, c.storage).unwrap();
     let extract = |input: &std::path::Path, tag: &str, extra: &[&str]| {
         let out = dir.join(tag);
-        let mut args = vec![
-            "extract",
-            input.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = common::poulaine(&args);
-        assert!(
-            o.status.success(),
-            "{tag}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let err = extract_ok(input, &out, extra);
         (
             poulaine::tables::read_parquet(&out.join("cycles.parquet"), "cycles").unwrap(),
-            String::from_utf8_lossy(&o.stderr).to_string(),
+            err,
         )
     };
     let (ground, _) = extract(&source, "ground", &[]);
@@ -679,16 +663,7 @@ fn treadmill_fixtures_extract_to_their_truth() {
         "--treadmill",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = common::poulaine(&[
-        "extract",
-        captures.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--treadmill",
-        "auto",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = extract_ok(&captures, &out, &["--treadmill", "auto"]);
     let trials = poulaine::tables::read_parquet(&out.join("trials.parquet"), "trials").unwrap();
     let cycles = poulaine::tables::read_parquet(&out.join("cycles.parquet"), "cycles").unwrap();
     let (ids, paths) = (trials.str("trial").unwrap(), trials.str("path").unwrap());
