@@ -76,24 +76,19 @@ pub fn measured_belt_velocity(g: &GaitInput, up: V3) -> Option<V3> {
     // Every n-th sample as a candidate centre keeps this O(n × 400).
     let step = (velocities.len() / 400).max(1);
     let r2 = MODE_RADIUS_MM_S * MODE_RADIUS_MM_S;
-    let near = |c: V3| -> Vec<V3> {
+    let near = |c: V3| {
         velocities
             .iter()
-            .copied()
-            .filter(|v| (v - c).norm_squared() <= r2)
-            .collect()
+            .filter(move |v| (*v - c).norm_squared() <= r2)
     };
-    let count = |c: V3| {
-        velocities
-            .iter()
-            .filter(|v| (*v - c).norm_squared() <= r2)
-            .count()
-    };
-    let mut centre = *velocities.iter().step_by(step).max_by_key(|c| count(**c))?;
+    let mut centre = *velocities
+        .iter()
+        .step_by(step)
+        .max_by_key(|c| near(**c).count())?;
     // Then a few mean shifts: the neighbourhood's mean, again.
     for _ in 0..MEAN_SHIFTS {
-        let neighbours = near(centre);
-        centre = neighbours.iter().sum::<V3>() / neighbours.len().max(1) as f64;
+        let (sum, n) = near(centre).fold((V3::zeros(), 0usize), |(s, n), v| (s + v, n + 1));
+        centre = sum / n.max(1) as f64;
     }
     let v = centre;
     (v.norm() >= MIN_BELT_MM_S).then_some(v)
