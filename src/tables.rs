@@ -180,6 +180,15 @@ impl Values {
             Values::OptF64(v) => Column::new(n, v),
             Values::I64(v) => Column::new(n, v),
             Values::Bool(v) => Column::new(n, v),
+            // A list column built from no items has no inner type to
+            // infer (polars gives it the null type, which every reader
+            // then refuses): its type comes from the schema's.
+            Values::ListF64(v) if v.is_empty() => {
+                Series::new_empty(n, &DataType::List(Box::new(DataType::Float64))).into()
+            }
+            Values::ListStr(v) if v.is_empty() => {
+                Series::new_empty(n, &DataType::List(Box::new(DataType::String))).into()
+            }
             Values::ListF64(v) => {
                 let items: Vec<Series> = v.iter().map(|l| Series::new("".into(), l)).collect();
                 Series::new(n, items).into()
@@ -303,6 +312,20 @@ pub fn write_parquet(t: &Table, path: &Path) -> Result<(), TableError> {
     })
 }
 
+/// No values, of column `c`'s type.
+fn empty_values(c: &ColumnSchema) -> Values {
+    match (c.dtype.as_str(), c.nullable) {
+        ("string", false) => Values::Str(Vec::new()),
+        ("string", true) => Values::OptStr(Vec::new()),
+        ("float64", false) => Values::F64(Vec::new()),
+        ("float64", true) => Values::OptF64(Vec::new()),
+        ("int64", _) => Values::I64(Vec::new()),
+        ("bool", _) => Values::Bool(Vec::new()),
+        ("list<float64>", _) => Values::ListF64(Vec::new()),
+        _ => Values::ListStr(Vec::new()),
+    }
+}
+
 /// A table read back: named columns in the schema's order.
 #[derive(Clone, Debug)]
 pub struct Frame {
@@ -342,19 +365,7 @@ impl Frame {
         let columns = s
             .columns
             .iter()
-            .map(|c| {
-                let v = match (c.dtype.as_str(), c.nullable) {
-                    ("string", false) => Values::Str(Vec::new()),
-                    ("string", true) => Values::OptStr(Vec::new()),
-                    ("float64", false) => Values::F64(Vec::new()),
-                    ("float64", true) => Values::OptF64(Vec::new()),
-                    ("int64", _) => Values::I64(Vec::new()),
-                    ("bool", _) => Values::Bool(Vec::new()),
-                    ("list<float64>", _) => Values::ListF64(Vec::new()),
-                    _ => Values::ListStr(Vec::new()),
-                };
-                (c.name.clone(), v)
-            })
+            .map(|c| (c.name.clone(), empty_values(c)))
             .collect();
         Some(Frame {
             name: name.to_string(),
@@ -472,6 +483,19 @@ impl Frame {
 /// the same columns in the same order, of the same types, no null where
 /// the schema allows none. `source` names the file in errors.
 pub fn decode_parquet(bytes: &[u8], name: &str, source: &str) -> Result<Frame, ReadError> {
+    decode_parquet_noting(bytes, name, source, &mut Vec::new())
+}
+
+/// [`decode_parquet`], also tolerating what earlier versions wrote
+/// wrongly but unambiguously, with a note in `notes` for each: a column
+/// of no rows typed null (poulaine up to 0.1's stop 14 wrote empty list
+/// columns so) reads as the schema's type.
+pub fn decode_parquet_noting(
+    bytes: &[u8],
+    name: &str,
+    source: &str,
+    notes: &mut Vec<String>,
+) -> Result<Frame, ReadError> {
     let fail = |message: String| ReadError {
         source_name: source.to_string(),
         message,
@@ -510,6 +534,19 @@ pub fn decode_parquet(bytes: &[u8], name: &str, source: &str) -> Result<Frame, R
             )));
         }
         let dtype = col.dtype().clone();
+        let null_typed = match &dtype {
+            DataType::Null => true,
+            DataType::List(inner) => **inner == DataType::Null,
+            _ => false,
+        };
+        if col.is_empty() && null_typed {
+            notes.push(format!(
+                "{source}: column {} has no rows and the null type (written so by an earlier poulaine); read as {}",
+                c.name, c.dtype
+            ));
+            columns.push((c.name.clone(), empty_values(c)));
+            continue;
+        }
         let v = match (c.dtype.as_str(), &dtype) {
             ("string", DataType::String) => {
                 let a = col.str().map_err(|e| fail(e.to_string()))?;

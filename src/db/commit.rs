@@ -73,6 +73,69 @@ impl Extracted {
         }
     }
 
+    /// Drops the rows that repeat a trial, a walk or a walk's sample
+    /// already in the input (the same capture given twice, as a file and
+    /// inside a folder, as a copy under another name, or an extract folder
+    /// given twice): a walk id is unique in a version. Returns a note per
+    /// capture dropped, naming the one kept.
+    pub fn dedupe(&mut self) -> Result<Vec<String>, DbError> {
+        let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+        let first = |keys: Vec<String>| {
+            let mut seen = HashSet::new();
+            keys.into_iter()
+                .enumerate()
+                .filter_map(|(i, k)| seen.insert(k).then_some(i))
+                .collect::<Vec<usize>>()
+        };
+        let ids = self.trials.str("trial").map_err(e)?;
+        let paths = self.trials.str("path").map_err(e)?;
+        let trials = first(ids.to_vec());
+        let mut notes = Vec::new();
+        let mut kept: HashMap<&str, &str> = HashMap::new();
+        for (id, path) in ids.iter().zip(paths) {
+            match kept.get(id.as_str()) {
+                Some(first) => notes.push(format!(
+                    "{path}: the same bytes as {first}, skipped (one capture, stored once)"
+                )),
+                None => {
+                    kept.insert(id, path);
+                }
+            }
+        }
+        let c = &self.cycles;
+        let (ct, cs, cc) = (
+            c.str("trial").map_err(e)?,
+            c.str("side").map_err(e)?,
+            c.i64s("cycle").map_err(e)?,
+        );
+        let cycles = first(
+            (0..ct.len())
+                .map(|i| model::walk_id(&ct[i], &cs[i], cc[i]))
+                .collect(),
+        );
+        let p = &self.poulaines;
+        let (pt, ps, pc, pn) = (
+            p.str("trial").map_err(e)?,
+            p.str("side").map_err(e)?,
+            p.i64s("cycle").map_err(e)?,
+            p.i64s("sample").map_err(e)?,
+        );
+        let samples = first(
+            (0..pt.len())
+                .map(|i| format!("{}#{}", model::walk_id(&pt[i], &ps[i], pc[i]), pn[i]))
+                .collect(),
+        );
+        let whole = trials.len() == self.trials.rows()
+            && cycles.len() == self.cycles.rows()
+            && samples.len() == self.poulaines.rows();
+        if !whole {
+            self.trials = self.trials.take(&trials);
+            self.cycles = self.cycles.take(&cycles);
+            self.poulaines = self.poulaines.take(&samples);
+        }
+        Ok(notes)
+    }
+
     /// Appends `o`'s rows.
     pub fn append(&mut self, o: Extracted) -> Result<(), DbError> {
         let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
@@ -121,11 +184,15 @@ pub fn commit(
     settings: serde_json::Value,
     threads: usize,
 ) -> Result<CommitOutcome, DbError> {
+    let mut input = input;
     let _lock = db.lock()?;
     let parent = db.current()?;
     let pm = db.manifest(parent)?;
     let mut out = CommitOutcome::default();
     let input_err = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+    // The same bytes twice are one capture: its first rows are kept, and
+    // the note below names each copy.
+    out.notes.extend(input.dedupe()?);
 
     // Which trials are new.
     let known: HashMap<&str, u32> = pm
@@ -140,7 +207,6 @@ pub fn commit(
         t.str("sha256").map_err(input_err)?,
     );
     let subjects = t.strs("subject").map_err(input_err)?;
-    let mut seen = HashSet::new();
     let mut new_rows = Vec::new();
     for i in 0..ids.len() {
         if let Some(v) = known.get(shas[i].as_str()) {
@@ -148,11 +214,6 @@ pub fn commit(
                 "{}: already in the database (sha256 {}…, added in v{v:04}), skipped",
                 paths[i],
                 shas[i].get(..12).unwrap_or(&shas[i])
-            ));
-        } else if !seen.insert(shas[i].as_str()) {
-            out.notes.push(format!(
-                "{}: the same bytes as another capture of this commit, skipped",
-                paths[i]
             ));
         } else {
             new_rows.push(i);
@@ -355,6 +416,16 @@ pub fn commit(
         sources,
         tables,
     };
+    // Read back: a version its own reader would refuse never becomes
+    // current (the objects stay, unreferenced, and are harmless).
+    for name in manifest::TABLES {
+        read_table(db, &m, name).map_err(|e| DbError::Store {
+            db: db.root.display().to_string(),
+            message: format!(
+                "version {version} would not read back, so it was not made ({e}); v{parent:04} stays current"
+            ),
+        })?;
+    }
     db.write_manifest(&m)?;
     crash_point();
     db.set_current(version)?;

@@ -65,6 +65,17 @@ pub fn init_if_absent(root: &Path) -> Result<(Db, bool), DbError> {
 /// Table `name` of manifest `m`: its parts read, their hashes and
 /// schemas checked, concatenated.
 pub fn read_table(db: &Db, m: &Manifest, name: &str) -> Result<Frame, DbError> {
+    read_table_noting(db, m, name, &mut Vec::new())
+}
+
+/// [`read_table`], with a note in `notes` for each defect of an earlier
+/// writer that it tolerated ([`tables::decode_parquet_noting`]).
+pub fn read_table_noting(
+    db: &Db,
+    m: &Manifest,
+    name: &str,
+    notes: &mut Vec<String>,
+) -> Result<Frame, DbError> {
     let fail = |message: String| DbError::Table {
         db: db.root.display().to_string(),
         version: m.version,
@@ -85,8 +96,13 @@ pub fn read_table(db: &Db, m: &Manifest, name: &str) -> Result<Frame, DbError> {
     let mut out = Frame::empty(name).ok_or_else(|| fail("no schema of that name".into()))?;
     for part in &entry.parts {
         let bytes = db.get_object(&part.object)?;
-        let f = tables::decode_parquet(&bytes, name, &format!("object {}", part.object))
-            .map_err(|e| fail(e.to_string()))?;
+        let f = tables::decode_parquet_noting(
+            &bytes,
+            name,
+            &format!("table {name}, object {}", part.object),
+            notes,
+        )
+        .map_err(|e| fail(e.to_string()))?;
         if f.rows() as u64 != part.rows {
             return Err(fail(format!(
                 "object {} holds {} rows, the manifest says {}",

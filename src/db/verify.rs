@@ -4,7 +4,7 @@
 use std::collections::HashSet;
 
 use super::manifest::{self, TABLES};
-use super::read::read_table;
+use super::read::read_table_noting;
 use super::{Db, DbError};
 
 /// What `verify` found.
@@ -60,8 +60,26 @@ pub fn verify(db: &Db) -> Result<Report, DbError> {
                     r.objects += 1;
                 }
             }
-            if let Err(e) = read_table(db, &m, t) {
-                r.problems.push(format!("version {v}: {e}"));
+            match read_table_noting(db, &m, t, &mut r.notes) {
+                Err(e) => r.problems.push(format!("version {v}: {e}")),
+                Ok(f) if matches!(t, "walks" | "models") => {
+                    if let Ok(ids) = f.str("walk") {
+                        let mut seen = HashSet::new();
+                        let twice: std::collections::BTreeSet<&str> = ids
+                            .iter()
+                            .filter(|w| !seen.insert(w.as_str()))
+                            .map(String::as_str)
+                            .collect();
+                        if !twice.is_empty() {
+                            r.problems.push(format!(
+                                "version {v}: table {t}: {} walk ids appear more than once (a walk is stored once), e.g. {}",
+                                twice.len(),
+                                twice.iter().next().copied().unwrap_or_default()
+                            ));
+                        }
+                    }
+                }
+                Ok(_) => {}
             }
         }
     }
@@ -93,5 +111,8 @@ pub fn verify(db: &Db) -> Result<Report, DbError> {
             }
         }
     }
+    // An object shared by several versions is tolerated once.
+    let mut said = HashSet::new();
+    r.notes.retain(|n| said.insert(n.clone()));
     Ok(r)
 }

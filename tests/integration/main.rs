@@ -15,6 +15,7 @@ mod fixtures;
 mod gait;
 mod model;
 mod mutation;
+mod nothing_lost;
 mod roundtrip;
 mod synth;
 mod tables;
