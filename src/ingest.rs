@@ -81,7 +81,7 @@ impl TrialRows {
         path: &Path,
         c: &c3d::C3d,
         sha: String,
-        g: &crate::gait::GaitInput,
+        vertical: Option<crate::gait::frame::Vertical>,
         markers: usize,
     ) {
         let t = self;
@@ -93,7 +93,7 @@ impl TrialRows {
         t.frames.push(c.points.frames as i64);
         t.first_frame.push(i64::from(c.first_frame));
         t.units.push(c.units.clone());
-        t.vertical.push(find_vertical(g).map(|v| v.name()));
+        t.vertical.push(vertical.map(|v| v.name()));
         t.markers.push(markers as i64);
         for (col, name) in t.processing.iter_mut().zip(PROCESSING) {
             col.push(
@@ -196,7 +196,8 @@ pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d:
                 .map(|(r, _)| r.to_string())
         })
         .collect();
-    out.trials.push(path, &c, sha, &g, traj.labels.len());
+    out.trials
+        .push(path, &c, sha, find_vertical(&g), traj.labels.len());
     let m = &mut out.markers;
     for f in 0..c.points.frames {
         let frame = f as i64 + i64::from(c.first_frame);

@@ -57,7 +57,7 @@ enum Command {
         #[arg(long)]
         gaps: bool,
         /// Standard deviation of the measurement noise on each coordinate, mm.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, value_parser = noise_mm, default_value_t = 0.5)]
         noise: f64,
         /// C3D storage.
         #[arg(long, value_enum, default_value_t = StorageArg::Float)]
@@ -66,13 +66,13 @@ enum Command {
         #[arg(long, value_enum, default_value_t = SkeletonArg::Adult)]
         skeleton: SkeletonArg,
         /// Frame rate, Hz.
-        #[arg(long, default_value_t = 100.0)]
+        #[arg(long, value_parser = rate_hz, default_value_t = 100.0)]
         rate: f64,
         /// Complete gait cycles of each leg per trial.
         #[arg(long, default_value_t = 2)]
         cycles: usize,
         /// Direction of travel in degrees from +x (default: walks alternate +x and -x).
-        #[arg(long, allow_hyphen_values = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         heading: Option<f64>,
         /// The lab's vertical axis.
         #[arg(long, value_enum, default_value_t = VerticalArg::Z)]
@@ -100,7 +100,7 @@ enum Command {
         #[arg(long)]
         report: Option<PathBuf>,
         /// Longest gap filled, s.
-        #[arg(long, default_value_t = 2.0)]
+        #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
         max_gap: f64,
         /// Methods allowed, comma-separated, from spline,rigid,pattern,pca.
         #[arg(long, value_delimiter = ',')]
@@ -139,10 +139,10 @@ enum Command {
         #[command(flatten)]
         walk: WalkArgs,
         /// Step length, mm.
-        #[arg(long)]
+        #[arg(long, value_parser = finite)]
         step_length: f64,
         /// Step width, mm.
-        #[arg(long)]
+        #[arg(long, value_parser = finite)]
         step_width: f64,
         /// Cycles to synthesise.
         #[arg(long, default_value_t = 1)]
@@ -228,18 +228,19 @@ struct WalkArgs {
     #[arg(long)]
     db: PathBuf,
     /// Femur length (hip to knee joint centre), mm.
-    #[arg(long)]
+    #[arg(long, value_parser = finite)]
     femur: f64,
     /// Tibia length (knee to ankle joint centre), mm.
-    #[arg(long)]
+    #[arg(long, value_parser = finite)]
     tibia: f64,
     /// Distance between the hip joint centres, mm (default: 19 % of femur + tibia).
-    #[arg(long)]
+    #[arg(long, value_parser = finite)]
     hip_width: Option<f64>,
     /// Reference posture as hip and knee angles at P3, degrees (knee negative when flexed),
     /// e.g. 22.2,-45.5.
     #[arg(
         long,
+        value_parser = finite,
         value_delimiter = ',',
         allow_hyphen_values = true,
         conflicts_with = "posture_distance",
@@ -247,13 +248,13 @@ struct WalkArgs {
     )]
     posture_angles: Option<Vec<f64>>,
     /// Reference posture as the mid-hip to ankle distance at P3, mm.
-    #[arg(long)]
+    #[arg(long, value_parser = finite)]
     posture_distance: Option<f64>,
     /// Steps per minute (default: the interpolated walks' own pace).
-    #[arg(long, conflicts_with = "speed")]
+    #[arg(long, value_parser = finite, conflicts_with = "speed")]
     cadence: Option<f64>,
     /// Walking speed, m/s.
-    #[arg(long)]
+    #[arg(long, value_parser = finite)]
     speed: Option<f64>,
     /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
     #[arg(long, value_enum, default_value_t = MethodArg::Nearest)]
@@ -417,7 +418,7 @@ enum DbCommand {
         #[arg(long, default_value = "plug-in-gait")]
         markerset: String,
         /// Longest gap filled, s.
-        #[arg(long, default_value_t = 2.0)]
+        #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
         max_gap: f64,
         /// Fill methods allowed, comma-separated, from spline,rigid,pattern,pca.
         #[arg(long, value_delimiter = ',')]
@@ -447,6 +448,12 @@ enum DbCommand {
     },
     /// Check every version, every object's sha256 and every table's schema.
     Verify {
+        /// The database folder.
+        db: PathBuf,
+    },
+    /// Make the latest version that reads back whole current again, when CURRENT was
+    /// lost or points where no manifest is (nothing else is changed).
+    Repair {
         /// The database folder.
         db: PathBuf,
     },
@@ -574,7 +581,7 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
         /// Minimum time spent on each file, in seconds.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, value_parser = bench_seconds, default_value_t = 0.5)]
         seconds: f64,
     },
     /// Extraction time per capture (decoded capture to cycles and walk parameters).
@@ -586,7 +593,7 @@ enum BenchCommand {
         #[arg(long, default_value = "plug-in-gait")]
         markerset: String,
         /// Minimum time spent on each file, in seconds.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, value_parser = bench_seconds, default_value_t = 0.5)]
         seconds: f64,
         /// Print one JSON object.
         #[arg(long)]
@@ -876,6 +883,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .map_err(|e| anyhow::anyhow!("--step-length: {e}"))?;
             let widths = sweep::parse_range(&step_width)
                 .map_err(|e| anyhow::anyhow!("--step-width: {e}"))?;
+            // The grid's corners are checked as synth checks one request:
+            // a grid of impossible values is refused before any work.
+            for (l, w) in [
+                (
+                    lengths.iter().copied().fold(f64::NAN, f64::min),
+                    widths.iter().copied().fold(f64::NAN, f64::min),
+                ),
+                (
+                    lengths.iter().copied().fold(f64::NAN, f64::max),
+                    widths.iter().copied().fold(f64::NAN, f64::max),
+                ),
+            ] {
+                walk.request(l, w, 1)?.check()?;
+            }
             let base = walk.request(lengths[0], widths[0], 1)?;
             let prepared = poulaine::synth::prepare(&poulaine::db::Db::at(&walk.db))?;
             let bar = indicatif::ProgressBar::new((lengths.len() * widths.len()) as u64);
@@ -911,6 +932,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
         } => {
             use poulaine::synth::interpolate::Method;
+            anyhow::ensure!(
+                k >= 1 || matches!(method, Some(MethodArg::Nearest)),
+                "--k must be at least 1 (the k nearest walks blended), not 0"
+            );
             let methods = match method {
                 Some(MethodArg::Nearest) => vec![Method::Nearest],
                 Some(MethodArg::Knn) => vec![Method::Knn(k)],
@@ -1226,6 +1251,18 @@ fn run_fill(
             job.files.len()
         );
     } else {
+        if let Some(r) = report {
+            for (other, what) in [
+                (input, "the capture being filled"),
+                (output, "the filled capture (-o)"),
+            ] {
+                anyhow::ensure!(
+                    !same_file(r, other),
+                    "--report {}: that is {what}; the report is JSON and would replace it (give a .json path)",
+                    r.display()
+                );
+            }
+        }
         let rep = file::fill_file(input, output, &o, self_test, set.as_ref())?;
         if let Some(r) = report {
             write_report(r, &rep)?;
@@ -1305,7 +1342,7 @@ fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
     for t in good {
         tables.append(t);
     }
-    poulaine::tables::write_all(&io.output, &tables.tables())?;
+    poulaine::tables::write_all(&io.output, &tables.tables(), "ingest")?;
     emitln!("{read} captures ingested into {}", io.output.display());
     kept_going(
         failed.len(),
@@ -1489,6 +1526,11 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
                 r.objects
             );
         }
+        DbCommand::Repair { db } => {
+            for line in db::repair::repair(&Db::at(&db))? {
+                emitln!("{line}");
+            }
+        }
         DbCommand::Export { db, version, out } => {
             for line in db::export(&Db::at(&db), version, &out)? {
                 emitln!("{line}");
@@ -1594,7 +1636,7 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
         eprintln!("warning: {w}");
     }
     let cycles = all.cycle_count();
-    poulaine::tables::write_all(output, &all.tables())?;
+    poulaine::tables::write_all(output, &all.tables(), "extract")?;
     emitln!(
         "{read} captures, {cycles} cycles extracted into {}",
         output.display()
@@ -1605,4 +1647,71 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
         "extracted",
         &output.display().to_string(),
     )
+}
+
+/// A finite number (clap's `f64` takes `nan` and `inf`, which no option
+/// means).
+fn finite(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("{text:?} is not a finite number")),
+        Err(_) => Err(format!("{text:?} is not a number")),
+    }
+}
+
+/// A finite number within `range`, `what` naming its unit in the error.
+fn within(text: &str, range: std::ops::RangeInclusive<f64>, what: &str) -> Result<f64, String> {
+    let v = finite(text)?;
+    if range.contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v:?} is outside {} to {} {what}",
+            range.start(),
+            range.end()
+        ))
+    }
+}
+
+/// Measurement noise, mm.
+fn noise_mm(text: &str) -> Result<f64, String> {
+    within(text, 0.0..=100.0, "mm")
+}
+
+/// A capture's frame rate, Hz.
+fn rate_hz(text: &str) -> Result<f64, String> {
+    within(text, 1.0..=10_000.0, "Hz")
+}
+
+/// The longest gap filled, s (0: none).
+fn gap_seconds(text: &str) -> Result<f64, String> {
+    within(text, 0.0..=3_600.0, "s")
+}
+
+/// A benchmark's minimum time per file, s.
+fn bench_seconds(text: &str) -> Result<f64, String> {
+    let v = within(text, 0.0..=3_600.0, "s")?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err("0 s: give a positive time".into())
+    }
+}
+
+/// Whether `a` and `b` name the same file (existing or not: the
+/// folders are compared resolved, so `./x.c3d` and `dir/../x.c3d` match).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    let resolve = |p: &std::path::Path| {
+        p.canonicalize().ok().or_else(|| {
+            let parent = match p.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => std::path::Path::new("."),
+            };
+            Some(parent.canonicalize().ok()?.join(p.file_name()?))
+        })
+    };
+    match (resolve(a), resolve(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
 }

@@ -72,7 +72,7 @@ pub fn run(
             .collect::<Vec<_>>()
             .join(", ")
     );
-    std::fs::create_dir_all(out)?;
+    std::fs::create_dir_all(out).map_err(|e| create_error(out, e))?;
     let t0 = std::time::Instant::now();
     let step = || progress(Progress::Step);
     let mut r = Report::default();
@@ -96,7 +96,7 @@ pub fn run(
         files.len() as u64,
     ));
     let filled = out.join("filled");
-    std::fs::create_dir_all(&filled)?;
+    std::fs::create_dir_all(&filled).map_err(|e| create_error(&filled, e))?;
     let set = crate::markerset::MarkerSet::load("plug-in-gait").map_err(anyhow::Error::msg)?;
     let mut used = std::collections::HashSet::new();
     let names: Vec<String> = files
@@ -257,7 +257,8 @@ pub fn run(
         trials.len() as u64 + 3,
     ));
     let names = trial_names(&db)?;
-    std::fs::create_dir_all(out.join("poulaines"))?;
+    std::fs::create_dir_all(out.join("poulaines"))
+        .map_err(|e| create_error(out.join("poulaines"), e))?;
     let mut poulaine_figures = Vec::new();
     for (trial, cycles) in &trials {
         let name = names.get(trial).cloned().unwrap_or_else(|| trial.clone());
@@ -563,4 +564,9 @@ fn join(values: &[f64]) -> String {
         .map(|v| format!("{v}"))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The error of a folder that cannot be created, naming it.
+fn create_error(dir: impl AsRef<Path>, e: std::io::Error) -> anyhow::Error {
+    anyhow::anyhow!("{}: cannot create the folder: {e}", dir.as_ref().display())
 }

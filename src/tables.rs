@@ -611,16 +611,44 @@ pub fn read_parquet(path: &Path, name: &str) -> Result<Frame, ReadError> {
     decode_parquet(&bytes, name, &path.display().to_string())
 }
 
-/// Writes each of `tables` as `dir/<name>.parquet`, creating `dir`.
-pub fn write_all(dir: &Path, tables: &[Table]) -> Result<(), TableError> {
-    std::fs::create_dir_all(dir).map_err(|e| TableError::Write {
+/// Writes each of `tables` as `dir/<name>.parquet`, as one unit
+/// ([`crate::atomic::write_folder`]: a new folder appears whole or not at
+/// all, and a sealed list of the files that belong together comes last);
+/// `command` names the writer in the seal.
+pub fn write_all(dir: &Path, tables: &[Table], command: &str) -> Result<(), TableError> {
+    let io = |e: std::io::Error| TableError::Write {
         path: dir.display().to_string(),
-        message: format!("cannot create the folder: {e}"),
-    })?;
+        message: e.to_string(),
+    };
+    let written_by = format!("poulaine {} {command}", env!("CARGO_PKG_VERSION"));
+    let mut w = crate::atomic::FolderWriter::new(dir, &written_by).map_err(io)?;
     for t in tables {
-        write_parquet(t, &dir.join(format!("{}.parquet", t.name)))?;
+        w.write(&format!("{}.parquet", t.name), &encode_parquet(t)?)
+            .map_err(io)?;
     }
-    Ok(())
+    w.finish().map_err(io)
+}
+
+/// Reads tables `names` of a folder [`write_all`] wrote, checking that
+/// they belong together (its seal) and each against its schema.
+pub fn read_all(dir: &Path, names: &[&str]) -> Result<Vec<Frame>, ReadError> {
+    let files: Vec<String> = names.iter().map(|n| format!("{n}.parquet")).collect();
+    let refs: Vec<&str> = files.iter().map(String::as_str).collect();
+    let bytes = crate::atomic::read_sealed(dir, &refs).map_err(|message| ReadError {
+        source_name: dir.display().to_string(),
+        message,
+    })?;
+    names
+        .iter()
+        .zip(bytes)
+        .map(|(name, b)| {
+            decode_parquet(
+                &b,
+                name,
+                &dir.join(format!("{name}.parquet")).display().to_string(),
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -81,6 +81,7 @@ pub fn build(
     // is created only once every capture has been read, filled and
     // extracted: a build that fails on a bad capture leaves nothing behind.
     let existing = super::store::Db::at(root);
+    existing.refuse_lost_current()?;
     let known: HashSet<String> = if existing.exists() {
         existing
             .manifest(existing.current()?)?

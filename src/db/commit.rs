@@ -42,25 +42,88 @@ impl Extracted {
         }
     }
 
-    /// Reads an extract folder (`poulaine extract -o DIR`), checking each
-    /// table against its schema.
+    /// Reads an extract folder (`poulaine extract -o DIR`), checking that
+    /// its tables belong together (written by one run, its seal says so,
+    /// and every walk has its trial and its samples) and each against its
+    /// schema.
     pub fn read_dir(dir: &Path) -> Result<Extracted, DbError> {
-        let read = |name: &str| {
-            let path = dir.join(format!("{name}.parquet"));
-            if !path.is_file() {
-                return Err(DbError::Input(format!(
-                    "{}: no {name}.parquet (make the folder with `poulaine extract CAPTURES -o {}`)",
-                    dir.display(),
-                    dir.display()
-                )));
-            }
-            tables::read_parquet(&path, name).map_err(|e| DbError::Input(e.to_string()))
+        if !dir.join("cycles.parquet").is_file() {
+            return Err(DbError::Input(format!(
+                "{}: no cycles.parquet (make the folder with `poulaine extract CAPTURES -o {}`)",
+                dir.display(),
+                dir.display()
+            )));
+        }
+        let [trials, cycles, poulaines]: [Frame; 3] =
+            tables::read_all(dir, &["trials", "cycles", "poulaines"])
+                .map_err(|e| {
+                    DbError::Input(format!(
+                        "{e} (`poulaine extract CAPTURES -o {}`)",
+                        dir.display()
+                    ))
+                })?
+                .try_into()
+                .map_err(|_| DbError::Input("three tables expected".into()))?;
+        let e = Extracted {
+            trials,
+            cycles,
+            poulaines,
         };
-        Ok(Extracted {
-            trials: read("trials")?,
-            cycles: read("cycles")?,
-            poulaines: read("poulaines")?,
-        })
+        e.check_together()
+            .map_err(|m| DbError::Input(format!("{}: {m}", dir.display())))?;
+        Ok(e)
+    }
+
+    /// Whether the three tables tell of the same walks: each cycle's trial
+    /// is in `trials`, and the walks of `cycles` and of `poulaines` are
+    /// the same.
+    fn check_together(&self) -> Result<(), String> {
+        let e = |e: crate::tables::ReadError| e.to_string();
+        let trials: HashSet<&str> = self
+            .trials
+            .str("trial")
+            .map_err(e)?
+            .iter()
+            .map(String::as_str)
+            .collect();
+        let walks = |f: &Frame| -> Result<HashSet<String>, String> {
+            let (t, s, c) = (
+                f.str("trial").map_err(e)?,
+                f.str("side").map_err(e)?,
+                f.i64s("cycle").map_err(e)?,
+            );
+            Ok((0..t.len())
+                .map(|i| model::walk_id(&t[i], &s[i], c[i]))
+                .collect())
+        };
+        if let Some(t) = self
+            .cycles
+            .str("trial")
+            .map_err(e)?
+            .iter()
+            .find(|t| !trials.contains(t.as_str()))
+        {
+            return Err(format!(
+                "cycles.parquet has walks of trial {t}, which trials.parquet does not list: the tables are not of one run"
+            ));
+        }
+        let (a, b) = (walks(&self.cycles)?, walks(&self.poulaines)?);
+        if let Some(w) = a.symmetric_difference(&b).next() {
+            return Err(format!(
+                "walk {w} is in {} but not in {}: the tables are not of one run",
+                if a.contains(w) {
+                    "cycles.parquet"
+                } else {
+                    "poulaines.parquet"
+                },
+                if a.contains(w) {
+                    "poulaines.parquet"
+                } else {
+                    "cycles.parquet"
+                },
+            ));
+        }
+        Ok(())
     }
 
     /// From in-memory tables.

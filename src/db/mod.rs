@@ -21,6 +21,7 @@ pub mod commit;
 pub mod manifest;
 pub mod model;
 pub mod read;
+pub mod repair;
 pub mod store;
 pub mod verify;
 

@@ -28,11 +28,13 @@ pub fn init_if_absent(root: &Path) -> Result<(Db, bool), DbError> {
     if db.exists() {
         return Ok((db, false));
     }
+    db.refuse_lost_current()?;
     db.create_layout()?;
     let _lock = db.lock()?;
     if db.exists() {
         return Ok((db, false));
     }
+    db.refuse_lost_current()?;
     let m = Manifest {
         format: FORMAT.into(),
         format_version: FORMAT_VERSION,
@@ -161,19 +163,32 @@ pub fn export(db: &Db, version: Option<u32>, out: &Path) -> Result<Vec<String>, 
         db: db.root.display().to_string(),
         message: format!("cannot write {}: {e}", p.display()),
     };
-    std::fs::create_dir_all(out).map_err(|e| werr(out, e.to_string()))?;
+    // Every table is read and checked before anything is written, and the
+    // folder appears as one unit: a corrupted object leaves no output.
+    let mut files = Vec::new();
     let mut written = Vec::new();
     for t in TABLES {
         let f = read_table(db, &m, t)?;
         let bytes = f.encode().map_err(|e| werr(out, e.to_string()))?;
-        let path = out.join(format!("{t}.parquet"));
-        crate::atomic::write_atomic(&path, &bytes).map_err(|e| werr(&path, e.to_string()))?;
-        written.push(format!("{}: {} rows", path.display(), f.rows()));
+        written.push(format!(
+            "{}: {} rows",
+            out.join(format!("{t}.parquet")).display(),
+            f.rows()
+        ));
+        files.push((format!("{t}.parquet"), bytes));
     }
-    let path = out.join("manifest.json");
-    let mut bytes = serde_json::to_vec_pretty(&m).map_err(|e| werr(&path, e.to_string()))?;
+    let mut bytes = serde_json::to_vec_pretty(&m).map_err(|e| werr(out, e.to_string()))?;
     bytes.push(b'\n');
-    crate::atomic::write_atomic(&path, &bytes).map_err(|e| werr(&path, e.to_string()))?;
+    files.push(("manifest.json".to_string(), bytes));
+    let by = format!("poulaine {} db export", env!("CARGO_PKG_VERSION"));
+    (|| {
+        let mut w = crate::atomic::FolderWriter::new(out, &by)?;
+        for (name, bytes) in &files {
+            w.write(name, bytes)?;
+        }
+        w.finish()
+    })()
+    .map_err(|e| werr(out, e.to_string()))?;
     Ok(written)
 }
 

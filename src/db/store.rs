@@ -102,6 +102,37 @@ impl Db {
         self.root.join("CURRENT").is_file()
     }
 
+    /// The highest version whose manifest is in `versions/`, if any.
+    pub fn last_manifest(&self) -> Option<u32> {
+        std::fs::read_dir(self.versions_dir())
+            .ok()?
+            .flatten()
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().to_string();
+                (name.ends_with(".json") && !name.starts_with('.'))
+                    .then(|| manifest::parse_name(&name))
+                    .flatten()
+            })
+            .max()
+    }
+
+    /// An error unless `root` is free for a new database: a folder whose
+    /// `CURRENT` is lost but which holds versions is a database, never to
+    /// be created again over its history.
+    pub fn refuse_lost_current(&self) -> Result<(), DbError> {
+        match (self.exists(), self.last_manifest()) {
+            (false, Some(last)) => Err(self.err(format!(
+                "CURRENT is missing, but versions/ holds manifests up to {} (versions/{}): \
+                 this is a database whose CURRENT was lost, not a new one; \
+                 `poulaine db repair {}` makes its latest sound version current",
+                manifest::file_name(last).trim_end_matches(".json"),
+                manifest::file_name(last),
+                self.root.display()
+            ))),
+            _ => Ok(()),
+        }
+    }
+
     /// Creates the folders (not the first version).
     pub(crate) fn create_layout(&self) -> Result<(), DbError> {
         for d in [self.root.clone(), self.versions_dir(), self.objects_dir()] {
@@ -112,18 +143,61 @@ impl Db {
     }
 
     /// Takes the writers' lock (`LOCK`), waiting for another writer to
-    /// finish.
+    /// finish (saying so on stderr, with the holder's process id and
+    /// since when), then records who holds it and removes the temporary
+    /// files that killed writers left (no other writer can be at work).
     pub fn lock(&self) -> Result<Lock, DbError> {
         let path = self.root.join("LOCK");
-        let file = std::fs::OpenOptions::new()
+        let mut file = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)
+            .read(true)
             .write(true)
             .open(&path)
             .map_err(|e| self.err(format!("cannot open {}: {e}", path.display())))?;
-        file.lock()
-            .map_err(|e| self.err(format!("cannot lock {}: {e}", path.display())))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                let holder = holder.trim();
+                eprintln!(
+                    "note: {}: another writer holds the lock ({}); waiting for it to finish",
+                    path.display(),
+                    if holder.is_empty() {
+                        "who, it does not say"
+                    } else {
+                        holder
+                    }
+                );
+                file.lock()
+                    .map_err(|e| self.err(format!("cannot lock {}: {e}", path.display())))?;
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(self.err(format!("cannot lock {}: {e}", path.display())));
+            }
+        }
+        let me = format!("pid {} since {}\n", std::process::id(), manifest::now_utc());
+        // Who holds it is a courtesy to a waiting writer: not worth failing for.
+        let _ = file.set_len(0).and_then(|()| file.write_all(me.as_bytes()));
+        self.remove_leftovers();
         Ok(Lock { _file: file })
+    }
+
+    /// Removes the temporary files of interrupted writes (hidden
+    /// `.NAME.PID.tmp` files in the database's folders). Only under the
+    /// lock: a live writer's temporary files are its own.
+    fn remove_leftovers(&self) {
+        for dir in [self.root.clone(), self.versions_dir(), self.objects_dir()] {
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().to_string();
+                if name.starts_with('.') && name.ends_with(".tmp") {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
     }
 
     /// The current version (`CURRENT`).
@@ -138,12 +212,28 @@ impl Db {
                 self.err(format!("cannot read {}: {e}", path.display()))
             }
         })?;
-        manifest::parse_name(&text).ok_or_else(|| {
+        let v = manifest::parse_name(&text).ok_or_else(|| {
             self.err(format!(
                 "CURRENT holds {:?}, not a version name",
                 text.trim()
             ))
-        })
+        })?;
+        if !self.versions_dir().join(manifest::file_name(v)).is_file() {
+            let last = self.last_manifest();
+            let what = match last {
+                Some(l) if v > l => format!(
+                    "past the last manifest {}",
+                    manifest::file_name(l).trim_end_matches(".json")
+                ),
+                Some(_) => "which has no manifest".to_string(),
+                None => "but versions/ holds no manifest".to_string(),
+            };
+            return Err(self.err(format!(
+                "CURRENT names v{v:04}, {what}; `poulaine db repair {}` makes the latest sound version current",
+                self.root.display()
+            )));
+        }
+        Ok(v)
     }
 
     /// Makes `version` current, atomically.

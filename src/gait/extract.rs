@@ -196,12 +196,29 @@ pub fn extract_capture(
             ));
         }
     }
+    // The vertical used is the one recorded; a forced one that the data
+    // contradict (the pelvis markers sit above the ankles along another
+    // axis) is used as asked, with a warning.
+    let found = find_vertical(&g);
+    let vertical = o.vertical.or(found);
+    if let (Some(forced), Some(data)) = (o.vertical, found)
+        && forced != data
+    {
+        out.warnings.push(format!(
+            "{}: --vertical {} was given, but the pelvis markers sit above the ankles along {}: the data say the vertical is {}; {} was used as asked, and every height, width and step from it is likely wrong",
+            path.display(),
+            forced.name(),
+            data.name(),
+            data.name(),
+            forced.name()
+        ));
+    }
     if let Some(belt) = o.treadmill {
         let capture_error = |message: String| ExtractError::Capture {
             path: path.display().to_string(),
             message,
         };
-        let vertical = o.vertical.or_else(|| find_vertical(&g)).ok_or_else(|| {
+        let vertical = vertical.ok_or_else(|| {
             capture_error(
                 "cannot find the vertical (no ASIS and ankle markers measured together)".into(),
             )
@@ -239,7 +256,7 @@ pub fn extract_capture(
         out.warnings.push(format!("{}: {n}", path.display()));
     }
     let markers = crate::fill::markers::marker_count(c);
-    out.trials.push(path, c, sha, &g, markers);
+    out.trials.push(path, c, sha, vertical, markers);
     let ff = c.first_frame as usize;
     for s in skipped {
         let mut reason = s.reason.clone();

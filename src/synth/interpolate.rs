@@ -210,6 +210,71 @@ pub fn p3_depth_mm(femur: f64, tibia: f64, hip_deg: f64, knee_deg: f64) -> f64 {
 /// tallest human's; outside, the numbers are another unit or a typo.
 pub const SEGMENT_MM: std::ops::RangeInclusive<f64> = 50.0..=1500.0;
 
+/// Step lengths and widths accepted, mm: a walk's, with room for any
+/// hypothesis about one; beyond, the number is a slip (another unit, a
+/// typo) and every figure drawn from it would be meaningless.
+pub const STEP_LENGTH_MM: std::ops::RangeInclusive<f64> = 1.0..=5000.0;
+/// See [`STEP_LENGTH_MM`].
+pub const STEP_WIDTH_MM: std::ops::RangeInclusive<f64> = 0.1..=2000.0;
+
+impl Hypotheses {
+    /// Whether every value is one a walk can have: femur and tibia within
+    /// [`SEGMENT_MM`], the step within [`STEP_LENGTH_MM`] and
+    /// [`STEP_WIDTH_MM`], the posture finite (angles within ±180°, a
+    /// distance within 0 to 3,000 mm). The error names the value.
+    pub fn check(&self) -> Result<(), InterpolateError> {
+        let bad = |m: String| Err(InterpolateError::Hypothesis(m));
+        for (name, v, range) in [
+            ("femur", self.femur_mm, &SEGMENT_MM),
+            ("tibia", self.tibia_mm, &SEGMENT_MM),
+            ("step length", self.step_length_mm, &STEP_LENGTH_MM),
+            ("step width", self.step_width_mm, &STEP_WIDTH_MM),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!(
+                    "the {name} must be a positive number of mm, not {v:?}"
+                ));
+            }
+            if !range.contains(&v) {
+                let hint = if v < 1.0 || matches!(name, "femur" | "tibia") {
+                    "; lengths are in mm, not m"
+                } else {
+                    ""
+                };
+                return bad(format!(
+                    "a {name} of {v:?} mm is not a {} ({} to {} mm{hint})",
+                    if matches!(name, "femur" | "tibia") {
+                        "leg segment's length"
+                    } else {
+                        "walk's"
+                    },
+                    range.start(),
+                    range.end()
+                ));
+            }
+        }
+        match self.posture {
+            Posture::Angles { hip_deg, knee_deg } => {
+                for (name, v) in [("hip", hip_deg), ("knee", knee_deg)] {
+                    if !(v.is_finite() && v.abs() <= 180.0) {
+                        return bad(format!(
+                            "the posture's {name} angle must be a number of degrees within ±180, not {v:?}"
+                        ));
+                    }
+                }
+            }
+            Posture::Distance(d) => {
+                if !(d.is_finite() && d > 0.0 && d <= 3000.0) {
+                    return bad(format!(
+                        "the posture distance must be a positive number of mm up to 3,000, not {d:?}"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Interpolates a poulaine for `h` from `walks`.
 /// `walks` may be the walks or references to them (a validation's pool
 /// without the walk left out), so no walk is copied.
@@ -219,27 +284,7 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
     method: Method,
 ) -> Result<Interpolated, InterpolateError> {
     let walks: Vec<&StoredWalk> = walks.iter().map(|w| w.borrow()).collect();
-    for (name, v) in [
-        ("femur", h.femur_mm),
-        ("tibia", h.tibia_mm),
-        ("step length", h.step_length_mm),
-        ("step width", h.step_width_mm),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(InterpolateError::Hypothesis(format!(
-                "the {name} must be a positive number of mm, not {v}"
-            )));
-        }
-    }
-    for (name, v) in [("femur", h.femur_mm), ("tibia", h.tibia_mm)] {
-        if !SEGMENT_MM.contains(&v) {
-            return Err(InterpolateError::Hypothesis(format!(
-                "a {name} of {v:?} mm is not a leg segment's length ({} to {} mm; lengths are in mm, not m)",
-                SEGMENT_MM.start(),
-                SEGMENT_MM.end()
-            )));
-        }
-    }
+    h.check()?;
     if walks.is_empty() {
         return Err(InterpolateError::Empty(
             "the database has no walk in the paper's loop order to interpolate from".into(),
@@ -319,6 +364,16 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
                     Some((i, d, w.posture_deg.1))
                 })
                 .collect();
+            let hips: Vec<(usize, f64, f64)> = walks
+                .iter()
+                .enumerate()
+                .filter_map(|(i, w)| Some((i, 0.0, w.posture_deg.0?)))
+                .collect();
+            // The hip angle's range is checked as the knee's is (the
+            // nearest walk is chosen on both together).
+            if !hips.is_empty() {
+                pick(hips, hip_deg, "hip angle at P3 (degrees)", &mut warnings)?;
+            }
             pick(
                 values,
                 knee_deg,
@@ -327,11 +382,6 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
             )?
         }
         Posture::Distance(d) => {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(InterpolateError::Hypothesis(format!(
-                    "the posture distance must be a positive number of mm, not {d}"
-                )));
-            }
             let values = walks
                 .iter()
                 .enumerate()

@@ -49,6 +49,41 @@ pub struct Request {
 }
 
 impl Request {
+    /// Whether the request is one a walk can answer, before any work: the
+    /// hypotheses ([`Hypotheses::check`]), a positive finite pace and hip
+    /// width, 1 to 100 cycles. A sweep checks its grid's corners so,
+    /// refusing as `synth` does instead of writing rows of failures.
+    pub fn check(&self) -> Result<(), SynthError> {
+        self.hypotheses.check()?;
+        match self.pace {
+            Pace::Cadence(c) if !(c.is_finite() && c > 0.0) => {
+                return Err(SynthError::Request(format!(
+                    "the cadence must be a positive number of steps per minute, not {c:?}"
+                )));
+            }
+            Pace::Speed(v) if !(v.is_finite() && v > 0.0) => {
+                return Err(SynthError::Request(format!(
+                    "the speed must be a positive number of m/s, not {v:?}"
+                )));
+            }
+            _ => {}
+        }
+        if let Some(w) = self.hip_width_mm
+            && !(w.is_finite() && w > 0.0 && w <= 2000.0)
+        {
+            return Err(SynthError::Request(format!(
+                "the hip width must be a positive number of mm up to 2,000, not {w:?}"
+            )));
+        }
+        if !(1..=100).contains(&self.cycles) {
+            return Err(SynthError::Request(format!(
+                "the cycles must be 1 to 100, not {}",
+                self.cycles
+            )));
+        }
+        Ok(())
+    }
+
     /// The paper's subject 3 (Table 1: femur 479 mm, tibia 458 mm, hip
     /// and knee 22.2° and −45.5° at P3) with `species`, a step of
     /// `step_length_mm` × `step_width_mm`: one cycle at 100 Hz, the
@@ -180,24 +215,23 @@ pub fn synthesise_from(
     request: &Request,
     start: Option<&ik::Q>,
 ) -> Result<Synthesis, SynthError> {
+    request.check()?;
+    if let Method::Knn(k) = request.method
+        && k > p.walks.len()
+    {
+        return Err(SynthError::Request(format!(
+            "--k {k} asks for more neighbours than the database has walks ({})",
+            p.walks.len()
+        )));
+    }
     let h = &request.hypotheses;
     let interp = interpolate::interpolate(&p.walks, h, request.method)?;
     let coefficients = &p.coefficients;
     let stride_mm = 2.0 * h.step_length_mm;
     let duration = match request.pace {
-        Pace::Cadence(c) if c.is_finite() && c > 0.0 => 120.0 / c,
-        Pace::Speed(v) if v.is_finite() && v > 0.0 => stride_mm / 1000.0 / v,
+        Pace::Cadence(c) => 120.0 / c,
+        Pace::Speed(v) => stride_mm / 1000.0 / v,
         Pace::FromDatabase => interp.duration_s,
-        Pace::Cadence(c) => {
-            return Err(SynthError::Request(format!(
-                "the cadence must be a positive number of steps per minute, not {c}"
-            )));
-        }
-        Pace::Speed(v) => {
-            return Err(SynthError::Request(format!(
-                "the speed must be a positive number of m/s, not {v}"
-            )));
-        }
     };
     if !(duration.is_finite() && (0.2..=10.0).contains(&duration)) {
         return Err(SynthError::Request(format!(
@@ -214,11 +248,6 @@ pub fn synthesise_from(
     let hip_width = request
         .hip_width_mm
         .unwrap_or(0.19 * (h.femur_mm + h.tibia_mm));
-    if !(hip_width.is_finite() && hip_width > 0.0) {
-        return Err(SynthError::Request(
-            "the hip width must be a positive number of mm".into(),
-        ));
-    }
     let model = request.species.model(h.femur_mm, h.tibia_mm, hip_width);
     let cycles = request.cycles.max(1);
     let targets = walk::ankle_targets(&interp.model, coefficients, frames, cycles);

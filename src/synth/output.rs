@@ -192,7 +192,8 @@ pub fn write_all(
 ) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| fail(dir, format!("cannot create the folder: {e}")))?;
-    crate::tables::write_all(dir, &[angles_table(walk)]).map_err(|e| fail(dir, e))?;
+    let p = dir.join("angles.parquet");
+    crate::tables::write_parquet(&angles_table(walk), &p).map_err(|e| fail(&p, e))?;
     let p = dir.join("poulaine.parquet");
     crate::tables::write_parquet(&poulaine_table(model, walk), &p).map_err(|e| fail(&p, e))?;
     write_text(dir, "angles.csv", &angles_csv(walk))?;

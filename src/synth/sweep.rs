@@ -33,7 +33,13 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
     let parts: Vec<&str> = text.split(':').collect();
     let bad = || format!("{text:?} is not A:B:N (from A to B in N values) nor a single value");
     match parts.as_slice() {
-        [v] => Ok(vec![v.trim().parse().map_err(|_| bad())?]),
+        [v] => {
+            let v: f64 = v.trim().parse().map_err(|_| bad())?;
+            if !v.is_finite() {
+                return Err(bad());
+            }
+            Ok(vec![v])
+        }
         [a, b, n] => {
             let (a, b): (f64, f64) = (
                 a.trim().parse().map_err(|_| bad())?,

@@ -72,6 +72,57 @@ pub fn poulaine(args: &[&str]) -> std::process::Output {
         .expect("run poulaine")
 }
 
+/// Runs the `poulaine` binary with `args` for at most `limit`: its output,
+/// or None when it had to be killed (a hang fails the test that asked
+/// instead of hanging the suite). Its output goes through files, so a
+/// run that prints without end cannot block on a full pipe.
+pub fn poulaine_within(args: &[&str], limit: std::time::Duration) -> Option<std::process::Output> {
+    let dir = tmp(&format!(
+        "within-{}",
+        NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (out, err) = (dir.join("stdout"), dir.join("stderr"));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_poulaine"))
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .expect("run poulaine");
+    let t = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        if t.elapsed() > limit {
+            child.kill().ok();
+            child.wait().ok();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    // Only the first megabyte of each stream: a run that printed without
+    // end is already a failure.
+    let head = |p: &Path| {
+        use std::io::Read;
+        let mut v = Vec::new();
+        std::fs::File::open(p)
+            .unwrap()
+            .take(1 << 20)
+            .read_to_end(&mut v)
+            .unwrap();
+        v
+    };
+    status.map(|status| std::process::Output {
+        status,
+        stdout: head(&out),
+        stderr: head(&err),
+    })
+}
+
+static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
 /// Asserts that `o` exited 2 with every one of `parts` in its stderr, and
 /// gives the stderr back.
 pub fn assert_fails_naming(o: &std::process::Output, parts: &[&str]) -> String {

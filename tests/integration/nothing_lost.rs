@@ -6,6 +6,7 @@ use crate::common;
 
 use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
 
 use common::{assert_fails_naming, poulaine, root, tmp};
 
@@ -242,4 +243,366 @@ mpath.write_text(json.dumps(m, indent=2))
         &poulaine(&["db", "verify", s(&db)]),
         &["table walks", "more than once"],
     );
+}
+
+/// Two versions of subject 1's walks, one capture each.
+fn two_versions(tag: &str) -> common::TmpPath {
+    let db = tmp(tag);
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W1.c3d")),
+    ]));
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W2.c3d")),
+    ]));
+    db
+}
+
+#[test]
+fn a_lost_current_is_never_taken_for_a_new_database() {
+    let db = two_versions("lost-current");
+    let before: Vec<Vec<u8>> = ["v0000.json", "v0001.json", "v0002.json"]
+        .iter()
+        .map(|v| std::fs::read(db.join("versions").join(v)).unwrap())
+        .collect();
+    std::fs::remove_file(db.join("CURRENT")).unwrap();
+    for args in [
+        vec!["db", "build", s(&db), s(&fixture("walks/S02_W1.c3d"))],
+        vec!["db", "init", s(&db)],
+    ] {
+        assert_fails_naming(
+            &poulaine(&args),
+            &["CURRENT is missing", "v0002", "db repair"],
+        );
+    }
+    let after: Vec<Vec<u8>> = ["v0000.json", "v0001.json", "v0002.json"]
+        .iter()
+        .map(|v| std::fs::read(db.join("versions").join(v)).unwrap())
+        .collect();
+    assert_eq!(before, after, "a manifest was rewritten");
+    let out = ok(&poulaine(&["db", "repair", s(&db)]));
+    assert!(out.contains("v0002"), "{out}");
+    assert_eq!(
+        std::fs::read_to_string(db.join("CURRENT")).unwrap().trim(),
+        "v0002"
+    );
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    // A version that does not read back whole is passed over.
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(db.join("versions/v0002.json")).unwrap()).unwrap();
+    let sha = m["tables"]["walks"]["parts"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()["object"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    std::fs::remove_file(db.join("objects").join(format!("{sha}.parquet"))).unwrap();
+    std::fs::remove_file(db.join("CURRENT")).unwrap();
+    let out = ok(&poulaine(&["db", "repair", s(&db)]));
+    assert!(
+        out.contains("v0002 passed over") && out.contains("v0001"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_current_past_the_last_manifest_is_named_at_once() {
+    let db = two_versions("current-past");
+    for bogus in ["v4294967295", "v1000000"] {
+        std::fs::write(db.join("CURRENT"), format!("{bogus}\n")).unwrap();
+        for cmd in ["verify", "log", "show"] {
+            let o = common::poulaine_within(&["db", cmd, s(&db)], Duration::from_secs(10))
+                .unwrap_or_else(|| panic!("db {cmd} ran over 10 s with CURRENT {bogus}"));
+            assert!(
+                o.stdout.len() < 10_000,
+                "db {cmd} printed {} bytes",
+                o.stdout.len()
+            );
+            assert_fails_naming(&o, &["past the last manifest v0002", "db repair"]);
+        }
+    }
+}
+
+#[test]
+fn a_held_lock_says_who_holds_it_and_leftovers_are_cleaned_when_taken() {
+    let db = two_versions("lock-held");
+    // A killed writer's temporary files, in each of the database's folders.
+    let leftovers = [
+        db.join(".CURRENT.99999.tmp"),
+        db.join("versions/.v0003.json.99999.tmp"),
+        db.join("objects/.abc.parquet.99999.tmp"),
+    ];
+    for l in &leftovers {
+        std::fs::write(l, b"half").unwrap();
+    }
+    let notes = ok(&poulaine(&["db", "verify", s(&db)]));
+    assert!(notes.contains("temporary file"), "{notes}");
+    // Another process holds the lock for a second.
+    let holder = Command::new("python3")
+        .args([
+            "-c",
+            "import fcntl,sys,time; f=open(sys.argv[1],'r+'); fcntl.flock(f, fcntl.LOCK_EX); f.truncate(0); f.write('pid 4242 since a while'); f.flush(); print('held', flush=True); time.sleep(1.5)",
+            s(&db.join("LOCK")),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut holder = holder;
+    {
+        use std::io::BufRead;
+        let mut line = String::new();
+        std::io::BufReader::new(holder.stdout.as_mut().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        assert_eq!(line.trim(), "held");
+    }
+    let o = poulaine(&["db", "build", s(&db), s(&fixture("walks/S02_W1.c3d"))]);
+    holder.wait().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("another writer holds the lock") && err.contains("pid 4242"),
+        "{err}"
+    );
+    for l in &leftovers {
+        assert!(!l.exists(), "{} is still there", l.display());
+    }
+    let notes = ok(&poulaine(&["db", "verify", s(&db)]));
+    assert!(!notes.contains("temporary file"), "{notes}");
+}
+
+#[test]
+fn sweep_refuses_values_no_walk_has_before_any_work() {
+    let db = tmp("sweep-db");
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W1.c3d")),
+    ]));
+    for (flag, value) in [
+        ("--step-length", "nan"),
+        ("--step-length", "inf"),
+        ("--step-length", "1e308:1.7e308:2"),
+        ("--step-width", "-inf"),
+        ("--femur", "0.4"),
+        ("--hip-width", "1e308"),
+    ] {
+        let out = tmp("sweep-out");
+        let mut args = vec![
+            "sweep",
+            "--db",
+            s(&db),
+            "--femur",
+            "479",
+            "--tibia",
+            "458",
+            "--step-length",
+            "600",
+            "--step-width",
+            "100",
+            "--posture-angles",
+            "22,-45",
+            "-o",
+            s(&out),
+        ];
+        if let Some(i) = args.iter().position(|a| *a == flag) {
+            args[i + 1] = value;
+        } else {
+            args.extend([flag, value]);
+        }
+        let o = common::poulaine_within(&args, Duration::from_secs(30))
+            .unwrap_or_else(|| panic!("sweep {flag} {value} ran over 30 s"));
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{flag} {value}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(
+            !out.exists(),
+            "{flag} {value}: {} was written",
+            out.display()
+        );
+    }
+}
+
+#[test]
+fn fill_never_writes_its_report_over_a_capture() {
+    let d = tmp("fill-report");
+    std::fs::create_dir_all(&d).unwrap();
+    let input = d.join("in.c3d");
+    std::fs::copy(fixture("walks-gapped/S01_W1.c3d"), &input).unwrap();
+    let bytes = std::fs::read(&input).unwrap();
+    let output = d.join("out.c3d");
+    let dotted = d.join("sub/../out.c3d");
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    for report in [&input, &output, &dotted] {
+        assert_fails_naming(
+            &poulaine(&["fill", s(&input), "-o", s(&output), "--report", s(report)]),
+            &["--report", "would replace it"],
+        );
+        assert_eq!(std::fs::read(&input).unwrap(), bytes);
+        assert!(!output.exists());
+    }
+}
+
+#[test]
+fn non_finite_numbers_are_refused_by_name() {
+    let d = tmp("nonfinite");
+    for args in [
+        vec!["fixtures", "--out", s(&d), "--heading", "nan"],
+        vec!["fixtures", "--out", s(&d), "--heading", "inf"],
+        vec!["fixtures", "--out", s(&d), "--noise", "nan"],
+        vec![
+            "bench",
+            "read",
+            "--seconds",
+            "inf",
+            s(&fixture("static_trial.c3d")),
+        ],
+        vec![
+            "bench",
+            "read",
+            "--seconds",
+            "1e300",
+            s(&fixture("static_trial.c3d")),
+        ],
+        vec![
+            "bench",
+            "extract",
+            "--seconds",
+            "nan",
+            s(&fixture("walks/S01_W1.c3d")),
+        ],
+        vec![
+            "bench",
+            "extract",
+            "--seconds",
+            "inf",
+            s(&fixture("walks/S01_W1.c3d")),
+        ],
+    ] {
+        let o = poulaine(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(args[args.len() - 2]) || err.contains("--"),
+            "{args:?}: {err}"
+        );
+        assert!(!d.exists(), "{args:?} wrote {}", d.display());
+    }
+}
+
+#[test]
+fn a_forced_vertical_the_data_contradict_is_a_warning_and_what_was_used_is_recorded() {
+    let out = tmp("vertical-forced");
+    let o = poulaine(&[
+        "extract",
+        s(&fixture("walks/S01_W1.c3d")),
+        "-o",
+        s(&out),
+        "--vertical",
+        "y",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("--vertical y was given") && err.contains("vertical is z"),
+        "{err}"
+    );
+    let script = "import sys, pyarrow.parquet as pq; print(pq.read_table(sys.argv[1]).column('vertical').to_pylist())";
+    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
+        .args(["-c", script, s(&out.join("trials.parquet"))])
+        .output()
+        .unwrap();
+    assert_eq!(ok(&o).trim(), "['y']");
+    // Not forced: found, no warning.
+    let out2 = tmp("vertical-found");
+    let o = poulaine(&["extract", s(&fixture("walks/S01_W1.c3d")), "-o", s(&out2)]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("--vertical"));
+}
+
+#[test]
+fn small_slips_get_messages_that_name_them() {
+    let db = tmp("slips-db");
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W1.c3d")),
+    ]));
+    let out = tmp("slips-out");
+    let synth = |extra: &[&str]| {
+        let mut a = vec![
+            "synth",
+            "--db",
+            s(&db),
+            "--femur",
+            "479",
+            "--tibia",
+            "458",
+            "--step-length",
+            "600",
+            "--step-width",
+            "100",
+            "--posture-angles",
+            "22,-45",
+            "-o",
+            s(&out),
+        ];
+        a.extend_from_slice(extra);
+        poulaine(&a)
+    };
+    assert_fails_naming(
+        &synth(&["--method", "knn", "--k", "100000"]),
+        &["--k 100000", "walks"],
+    );
+    assert!(!out.exists());
+    assert_fails_naming(&poulaine(&["validate", s(&db), "--k", "0"]), &["--k"]);
+    // A folder that cannot be created is named.
+    assert_fails_naming(
+        &poulaine(&[
+            "pipeline",
+            s(&fixture("walks/S01_W1.c3d")),
+            "-o",
+            "/proc/poulaine-no/out",
+        ]),
+        &["/proc/poulaine-no/out", "cannot create"],
+    );
+    // A subject sheet in metres, and one with a BOM and semicolons.
+    let d = tmp("slips-sheet");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("m.csv"), "subject,knee_width_l_mm\nS01,0.105\n").unwrap();
+    assert_fails_naming(
+        &poulaine(&[
+            "extract",
+            s(&fixture("walks/S01_W1.c3d")),
+            "-o",
+            s(&d.join("e")),
+            "--subjects",
+            s(&d.join("m.csv")),
+        ]),
+        &["m.csv", "line 2", "knee_width_l_mm", "not m"],
+    );
+    std::fs::write(
+        d.join("eu.csv"),
+        "\u{feff}subject;knee_width_l_mm\n\"S01\";101,5\n",
+    )
+    .unwrap();
+    ok(&poulaine(&[
+        "extract",
+        s(&fixture("walks/S01_W1.c3d")),
+        "-o",
+        s(&d.join("e2")),
+        "--subjects",
+        s(&d.join("eu.csv")),
+    ]));
 }

@@ -890,9 +890,12 @@ fn other_skeletons_and_bad_arguments() {
         args.extend(bad);
         let o = poulaine(&args);
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        // The message names the option (clap's or ours).
+        let option = bad[0].split('=').next().unwrap();
         assert!(
-            String::from_utf8_lossy(&o.stderr).contains("poulaine:"),
-            "{bad:?}"
+            String::from_utf8_lossy(&o.stderr).contains(option),
+            "{bad:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
         );
         assert!(!out.exists(), "{bad:?} wrote something");
     }
