@@ -59,9 +59,9 @@ pub struct Seal {
 /// its files last. A folder that does not exist yet appears whole or not
 /// at all: the files are written into a hidden staging folder beside it,
 /// renamed into place by [`FolderWriter::finish`]. Into an existing folder
-/// (which may hold other files of the user's, left alone), the old seal is
-/// removed first, each file is renamed into place as it is written, and
-/// the new seal comes last: a writer killed on the way leaves no seal,
+/// (which may hold other files of the user's, left alone), each file is
+/// written to a temporary name, the old seal removed before the first one
+/// is renamed into place, and the new seal comes last: a writer killed on the way leaves no seal,
 /// and [`read_sealed`] refuses the folder.
 #[derive(Debug)]
 pub struct FolderWriter {
@@ -76,10 +76,6 @@ impl FolderWriter {
     /// the seal (`poulaine 0.1.0 extract`).
     pub fn new(dir: &Path, written_by: &str) -> io::Result<FolderWriter> {
         let staging = if dir.exists() {
-            match fs::remove_file(dir.join(SEAL)) {
-                Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
-                _ => {}
-            }
             None
         } else {
             if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -115,6 +111,14 @@ impl FolderWriter {
             File::open(&path)?.sync_all()?;
             let sha256 = sha256_of_file(&path)?;
             if self.staging.is_none() {
+                // The old seal goes before the first file is replaced: the
+                // folder is whole (old) until then, unsealed from then on.
+                if self.files.is_empty() {
+                    match fs::remove_file(self.dir.join(SEAL)) {
+                        Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
+                        _ => {}
+                    }
+                }
                 fs::rename(&path, self.dir.join(name))?;
             }
             Ok(sha256)

@@ -41,6 +41,9 @@ pub struct Cycle {
     pub foot_off: usize,
     /// Next foot strike (first frame of the next cycle).
     pub next: usize,
+    /// Which of the strike, the foot off and the next strike were
+    /// detected from the kinematics rather than read from the file.
+    pub detected: [bool; 3],
     /// Ankle joint centre in F, one per frame of `first..next`.
     pub poulaine: Vec<V3>,
     /// Frames of P1..P4.
@@ -137,6 +140,11 @@ pub fn extract_cycles_towards(
             .filter(|e| e.side == side && !e.strike)
             .map(|e| e.frame)
             .collect();
+        let detected = |strike: bool, frame: usize| {
+            events
+                .iter()
+                .any(|e| e.side == side && e.strike == strike && e.frame == frame && e.detected)
+        };
         let mid_hip = |f: usize| -> Option<V3> { Some((c.hip[0][f]? + c.hip[1][f]?) / 2.0) };
         let ankle = &c.ankle[side];
         for (k, w) in strikes.windows(2).enumerate() {
@@ -249,6 +257,7 @@ pub fn extract_cycles_towards(
                 first: a,
                 foot_off: off,
                 next: b,
+                detected: [detected(true, a), detected(false, off), detected(true, b)],
                 posture: poulaine[p3 - a].norm(),
                 poulaine,
                 points: [p1, p2, p3, p4],
@@ -296,7 +305,8 @@ pub fn extract_cycles_towards(
     // Step length: the travel, along this cycle's direction, of the ankle
     // joint centre at P3 (mid-stance, the foot flat) from this cycle to the
     // next of the same side (for the last, from the previous one), each the
-    // mean over the 5 frames around P3 to average the noise out.
+    // mean over the 5 frames around P3 to average the noise out; a foot with
+    // one cycle in the capture has the travel between its two strikes.
     let around_p3 = |cy: &Cycle| -> Option<V3> {
         let p3 = cy.points[2];
         let frames: Vec<V3> = (p3.saturating_sub(2)..=p3 + 2)
@@ -321,7 +331,22 @@ pub fn extract_cycles_towards(
             });
         cy.step_length = match (here, other.and_then(|x| x.2)) {
             (Some(a), Some(b)) => Some((b - a).dot(&dir).abs()),
-            _ => None,
+            // No other cycle of this foot in the capture: the ankle's
+            // travel from this cycle's foot strike to the next, the same
+            // instant of the gait a stride apart (so the same length), each
+            // the mean over the strike's frame and the two after it.
+            _ => {
+                let at = |f: usize| -> Option<V3> {
+                    let v: Vec<V3> = (f..f + 3)
+                        .filter_map(|k| c.ankle[cy.side].get(k).copied().flatten())
+                        .collect();
+                    (!v.is_empty()).then(|| v.iter().sum::<V3>() / v.len() as f64)
+                };
+                match (at(cy.first), at(cy.next)) {
+                    (Some(a), Some(b)) => Some((b - a).dot(&dir).abs()),
+                    _ => None,
+                }
+            }
         };
     }
     (cycles, skipped)

@@ -80,10 +80,45 @@ pub fn detect_events(g: &GaitInput, up: V3) -> Vec<FootEvent> {
                             side: s,
                             strike,
                             frame: f,
+                            detected: true,
                         });
                     }
                 }
             }
+        }
+    }
+    out.sort_by_key(|e| (e.frame, e.side));
+    out
+}
+
+/// The file's events completed by the `detected` ones where the file has
+/// none: a detected event is kept when no file event of its foot and kind
+/// lies within 0.4 of that foot's stride (the median interval of its
+/// detected strikes; 0.4 s without two of them), so that a lab's partial
+/// labelling (one strike per side, strikes without foot offs, one foot
+/// only) still bounds every cycle the kinematics show, and where the file
+/// has an event, the file's is used.
+pub fn complete_events(file: &[FootEvent], detected: Vec<FootEvent>, rate: f64) -> Vec<FootEvent> {
+    let stride = |side: usize| {
+        let strikes: Vec<usize> = detected
+            .iter()
+            .filter(|e| e.side == side && e.strike)
+            .map(|e| e.frame)
+            .collect();
+        let mut gaps: Vec<usize> = strikes.windows(2).map(|w| w[1] - w[0]).collect();
+        gaps.sort_unstable();
+        gaps.get(gaps.len() / 2).map_or(rate, |&g| g as f64)
+    };
+    let tolerance = [0.4 * stride(0), 0.4 * stride(1)];
+    let mut out: Vec<FootEvent> = file.to_vec();
+    for d in detected {
+        let near = file.iter().any(|f| {
+            f.side == d.side
+                && f.strike == d.strike
+                && (f.frame as f64 - d.frame as f64).abs() <= tolerance[d.side]
+        });
+        if !near {
+            out.push(d);
         }
     }
     out.sort_by_key(|e| (e.frame, e.side));

@@ -105,7 +105,7 @@ struct CycleRow {
     speed: f64,
     cadence: f64,
     foot_off: i64,
-    events: &'static str,
+    events: String,
 }
 
 /// One row of `poulaines`.
@@ -128,7 +128,8 @@ pub struct Analysis {
     pub cycles: Vec<Cycle>,
     /// The cycles skipped, and why.
     pub skipped: Vec<Skipped>,
-    /// Where the events came from: "file" or "auto".
+    /// Where the events came from: "file", "auto", or "file+auto" (the
+    /// file's completed by detected ones).
     pub events_source: &'static str,
     /// How joint centres were found when not from the markers alone.
     pub notes: Vec<String>,
@@ -150,7 +151,17 @@ pub fn analyse(g: &super::GaitInput, o: &ExtractOptions) -> Result<Analysis, Str
         (EventSource::File, true) => {
             return Err("the file has no Foot Strike / Foot Off events (try --events auto)".into());
         }
-        _ => (g.events.clone(), "file"),
+        (EventSource::File, false) => (g.events.clone(), "file"),
+        (EventSource::Default, false) => {
+            let all =
+                super::events::complete_events(&g.events, detect_events(g, vertical.up()), g.rate);
+            let source = if all.iter().any(|e| e.detected) {
+                "file+auto"
+            } else {
+                "file"
+            };
+            (all, source)
+        }
     };
     let (cycles, skipped) =
         super::cycles::extract_cycles_towards(&jc, &events, vertical, g.rate, o.direction);
@@ -354,7 +365,7 @@ pub fn extract_capture(
             speed: cy.speed_m_s,
             cadence: cy.cadence,
             foot_off: cy.foot_off as i64 + ff,
-            events: source,
+            events: events_said(source, cy.detected),
         });
         let n = cy.poulaine.len();
         for (i, v) in cy.poulaine.iter().enumerate() {
@@ -371,6 +382,21 @@ pub fn extract_capture(
         }
     }
     Ok(())
+}
+
+/// The `events` cell of a cycle: "file" or "auto" when all its events
+/// (its strike, foot off and next strike) came from one source, else
+/// which were detected, e.g. "file, foot off detected".
+fn events_said(source: &str, detected: [bool; 3]) -> String {
+    match detected {
+        [false, false, false] if source != "auto" => "file".into(),
+        [true, true, true] => "auto".into(),
+        d => {
+            let names = ["strike", "foot off", "next strike"];
+            let which: Vec<&str> = (0..3).filter(|&i| d[i]).map(|i| names[i]).collect();
+            format!("file, {} detected", which.join(" and "))
+        }
+    }
 }
 
 impl ExtractTables {

@@ -44,6 +44,9 @@ pub struct FootEvent {
     pub strike: bool,
     /// Data frame (0-based).
     pub frame: usize,
+    /// Detected from the kinematics ([`super::events::detect_events`]),
+    /// not read from the file.
+    pub detected: bool,
 }
 
 /// Gait analysis input.
@@ -119,14 +122,16 @@ pub fn gait_input(c3d: &C3d, set: &MarkerSet) -> GaitInput {
         .events
         .iter()
         .filter_map(|e| {
+            // The names labs' systems give them: Vicon's (Foot Strike,
+            // Foot Off), and the clinical and older ones.
             let side = match e.context.trim().to_ascii_lowercase().as_str() {
-                "left" => 0,
-                "right" => 1,
+                "left" | "l" => 0,
+                "right" | "r" => 1,
                 _ => return None,
             };
             let strike = match e.label.trim().to_ascii_lowercase().as_str() {
-                "foot strike" => true,
-                "foot off" => false,
+                "foot strike" | "heel strike" | "initial contact" | "foot contact" => true,
+                "foot off" | "toe off" => false,
                 _ => return None,
             };
             let frame = c3d.frame_of_time(e.time);
@@ -134,6 +139,7 @@ pub fn gait_input(c3d: &C3d, set: &MarkerSet) -> GaitInput {
                 side,
                 strike,
                 frame: frame as usize,
+                detected: false,
             })
         })
         .collect();

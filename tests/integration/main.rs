@@ -13,6 +13,7 @@ mod db;
 mod fill;
 mod fixtures;
 mod gait;
+mod lab_folders;
 mod model;
 mod mutation;
 mod nothing_lost;

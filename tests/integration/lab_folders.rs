@@ -1,0 +1,146 @@
+//! Real lab folders (issue 16): captures as labs leave them — partial
+//! event labels, one cycle per foot, static trials, other marker sets —
+//! each accounted for, every walk kept.
+
+use crate::common;
+
+use std::path::Path;
+
+use common::{poulaine, root, tmp};
+use poulaine::c3d;
+
+fn ok(o: &std::process::Output) -> String {
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The rows of an extract folder's cycles, read by pyarrow (an
+/// independent reader) as JSON objects.
+fn cycles(dir: &Path) -> Vec<serde_json::Value> {
+    let script = "import json, sys, pyarrow.parquet as pq; print(json.dumps(pq.read_table(sys.argv[1]).to_pylist()))";
+    let o = std::process::Command::new(
+        std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()),
+    )
+    .args(["-c", script, s(&dir.join("cycles.parquet"))])
+    .output()
+    .expect("python3 with pyarrow");
+    serde_json::from_str(&ok(&o)).unwrap()
+}
+
+#[test]
+fn partial_event_labels_are_completed_from_the_kinematics() {
+    // A walk with every event, and the same walk left as labs often leave
+    // it: one foot strike per side, and no foot off of the right foot.
+    let full = root().join("fixtures/walks/S03_W1.c3d");
+    let mut c = c3d::read_file(&full).unwrap();
+    let mut kept = Vec::new();
+    let mut strikes = [0, 0];
+    for e in &c.events {
+        let side = usize::from(e.context.eq_ignore_ascii_case("right"));
+        if e.label.eq_ignore_ascii_case("foot strike") {
+            strikes[side] += 1;
+            if strikes[side] == 1 {
+                kept.push(e.clone());
+            }
+        } else if side == 0 {
+            kept.push(e.clone());
+        }
+    }
+    assert!(kept.len() < c.events.len());
+    use c3d::parameter::Parameter;
+    let labels: Vec<&str> = kept.iter().map(|e| e.label.as_str()).collect();
+    let contexts: Vec<&str> = kept.iter().map(|e| e.context.as_str()).collect();
+    let times: Vec<f32> = kept.iter().flat_map(|e| [0.0, e.time as f32]).collect();
+    let mut t = Parameter::floats("TIMES", times);
+    t.dimensions = vec![2, kept.len()];
+    c.parameters
+        .set("EVENT", Parameter::strings("LABELS", &labels));
+    c.parameters
+        .set("EVENT", Parameter::strings("CONTEXTS", &contexts));
+    c.parameters.set("EVENT", t);
+    c.parameters
+        .set("EVENT", Parameter::int16("USED", kept.len() as i16));
+    c.events = kept;
+    let d = tmp("partial-events");
+    std::fs::create_dir_all(&d).unwrap();
+    let partial = d.join("partial.c3d");
+    c3d::write_file(&c, &partial, c3d::Storage::Float).unwrap();
+    let (a, b) = (tmp("partial-full-x"), tmp("partial-x"));
+    ok(&poulaine(&["extract", s(&full), "-o", s(&a)]));
+    ok(&poulaine(&["extract", s(&partial), "-o", s(&b)]));
+    let (want, got) = (cycles(&a), cycles(&b));
+    assert_eq!(got.len(), want.len(), "{got:?}");
+    assert!(
+        got.iter()
+            .any(|r| r["events"].as_str().unwrap().contains("detected")),
+        "{got:?}"
+    );
+    for (w, g) in want.iter().zip(&got) {
+        assert_eq!((&w["side"], &w["cycle"]), (&g["side"], &g["cycle"]));
+        // Detected strikes fall within a few frames of the file's.
+        let frames =
+            (w["first_frame"].as_i64().unwrap() - g["first_frame"].as_i64().unwrap()).abs();
+        assert!(frames <= 3, "{w}\n{g}");
+        let dl =
+            (w["step_length_mm"].as_f64().unwrap() - g["step_length_mm"].as_f64().unwrap()).abs();
+        assert!(dl < 15.0, "step length {dl} mm apart");
+    }
+    // The file's events alone bound no cycle of the right foot.
+    let f = tmp("partial-file-x");
+    ok(&poulaine(&[
+        "extract",
+        s(&partial),
+        "-o",
+        s(&f),
+        "--events",
+        "file",
+    ]));
+    assert!(cycles(&f).len() < want.len());
+}
+
+#[test]
+fn a_foot_with_one_cycle_in_the_capture_has_its_stride() {
+    // Walkers with one complete cycle per foot: no other cycle to take the
+    // travel between mid-stances from.
+    let d = tmp("one-cycle");
+    ok(&poulaine(&[
+        "fixtures",
+        "--out",
+        s(&d),
+        "--subjects",
+        "3",
+        "--walks",
+        "1",
+        "--cycles",
+        "1",
+        "--seed",
+        "11",
+    ]));
+    let x = tmp("one-cycle-x");
+    ok(&poulaine(&["extract", s(&d), "-o", s(&x)]));
+    let rows = cycles(&x);
+    assert_eq!(rows.len(), 6, "{rows:?}");
+    for r in &rows {
+        let subject = r["subject"].as_str().unwrap();
+        let truth: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(d.join("truth").join(format!("{subject}_W1.json"))).unwrap(),
+        )
+        .unwrap();
+        let want = truth["walk"]["step_length_mm"].as_f64().unwrap();
+        let got = r["step_length_mm"].as_f64().unwrap_or(f64::NAN);
+        assert!(
+            (got - want).abs() < 5.0,
+            "{subject} {}: {got} against {want}",
+            r["side"]
+        );
+    }
+}
