@@ -83,6 +83,24 @@ fn schema_text(name: &str) -> Option<&'static str> {
     })
 }
 
+/// The columns that an earlier schema of table `name`, `id`, lacks against
+/// the current one (`schemas/tables/earlier.json`), read as nulls; None
+/// when `id` is no earlier schema of `name` this poulaine knows.
+pub fn earlier_schema_lacks(name: &str, id: &str) -> Option<Vec<String>> {
+    #[derive(Deserialize)]
+    struct Earlier {
+        table: String,
+        lacks: Vec<String>,
+    }
+    #[derive(Deserialize)]
+    struct File {
+        schemas: std::collections::BTreeMap<String, Earlier>,
+    }
+    let f: File = serde_json::from_str(include_str!("../schemas/tables/earlier.json")).ok()?;
+    let e = f.schemas.get(id)?;
+    (e.table == name).then(|| e.lacks.clone())
+}
+
 /// The values of one column.
 #[derive(Clone, Debug)]
 pub enum Values {
@@ -496,11 +514,26 @@ pub fn decode_parquet_noting(
     source: &str,
     notes: &mut Vec<String>,
 ) -> Result<Frame, ReadError> {
+    decode_parquet_lacking(bytes, name, source, &[], notes)
+}
+
+/// [`decode_parquet_noting`] of a table written under an earlier schema
+/// that lacks the columns `lacks` ([`earlier_schema_lacks`]): those are
+/// read as nulls (each one nullable in the current schema).
+pub fn decode_parquet_lacking(
+    bytes: &[u8],
+    name: &str,
+    source: &str,
+    lacks: &[String],
+    notes: &mut Vec<String>,
+) -> Result<Frame, ReadError> {
     let fail = |message: String| ReadError {
         source_name: source.to_string(),
         message,
     };
-    let s = schema(name).ok_or_else(|| fail(format!("no schema named {name}")))?;
+    let mut s = schema(name).ok_or_else(|| fail(format!("no schema named {name}")))?;
+    let full = s.columns.clone();
+    s.columns.retain(|c| !lacks.contains(&c.name));
     let df = ParquetReader::new(std::io::Cursor::new(bytes))
         .finish()
         .map_err(|e| fail(format!("not a readable Parquet file: {e}")))?;
@@ -595,6 +628,28 @@ pub fn decode_parquet_noting(
             (_, d) => return Err(bad(&d.to_string())),
         };
         columns.push((c.name.clone(), v));
+    }
+    if !lacks.is_empty() {
+        let rows = df.height();
+        let mut read = columns.into_iter();
+        columns = Vec::with_capacity(full.len());
+        for c in &full {
+            if !lacks.contains(&c.name) {
+                columns.extend(read.next());
+                continue;
+            }
+            let v = match (c.dtype.as_str(), c.nullable) {
+                ("float64", true) => Values::OptF64(vec![None; rows]),
+                ("string", true) => Values::OptStr(vec![None; rows]),
+                _ => {
+                    return Err(fail(format!(
+                        "column {} is missing, and its schema type {} has no null to read it as",
+                        c.name, c.dtype
+                    )));
+                }
+            };
+            columns.push((c.name.clone(), v));
+        }
     }
     Ok(Frame {
         name: name.to_string(),

@@ -383,7 +383,15 @@ pub fn commit(
                 rows: 0,
                 parts: Vec::new(),
             });
-        entry.schema = tables::schema_id(name).unwrap_or_default();
+        // Parts kept from the parent under an earlier schema say so, the
+        // table's schema becoming the current one.
+        let current = tables::schema_id(name).unwrap_or_default();
+        if entry.schema != current {
+            for p in &mut entry.parts {
+                p.schema.get_or_insert_with(|| entry.schema.clone());
+            }
+            entry.schema = current;
+        }
         if subject.is_none() {
             // A table over all walks: one part, replaced.
             entry.parts.clear();
@@ -394,6 +402,7 @@ pub fn commit(
             object: sha,
             rows: rows as u64,
             subject: subject.map(str::to_string),
+            schema: None,
         });
         Ok::<(), DbError>(())
     };

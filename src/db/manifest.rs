@@ -81,6 +81,11 @@ pub struct Part {
     pub rows: u64,
     /// The subject whose rows it holds (None for tables over all).
     pub subject: Option<String>,
+    /// The schema this part was written under when it is not the table's
+    /// (an earlier one, `schemas/tables/earlier.json`: a version made after
+    /// a schema gained a column keeps its parent's parts as they are).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schema: Option<String>,
 }
 
 /// `versions/vNNNN.json`'s file name for `version`.

@@ -89,19 +89,36 @@ pub fn read_table_noting(
         .get(name)
         .ok_or_else(|| fail("the manifest has no such table".into()))?;
     let known = tables::schema_id(name).ok_or_else(|| fail("no schema of that name".into()))?;
-    if entry.schema != known {
-        return Err(fail(format!(
-            "written under schema {}, this poulaine knows {known}",
-            entry.schema
-        )));
-    }
+    // The columns a part's schema lacks against the current one: none for
+    // the current schema, those earlier.json lists for an earlier one.
+    let lacks = |schema: &str| -> Result<Vec<String>, DbError> {
+        if schema == known {
+            return Ok(Vec::new());
+        }
+        tables::earlier_schema_lacks(name, schema).ok_or_else(|| {
+            fail(format!(
+                "written under schema {schema}, which this poulaine does not know (it knows {known}); a newer poulaine wrote it: upgrade"
+            ))
+        })
+    };
+    lacks(&entry.schema)?;
     let mut out = Frame::empty(name).ok_or_else(|| fail("no schema of that name".into()))?;
     for part in &entry.parts {
         let bytes = db.get_object(&part.object)?;
-        let f = tables::decode_parquet_noting(
+        let schema = part.schema.as_deref().unwrap_or(&entry.schema);
+        let lacking = lacks(schema)?;
+        if !lacking.is_empty() {
+            notes.push(format!(
+                "table {name}, object {}: written under the earlier schema {schema}; its column(s) {} read as null",
+                part.object,
+                lacking.join(", ")
+            ));
+        }
+        let f = tables::decode_parquet_lacking(
             &bytes,
             name,
             &format!("table {name}, object {}", part.object),
+            &lacking,
             notes,
         )
         .map_err(|e| fail(e.to_string()))?;

@@ -52,6 +52,11 @@ pub struct Cycle {
     pub step_length: Option<f64>,
     /// Step width, mm.
     pub step_width: f64,
+    /// The clinical step width, mm: across the line of travel, between
+    /// this foot's ankle in its stance and the other foot's in its stance
+    /// within the cycle; None when the other foot has no measured stance
+    /// there.
+    pub step_width_clinical: Option<f64>,
     /// Mid-hip to ankle distance at P3, mm.
     pub posture: f64,
     /// Hip flexion at P3, degrees.
@@ -226,6 +231,34 @@ pub fn extract_cycles_towards(
                 })
                 .sum::<f64>()
                 / (off - a) as f64;
+            // The clinical step width: this foot's stance against the other
+            // foot's stance frames of the cycle (the other foot is in stance
+            // when its last event was a strike), across the line of travel.
+            let lateral = up.cross(&dir);
+            let across = |p: V3| ((p - up * p.dot(&up)) - centroid).dot(&lateral);
+            let other = 1 - side;
+            let other_events: Vec<(usize, bool)> = events
+                .iter()
+                .filter(|e| e.side == other)
+                .map(|e| (e.frame, e.strike))
+                .collect();
+            let other_in_stance = |f: usize| {
+                other_events
+                    .iter()
+                    .rev()
+                    .find(|(frame, _)| *frame <= f)
+                    .is_some_and(|(_, strike)| *strike)
+            };
+            let mean = |v: Vec<f64>| (v.len() >= 3).then(|| v.iter().sum::<f64>() / v.len() as f64);
+            let this_foot = mean((a..off).filter_map(|f| ankle[f]).map(across).collect());
+            let other_foot = mean(
+                (a..b)
+                    .filter(|&f| other_in_stance(f))
+                    .filter_map(|f| c.ankle[other][f])
+                    .map(across)
+                    .collect(),
+            );
+            let step_width_clinical = this_foot.zip(other_foot).map(|(t, o)| (t - o).abs());
             // Step length: set below, from consecutive cycles' P3.
             let step_length = None;
             let femur = median(
@@ -263,6 +296,7 @@ pub fn extract_cycles_towards(
                 points: [p1, p2, p3, p4],
                 step_length,
                 step_width: width,
+                step_width_clinical,
                 hip_p3_deg: hip_p3,
                 knee_p3_deg: knee_p3,
                 femur,

@@ -97,6 +97,7 @@ struct CycleRow {
     points: [[f64; 3]; 4],
     step_length: Option<f64>,
     step_width: f64,
+    step_width_clinical: Option<f64>,
     posture: f64,
     hip: Option<f64>,
     knee: f64,
@@ -357,6 +358,7 @@ pub fn extract_capture(
             }),
             step_length: cy.step_length,
             step_width: cy.step_width,
+            step_width_clinical: cy.step_width_clinical,
             posture: cy.posture,
             hip: cy.hip_p3_deg,
             knee: cy.knee_p3_deg,
@@ -447,6 +449,7 @@ impl ExtractTables {
         cols.extend([
             ("step_length_mm", ox(&|r| r.step_length)),
             ("step_width_mm", x(&|r| r.step_width)),
+            ("step_width_clinical_mm", ox(&|r| r.step_width_clinical)),
             ("posture_mm", x(&|r| r.posture)),
             ("hip_angle_p3_deg", ox(&|r| r.hip)),
             ("knee_angle_p3_deg", x(&|r| r.knee)),

@@ -144,3 +144,45 @@ fn a_foot_with_one_cycle_in_the_capture_has_its_stride() {
         );
     }
 }
+
+#[test]
+fn the_clinical_step_width_is_the_distance_between_the_feet() {
+    // The walker puts each ankle at its truth's step width from the line of
+    // travel, one on each side: the feet are twice that apart.
+    let x = tmp("clinical-width-x");
+    ok(&poulaine(&[
+        "extract",
+        s(&root().join("fixtures/walks")),
+        "-o",
+        s(&x),
+    ]));
+    let rows = cycles(&x);
+    assert_eq!(rows.len(), 80);
+    for r in &rows {
+        let subject = r["subject"].as_str().unwrap();
+        let truth: Vec<f64> = ["W1", "W2"]
+            .iter()
+            .map(|w| {
+                let t: serde_json::Value = serde_json::from_slice(
+                    &std::fs::read(root().join(format!("fixtures/walks/truth/{subject}_{w}.json")))
+                        .unwrap(),
+                )
+                .unwrap();
+                t["walk"]["step_width_mm"].as_f64().unwrap()
+            })
+            .collect();
+        let paper = r["step_width_mm"].as_f64().unwrap();
+        let clinical = r["step_width_clinical_mm"].as_f64().unwrap();
+        // The truth of this row's walk: the one whose width the paper's
+        // measure matches (both walks of a subject may differ).
+        let w = truth
+            .iter()
+            .copied()
+            .min_by(|a, b| (a - paper).abs().total_cmp(&(b - paper).abs()))
+            .unwrap();
+        assert!(
+            (clinical - 2.0 * w).abs() < 5.0,
+            "{subject}: {clinical} against 2 × {w}"
+        );
+    }
+}

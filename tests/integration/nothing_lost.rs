@@ -606,3 +606,87 @@ fn small_slips_get_messages_that_name_them() {
         s(&d.join("eu.csv")),
     ]));
 }
+
+#[test]
+fn a_version_written_before_a_schema_gained_a_column_stays_readable_and_grows() {
+    // A database as poulaine wrote it before walks had
+    // step_width_clinical_mm: its walks parts rewritten by pyarrow without
+    // the column, under the earlier schema id.
+    let db = tmp("earlier-schema-db");
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W1.c3d")),
+    ]));
+    let script = r#"
+import hashlib, json, pathlib, sys
+import pyarrow.parquet as pq, pyarrow as pa
+db = pathlib.Path(sys.argv[1])
+mpath = db / "versions" / "v0001.json"
+m = json.loads(mpath.read_text())
+e = m["tables"]["walks"]
+for part in e["parts"]:
+    t = pq.read_table(db / "objects" / f"{part['object']}.parquet").drop_columns(["step_width_clinical_mm"])
+    sink = pa.BufferOutputStream()
+    pq.write_table(t, sink)
+    data = sink.getvalue().to_pybytes()
+    sha = hashlib.sha256(data).hexdigest()
+    (db / "objects" / f"{sha}.parquet").write_bytes(data)
+    part["object"] = sha
+e["schema"] = "walks@3f81d348afac"
+mpath.write_text(json.dumps(m, indent=2))
+"#;
+    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
+        .args(["-c", script, s(&db)])
+        .output()
+        .expect("python3 with pyarrow");
+    ok(&o);
+    let v = ok(&poulaine(&["db", "verify", s(&db)]));
+    assert!(v.contains("earlier schema walks@3f81d348afac"), "{v}");
+    // A new version on top: the parent's parts keep their schema, the new
+    // ones have the column, and every reader reads both.
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S02_W1.c3d")),
+    ]));
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(db.join("versions/v0002.json")).unwrap()).unwrap();
+    let parts = m["tables"]["walks"]["parts"].as_array().unwrap();
+    assert_eq!(parts[0]["schema"], "walks@3f81d348afac", "{m}");
+    assert!(parts[1].get("schema").is_none(), "{m}");
+    let out = tmp("earlier-schema-export");
+    ok(&poulaine(&["db", "export", s(&db), "-o", s(&out)]));
+    let script = "import sys, pyarrow.parquet as pq; t = pq.read_table(sys.argv[1]); v = t.column('step_width_clinical_mm').to_pylist(); print(sum(x is None for x in v), sum(x is not None for x in v))";
+    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
+        .args(["-c", script, s(&out.join("walks.parquet"))])
+        .output()
+        .unwrap();
+    let counts = ok(&o);
+    let n: Vec<usize> = counts
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(n[0] > 0 && n[1] > 0, "{counts}");
+    // An unknown schema id (a newer poulaine's) is refused by name.
+    let text = std::fs::read_to_string(db.join("versions/v0002.json"))
+        .unwrap()
+        .replace(
+            "\"schema\": \"walks@3f81d348afac\"",
+            "\"schema\": \"walks@000000000000\"",
+        );
+    std::fs::write(db.join("versions/v0002.json"), text).unwrap();
+    assert_fails_naming(
+        &poulaine(&[
+            "db",
+            "export",
+            s(&db),
+            "-o",
+            s(&tmp("unknown-schema-export")),
+        ]),
+        &["walks@000000000000", "upgrade"],
+    );
+}
