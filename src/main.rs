@@ -353,7 +353,9 @@ struct ExtractArgs {
     /// A treadmill walk: the belt's speed in m/s, or `auto` to measure it from the foot
     /// markers. The belt's travel is added back to every marker, so the walk comes out as
     /// over the ground (step length, speed); the direction of walking is opposite the
-    /// feet's stance motion unless --direction says it.
+    /// feet's stance motion unless --direction says it. Without it, a capture whose pelvis
+    /// does not travel while the feet cycle is taken for one (`auto`, with a note); `none`
+    /// forces overground.
     #[arg(long)]
     treadmill: Option<String>,
 }
@@ -414,8 +416,9 @@ enum DbCommand {
         /// What this version is.
         #[arg(long, short = 'm')]
         message: Option<String>,
-        /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
-        #[arg(long, default_value = "plug-in-gait")]
+        /// Marker set: auto (chosen per capture from its labels among the built-in ones),
+        /// plug-in-gait, helen-hayes, isb-cast, opensim, qualisys-lower-body, or a JSON file.
+        #[arg(long, default_value = "auto")]
         markerset: String,
         /// Longest gap filled, s.
         #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
@@ -479,9 +482,10 @@ struct TableIo {
     /// Output folder.
     #[arg(short = 'o', long = "out")]
     output: PathBuf,
-    /// Marker set giving each label its role: plug-in-gait (built in),
-    /// qualisys-lower-body (built in) or a JSON file.
-    #[arg(long, default_value = "plug-in-gait")]
+    /// Marker set giving each label its role: auto (chosen per capture from its labels
+    /// among the built-in ones), plug-in-gait, helen-hayes, isb-cast, opensim,
+    /// qualisys-lower-body, or a JSON file of the same shape (markersets/).
+    #[arg(long, default_value = "auto")]
     markerset: String,
     /// Write the tables of the captures that could be read when others
     /// fail (each failure is listed, and the exit status is still an
@@ -589,8 +593,9 @@ enum BenchCommand {
         /// C3D files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
-        /// Marker set: plug-in-gait, qualisys-lower-body or a JSON file.
-        #[arg(long, default_value = "plug-in-gait")]
+        /// Marker set: auto (chosen per capture from its labels among the built-in ones),
+        /// plug-in-gait, helen-hayes, isb-cast, opensim, qualisys-lower-body, or a JSON file.
+        #[arg(long, default_value = "auto")]
         markerset: String,
         /// Minimum time spent on each file, in seconds.
         #[arg(long, value_parser = bench_seconds, default_value_t = 0.5)]
@@ -1367,6 +1372,11 @@ fn parse_methods(methods: Option<Vec<String>>) -> anyhow::Result<Vec<poulaine::f
 }
 
 fn commit_summary(o: &poulaine::db::CommitOutcome) -> String {
+    // Every capture is accounted for: those without walks on stderr (and in
+    // the manifest's sources), with why.
+    for (path, why) in &o.no_walks {
+        eprintln!("warning: {path}: no walk: {why}");
+    }
     let mut s = String::new();
     for n in &o.notes {
         s.push_str(&format!("note: {n}\n"));
@@ -1550,13 +1560,15 @@ fn extract_options(
     treadmill: Option<&str>,
 ) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
     use poulaine::gait::treadmill::Belt;
+    let detect_treadmill = treadmill.map(str::trim) != Some("none");
     let treadmill = treadmill
+        .filter(|t| t.trim() != "none")
         .map(|t| match t.trim() {
             "auto" => Ok(Belt::Auto),
             v => match v.parse::<f64>() {
                 Ok(x) if x.is_finite() && x > 0.0 && x < 20.0 => Ok(Belt::Speed(x)),
                 _ => anyhow::bail!(
-                    "--treadmill: {v:?} is neither a belt speed in m/s (0 to 20) nor auto"
+                    "--treadmill: {v:?} is neither a belt speed in m/s (0 to 20), auto nor none"
                 ),
             },
         })
@@ -1608,6 +1620,7 @@ fn extract_options(
         subjects,
         direction,
         treadmill,
+        detect_treadmill,
     })
 }
 
@@ -1635,6 +1648,10 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
     for w in &all.warnings {
         eprintln!("warning: {w}");
     }
+    for (_, path, why) in &all.no_walks {
+        eprintln!("warning: {path}: no walk: {why}");
+    }
+    eprintln!("note: marker sets: {}", all.markersets_used());
     let cycles = all.cycle_count();
     poulaine::tables::write_all(output, &all.tables(), "extract")?;
     emitln!(

@@ -27,6 +27,33 @@ pub const PLUG_IN_GAIT: &str = include_str!("../markersets/plug-in-gait.json");
 /// the corpus's Qualisys-style `Capture0002.c3d`.
 pub const QUALISYS: &str = include_str!("../markersets/qualisys-lower-body.json");
 
+/// The built-in sets, by the name `--markerset` takes, in the order
+/// [`MarkerSet::choose`] prefers them on a tie.
+pub const BUILT_IN: [(&str, &str); 5] = [
+    ("plug-in-gait", PLUG_IN_GAIT),
+    (
+        "helen-hayes",
+        include_str!("../markersets/helen-hayes.json"),
+    ),
+    ("isb-cast", include_str!("../markersets/isb-cast.json")),
+    ("opensim", include_str!("../markersets/opensim.json")),
+    ("qualisys-lower-body", QUALISYS),
+];
+
+/// The roles a capture needs for its poulaines (the hip, knee and ankle
+/// joint centres of both legs), besides a back pelvis marker (LPSI and
+/// RPSI, or SACR).
+pub const REQUIRED_ROLES: [&str; 6] = ["LASI", "RASI", "LKNE", "LANK", "RKNE", "RANK"];
+
+/// Roles that make a capture's analysis better when present (events from
+/// the heel and toe, joint centres from medial landmarks).
+pub const USEFUL_ROLES: [&str; 8] = [
+    "LHEE", "RHEE", "LTOE", "RTOE", "LKNM", "RKNM", "LMED", "RMED",
+];
+
+/// The name of the set that is chosen per capture from its labels.
+pub const AUTO: &str = "auto";
+
 impl MarkerSet {
     /// The built-in Plug-in Gait lower-body set.
     pub fn plug_in_gait() -> MarkerSet {
@@ -38,23 +65,108 @@ impl MarkerSet {
         })
     }
 
-    /// `plug-in-gait` or `qualisys-lower-body` (built in), or a JSON file of
-    /// the same shape.
+    /// `auto` (the set chosen per capture, [`MarkerSet::for_labels`]), a
+    /// built-in set by name ([`BUILT_IN`]; `pig` for Plug-in Gait), or a
+    /// JSON file of the same shape.
     pub fn load(name_or_file: &str) -> Result<MarkerSet, String> {
-        if name_or_file.eq_ignore_ascii_case("plug-in-gait")
-            || name_or_file.eq_ignore_ascii_case("pig")
-        {
+        if name_or_file.eq_ignore_ascii_case(AUTO) {
+            return Ok(MarkerSet {
+                name: AUTO.into(),
+                segments: BTreeMap::new(),
+                roles: BTreeMap::new(),
+            });
+        }
+        if name_or_file.eq_ignore_ascii_case("pig") {
             return Ok(MarkerSet::plug_in_gait());
         }
-        if name_or_file.eq_ignore_ascii_case("qualisys-lower-body") {
-            return serde_json::from_str(QUALISYS)
-                .map_err(|e| format!("built-in qualisys-lower-body: {e}"));
+        if let Some((name, text)) = BUILT_IN
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(name_or_file))
+        {
+            return serde_json::from_str(text).map_err(|e| format!("built-in {name}: {e}"));
         }
         let path = Path::new(name_or_file);
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("{}: cannot read the marker set: {e}", path.display()))?;
         serde_json::from_str(&text)
             .map_err(|e| format!("{}: not a marker set ({e})", path.display()))
+    }
+
+    /// Whether this is the `auto` set (chosen per capture).
+    pub fn is_auto(&self) -> bool {
+        self.name == AUTO
+    }
+
+    /// The set to read a capture with labels `labels` (no prefix) by:
+    /// this one, or for `auto`, the built-in set [`MarkerSet::choose`]
+    /// picks for them.
+    pub fn for_labels(&self, labels: &[String]) -> std::borrow::Cow<'_, MarkerSet> {
+        if self.is_auto() {
+            std::borrow::Cow::Owned(MarkerSet::choose(labels))
+        } else {
+            std::borrow::Cow::Borrowed(self)
+        }
+    }
+
+    /// The built-in set that best fits a capture's `labels`: the most of
+    /// [`REQUIRED_ROLES`] and a back pelvis marker found, then the most of
+    /// [`USEFUL_ROLES`], then the first of [`BUILT_IN`]. A few hundred
+    /// label comparisons: microseconds a capture.
+    pub fn choose(labels: &[String]) -> MarkerSet {
+        let mut best: Option<((usize, usize), MarkerSet)> = None;
+        for (_, text) in BUILT_IN {
+            let Ok(set) = serde_json::from_str::<MarkerSet>(text) else {
+                continue;
+            };
+            let has = |r: &str| set.find_role(r, labels).is_some();
+            let back = (has("LPSI") && has("RPSI")) || has("SACR");
+            let score = (
+                REQUIRED_ROLES.iter().filter(|r| has(r)).count() + usize::from(back),
+                USEFUL_ROLES.iter().filter(|r| has(r)).count(),
+            );
+            if best.as_ref().is_none_or(|(b, _)| score > *b) {
+                best = Some((score, set));
+            }
+        }
+        best.map_or_else(MarkerSet::plug_in_gait, |(_, s)| s)
+    }
+
+    /// The labels among `labels` that come closest to `role`'s (for an
+    /// error that says which label the user may have meant): those of
+    /// the role's side that share the most letters in order with the
+    /// role's name or one of its labels, at most `n`.
+    pub fn closest_labels(&self, role: &str, labels: &[String], n: usize) -> Vec<String> {
+        let names: Vec<String> = self
+            .roles
+            .get(role)
+            .cloned()
+            .unwrap_or_else(|| vec![role.to_string()]);
+        let lcs = |a: &str, b: &str| {
+            let (a, b): (Vec<char>, Vec<char>) = (
+                a.to_ascii_uppercase().chars().collect(),
+                b.to_ascii_uppercase().chars().collect(),
+            );
+            let mut t = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+            for i in 0..a.len() {
+                for j in 0..b.len() {
+                    t[i + 1][j + 1] = if a[i] == b[j] {
+                        t[i][j] + 1
+                    } else {
+                        t[i][j + 1].max(t[i + 1][j])
+                    };
+                }
+            }
+            t[a.len()][b.len()]
+        };
+        let side = role.chars().next().unwrap_or(' ');
+        let mut scored: Vec<(usize, &String)> = labels
+            .iter()
+            .filter(|l| l.to_ascii_uppercase().starts_with(side) || !matches!(side, 'L' | 'R'))
+            .map(|l| (names.iter().map(|n| lcs(n, l)).max().unwrap_or(0), l))
+            .filter(|(k, _)| *k >= 2)
+            .collect();
+        scored.sort_by(|a, b| b.0.cmp(&a.0).then_with(|| a.1.cmp(b.1)));
+        scored.into_iter().take(n).map(|(_, l)| l.clone()).collect()
     }
 
     /// The index of the marker carrying `role` among `labels` (no prefix),

@@ -97,7 +97,8 @@ pub fn run(
     ));
     let filled = out.join("filled");
     std::fs::create_dir_all(&filled).map_err(|e| create_error(&filled, e))?;
-    let set = crate::markerset::MarkerSet::load("plug-in-gait").map_err(anyhow::Error::msg)?;
+    let set =
+        crate::markerset::MarkerSet::load(crate::markerset::AUTO).map_err(anyhow::Error::msg)?;
     let mut used = std::collections::HashSet::new();
     let names: Vec<String> = files
         .iter()

@@ -164,14 +164,17 @@ pub fn build(
         )));
     }
     out.failed = failed;
-    let warnings = std::mem::take(&mut all.warnings);
+    let mut warnings = std::mem::take(&mut all.warnings);
+    if !all.markersets.is_empty() {
+        warnings.push(format!("marker sets: {}", all.markersets_used()));
+    }
     let (db, created) = super::read::init_if_absent(root)?;
     out.created = created;
     let t3 = Instant::now();
     let skipped = std::mem::take(&mut out.commit.notes);
     let mut c = commit(
         &db,
-        Extracted::from_tables(all.tables()),
+        Extracted::from_extract(all),
         message,
         settings,
         threads,

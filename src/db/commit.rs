@@ -13,7 +13,7 @@ use super::model::{self, WalkModel};
 use super::read::read_table;
 use super::store::crash_point;
 use super::{Db, DbError};
-use crate::tables::{self, Frame, Table, Values};
+use crate::tables::{self, Frame, Values};
 
 /// The rows `extract` makes: `trials`, `cycles` and `poulaines`.
 #[derive(Clone, Debug)]
@@ -24,6 +24,12 @@ pub struct Extracted {
     pub cycles: Frame,
     /// `poulaines`.
     pub poulaines: Frame,
+    /// Trial id → why that capture gave no walk (extract's
+    /// [`crate::gait::extract::why_no_walk`]); a trial without walks that
+    /// is not here gets a reason from the commit.
+    pub no_walks: HashMap<String, String>,
+    /// Trial id → the marker set its labels were read by.
+    pub markersets: HashMap<String, String>,
 }
 
 impl Extracted {
@@ -39,6 +45,8 @@ impl Extracted {
             trials: e("trials"),
             cycles: e("cycles"),
             poulaines: e("poulaines"),
+            no_walks: HashMap::new(),
+            markersets: HashMap::new(),
         }
     }
 
@@ -68,6 +76,8 @@ impl Extracted {
             trials,
             cycles,
             poulaines,
+            no_walks: HashMap::new(),
+            markersets: HashMap::new(),
         };
         e.check_together()
             .map_err(|m| DbError::Input(format!("{}: {m}", dir.display())))?;
@@ -126,13 +136,18 @@ impl Extracted {
         Ok(())
     }
 
-    /// From in-memory tables.
-    pub fn from_tables(t: [Table; 3]) -> Extracted {
-        let [trials, cycles, poulaines] = t.map(Frame::from);
+    /// From extract's tables: its rows, why the captures without walks
+    /// gave none, and the marker set each was read by.
+    pub fn from_extract(mut e: crate::gait::extract::ExtractTables) -> Extracted {
+        let no_walks = std::mem::take(&mut e.no_walks);
+        let markersets = std::mem::take(&mut e.markersets);
+        let [trials, cycles, poulaines] = e.tables().map(Frame::from);
         Extracted {
             trials,
             cycles,
             poulaines,
+            no_walks: no_walks.into_iter().map(|(t, _, why)| (t, why)).collect(),
+            markersets: markersets.into_iter().collect(),
         }
     }
 
@@ -204,6 +219,8 @@ impl Extracted {
         let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
         self.trials.append(o.trials).map_err(e)?;
         self.cycles.append(o.cycles).map_err(e)?;
+        self.no_walks.extend(o.no_walks);
+        self.markersets.extend(o.markersets);
         self.poulaines.append(o.poulaines).map_err(e)
     }
 }
@@ -227,6 +244,9 @@ pub struct CommitOutcome {
     pub notes: Vec<String>,
     /// The new version's walks' fit RMS, mm (for the summary).
     pub fit_rms_mm: Vec<f64>,
+    /// The new captures that gave no walk (path, why): named on stderr and
+    /// in the manifest's sources.
+    pub no_walks: Vec<(String, String)>,
 }
 
 /// The subject key of a trial: its name, or `unnamed-<trial>`.
@@ -443,13 +463,36 @@ pub fn commit(
 
     // The tables over all walks.
     let mut sources = pm.sources.clone();
+    // Every new capture gives walks or says why it gave none.
+    let mut walks_of: HashMap<&str, usize> = HashMap::new();
+    for &i in &cycle_rows {
+        if models.contains_key(&model::walk_id(&ct[i], &cs[i], cc[i])) {
+            *walks_of.entry(ct[i].as_str()).or_default() += 1;
+        }
+    }
+    let cycles_of = |trial: &str| ct.iter().filter(|t| t.as_str() == trial).count();
     for &i in &new_rows {
+        let no_walk = (walks_of.get(ids[i].as_str()).copied().unwrap_or(0) == 0).then(|| {
+            input
+                .no_walks
+                .get(&ids[i])
+                .cloned()
+                .unwrap_or_else(|| match cycles_of(&ids[i]) {
+                    0 => "no cycle was extracted from it".to_string(),
+                    n => format!("none of its {n} cycles could be modelled (the notes say why)"),
+                })
+        });
+        if let Some(why) = &no_walk {
+            out.no_walks.push((paths[i].clone(), why.clone()));
+        }
         sources.push(Source {
             path: paths[i].clone(),
             sha256: shas[i].clone(),
             subject: subject_of_new[&ids[i]].clone(),
             trial: ids[i].clone(),
             added_in: version,
+            no_walk,
+            markerset: input.markersets.get(&ids[i]).cloned(),
         });
     }
     let subject_of: HashMap<String, String> = sources

@@ -59,6 +59,14 @@ pub struct Source {
     pub trial: String,
     /// The version that added it.
     pub added_in: u32,
+    /// Why it gave no walk, when it gave none (a static trial, events that
+    /// bound no cycle, every cycle skipped, …), with what would fix it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_walk: Option<String>,
+    /// The marker set its labels were read by (chosen from them by
+    /// default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub markerset: Option<String>,
 }
 
 /// A table of a version: the concatenation of its parts.

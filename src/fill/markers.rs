@@ -180,6 +180,10 @@ impl Trajectories {
     /// Assigns each marker its segment in `set` and returns the set's
     /// labels the file lacks.
     pub fn apply_marker_set(&mut self, set: &super::markerset::MarkerSet) -> Vec<String> {
+        // `auto`: the built-in set that fits the labels, whose other sets'
+        // spellings the file need not have (no labels said to be lacking).
+        let auto = set.is_auto();
+        let set = set.for_labels(&self.labels);
         let names: Vec<&String> = set.segments.keys().collect();
         self.segments = self
             .labels
@@ -189,6 +193,9 @@ impl Trajectories {
                 names.iter().position(|n| n.as_str() == s).map(|i| i as u16)
             })
             .collect();
+        if auto {
+            return Vec::new();
+        }
         set.segments
             .values()
             .flatten()

@@ -68,9 +68,19 @@ enum JointSource {
 /// Why joint centres cannot be computed.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum CentreError {
-    /// Markers of these roles are missing from the file.
-    #[error("the capture lacks markers for the roles {0:?} (give a --markerset that names them)")]
-    MissingRoles(Vec<String>),
+    /// Markers of these roles are missing from the file (read by the set
+    /// named, with the capture's labels that come closest to each).
+    #[error(
+        "read as {markerset}, the capture lacks markers for the roles {roles:?}{closest} (give a --markerset that names them: markersets/*.json)"
+    )]
+    MissingRoles {
+        /// The roles.
+        roles: Vec<String>,
+        /// The marker set.
+        markerset: String,
+        /// "; its labels closest to them: LKNE: LLE, LME; …", or empty.
+        closest: String,
+    },
     /// A leg length is missing (Davis).
     #[error("PROCESSING has no {0}: the Davis hip joint centre needs it")]
     MissingLegLength(String),
@@ -159,7 +169,22 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
         }
     }
     if !missing.is_empty() {
-        return Err(CentreError::MissingRoles(missing));
+        let near: Vec<String> = missing
+            .iter()
+            .filter_map(|r| {
+                let l = g.closest.get(r.as_str()).filter(|l| !l.is_empty())?;
+                Some(format!("{r}: {}", l.join(", ")))
+            })
+            .collect();
+        return Err(CentreError::MissingRoles {
+            roles: missing,
+            markerset: g.markerset.clone(),
+            closest: match (&g.missing_hint, near.is_empty()) {
+                (Some(h), _) => format!("; {h}"),
+                (None, true) => String::new(),
+                (None, false) => format!("; its labels closest to them: {}", near.join("; ")),
+            },
+        });
     }
     let r = g.body.marker_diameter / 2.0;
     let n = g.frames;

@@ -39,8 +39,14 @@ pub struct ExtractOptions {
     /// Forced direction of travel (a lab direction; None: each cycle's own).
     pub direction: Option<super::V3>,
     /// A treadmill walk: the belt's motion, added back to every marker
-    /// ([`super::treadmill`]). None: an overground walk.
+    /// ([`super::treadmill`]). None: an overground walk, unless
+    /// `detect_treadmill` finds it is not.
     pub treadmill: Option<super::treadmill::Belt>,
+    /// Without `treadmill`, take a capture whose pelvis does not travel
+    /// while the feet cycle for a treadmill walk, with a note
+    /// ([`super::treadmill::looks_like_treadmill`]); false
+    /// (`--treadmill none`) forces overground.
+    pub detect_treadmill: bool,
 }
 
 impl Default for ExtractOptions {
@@ -52,6 +58,7 @@ impl Default for ExtractOptions {
             subjects: None,
             direction: None,
             treadmill: None,
+            detect_treadmill: true,
         }
     }
 }
@@ -81,6 +88,12 @@ pub struct ExtractTables {
     poulaines: Vec<PoulaineRow>,
     /// Warnings, one line each.
     pub warnings: Vec<String>,
+    /// The captures that gave no cycle: trial id, path and why, with what
+    /// would fix it ([`why_no_walk`]). Not among the warnings: each caller says
+    /// it as it must (extract on stderr, db build in the manifest too).
+    pub no_walks: Vec<(String, String, String)>,
+    /// Each capture's trial id and the marker set its labels were read by.
+    pub markersets: Vec<(String, String)>,
 }
 
 /// One row of `cycles` (see its schema).
@@ -132,6 +145,9 @@ pub struct Analysis {
     /// Where the events came from: "file", "auto", or "file+auto" (the
     /// file's completed by detected ones).
     pub events_source: &'static str,
+    /// The events the cycles were cut at (the file's, detected ones, or
+    /// both).
+    pub events: Vec<super::input::FootEvent>,
     /// How joint centres were found when not from the markers alone.
     pub notes: Vec<String>,
 }
@@ -170,8 +186,57 @@ pub fn analyse(g: &super::GaitInput, o: &ExtractOptions) -> Result<Analysis, Str
         cycles,
         skipped,
         events_source: source,
+        events,
         notes: jc.notes,
     })
+}
+
+/// Why capture `g` gave no cycle, and what would fix it, in the order a
+/// lab meets the causes: a standing (static) trial; events that bound no
+/// cycle (fewer than two foot strikes of each foot); cycles all skipped
+/// (their `skipped` reasons).
+pub fn why_no_walk(
+    g: &super::GaitInput,
+    vertical: Option<Vertical>,
+    events: &[super::input::FootEvent],
+    source: &str,
+    skipped: &[String],
+) -> String {
+    if let Some(v) = vertical
+        && let Some((pelvis, feet)) = super::treadmill::horizontal_motion(g, v.up())
+        && pelvis < super::treadmill::TREADMILL_PELVIS_RANGE_MM
+        && feet < super::treadmill::TREADMILL_FOOT_SWEEP_MM
+    {
+        return format!(
+            "a static trial (the pelvis moves {pelvis:.0} mm and the ankles {feet:.0} mm over the capture): nothing to extract, which is right for a calibration trial"
+        );
+    }
+    let strikes = |side: usize| events.iter().filter(|e| e.side == side && e.strike).count();
+    let (l, r) = (strikes(0), strikes(1));
+    if l < 2 && r < 2 {
+        let detect = if g.roles.keys().any(|r| r.ends_with("HEE"))
+            && g.roles.keys().any(|r| r.ends_with("TOE"))
+        {
+            if source == "file" {
+                "; --events auto (or the default, --events file left out) detects them from the heel and toe markers"
+            } else {
+                ""
+            }
+        } else {
+            "; detecting them needs heel and toe markers (roles LHEE, LTOE, RHEE, RTOE: name them in --markerset)"
+        };
+        return format!(
+            "the events bound no full cycle: {l} foot strikes of the left foot and {r} of the right ({source}), and a cycle runs from one strike of a foot to its next{detect}"
+        );
+    }
+    match skipped {
+        [] => "no complete gait cycle in the capture".into(),
+        [one] => format!("its one cycle was skipped: {one}"),
+        [first, rest @ ..] => format!(
+            "all {} cycles were skipped, the first because {first}",
+            rest.len() + 1
+        ),
+    }
 }
 
 /// Extracts the capture at `path` into `out`.
@@ -225,7 +290,18 @@ pub fn extract_capture(
             forced.name()
         ));
     }
-    if let Some(belt) = o.treadmill {
+    let treadmill = match (o.treadmill, o.detect_treadmill, vertical) {
+        (Some(belt), _, _) => Some(belt),
+        (None, true, Some(v)) => super::treadmill::looks_like_treadmill(&g, v.up()).map(|(pelvis, feet)| {
+            out.warnings.push(format!(
+                "{}: a treadmill walk (the pelvis stays within {pelvis:.0} mm while the ankles sweep {feet:.0} mm): the belt is measured from the feet as --treadmill auto would; --treadmill none forces overground",
+                path.display()
+            ));
+            super::treadmill::Belt::Auto
+        }),
+        _ => None,
+    };
+    if let Some(belt) = treadmill {
         let capture_error = |message: String| ExtractError::Capture {
             path: path.display().to_string(),
             message,
@@ -259,6 +335,7 @@ pub fn extract_capture(
         cycles,
         skipped,
         events_source: source,
+        events,
         notes,
     } = analyse(&g, o).map_err(|message| ExtractError::Capture {
         path: path.display().to_string(),
@@ -267,9 +344,11 @@ pub fn extract_capture(
     for n in notes {
         out.warnings.push(format!("{}: {n}", path.display()));
     }
+    out.markersets.push((id.clone(), g.markerset.clone()));
     let markers = crate::fill::markers::marker_count(c);
     out.trials.push(path, c, sha, vertical, markers);
     let ff = c.first_frame as usize;
+    let mut skipped_reasons = Vec::new();
     for s in skipped {
         let mut reason = s.reason.clone();
         if let Some((first, last)) = s.missing {
@@ -324,6 +403,12 @@ pub fn extract_capture(
             s.first + ff,
             s.next + ff - 1,
         ));
+        skipped_reasons.push(reason);
+    }
+    if cycles.is_empty() {
+        let why = why_no_walk(&g, vertical, &events, source, &skipped_reasons);
+        out.no_walks
+            .push((id.clone(), path.display().to_string(), why));
     }
     let ff = ff as i64;
     // Per side and frame: was a marker its joint centres are made from
@@ -402,12 +487,27 @@ fn events_said(source: &str, detected: [bool; 3]) -> String {
 }
 
 impl ExtractTables {
+    /// How many captures each marker set read, for the log: "Plug-in Gait
+    /// lower body ×9, OpenSim-style lower body ×1".
+    pub fn markersets_used(&self) -> String {
+        let mut n: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+        for (_, s) in &self.markersets {
+            *n.entry(s.as_str()).or_default() += 1;
+        }
+        n.iter()
+            .map(|(s, k)| format!("{s} ×{k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Appends `o`'s rows.
     pub fn append(&mut self, o: ExtractTables) {
         self.trials.append(o.trials);
         self.cycles.extend(o.cycles);
         self.poulaines.extend(o.poulaines);
         self.warnings.extend(o.warnings);
+        self.no_walks.extend(o.no_walks);
+        self.markersets.extend(o.markersets);
     }
 
     /// Cycles found.

@@ -67,6 +67,16 @@ pub struct GaitInput {
     /// Which samples were filled (residual 0 is how `poulaine fill` marks
     /// them), per role and frame.
     pub filled: BTreeMap<&'static str, Vec<bool>>,
+    /// The marker set the roles were read by (the one chosen for this
+    /// capture's labels when `auto`).
+    pub markerset: String,
+    /// For each role of [`crate::markerset::REQUIRED_ROLES`] (and the back
+    /// pelvis markers) the set does not find, the capture's labels that
+    /// come closest to it, for the error that says so.
+    pub closest: BTreeMap<&'static str, Vec<String>>,
+    /// What the capture has instead of the missing roles, when it is a
+    /// kind of marker set poulaine cannot read (clusters only).
+    pub missing_hint: Option<String>,
 }
 
 impl GaitInput {
@@ -86,6 +96,7 @@ pub fn gait_input(c3d: &C3d, set: &MarkerSet) -> GaitInput {
     let labels: Vec<String> = (0..c3d.points.count)
         .map(|i| c3d.normalised_label(i).to_string())
         .collect();
+    let set = set.for_labels(&labels);
     let scale = c3d.mm_per_unit();
     let frames = c3d.points.frames;
     let mut roles = BTreeMap::new();
@@ -152,5 +163,28 @@ pub fn gait_input(c3d: &C3d, set: &MarkerSet) -> GaitInput {
         body,
         events,
         filled,
+        markerset: set.name.clone(),
+        closest: crate::markerset::REQUIRED_ROLES
+            .iter()
+            .chain(&["LPSI", "RPSI", "SACR"])
+            .filter(|r| set.find_role(r, &labels).is_none())
+            .map(|r| (*r, set.closest_labels(r, &labels, 3)))
+            .collect(),
+        // Thigh and shank clusters without landmarks: the knee and ankle
+        // centres would need a static calibration trial (CAST).
+        missing_hint: {
+            let cluster = |seg: &str| {
+                labels.iter().any(|l| {
+                    let u = l.to_ascii_uppercase();
+                    u.len() == 4 && u[1..].starts_with(seg) && u.as_bytes()[3].is_ascii_digit()
+                })
+            };
+            let landmark = ["LKNE", "LANK", "RKNE", "RANK"]
+                .iter()
+                .any(|r| set.find_role(r, &labels).is_some());
+            (!landmark && cluster("TH") && cluster("TB")).then(|| {
+                "it has thigh and shank clusters (TH1-3, TB1-3) but no knee or ankle landmark: their centres would come from a static calibration trial, which poulaine does not read".to_string()
+            })
+        },
     }
 }

@@ -19,6 +19,61 @@ pub enum Belt {
     Auto,
 }
 
+/// Most the mid-pelvis may move horizontally over a capture, mm, for it to
+/// be taken for a treadmill walk ([`looks_like_treadmill`]): about a third
+/// of the shortest overground stride, and more than a subject drifts on a
+/// belt.
+pub const TREADMILL_PELVIS_RANGE_MM: f64 = 250.0;
+
+/// Least horizontal sweep of each ankle marker over a capture, mm, for a
+/// still pelvis to be a treadmill walk rather than a standing (static)
+/// trial: the feet of the slowest treadmill walks sweep about 500 mm.
+pub const TREADMILL_FOOT_SWEEP_MM: f64 = 300.0;
+
+/// Whether capture `g` (lab vertical `up`) is a treadmill walk: its
+/// mid-pelvis stays within [`TREADMILL_PELVIS_RANGE_MM`] horizontally
+/// while both ankles sweep at least [`TREADMILL_FOOT_SWEEP_MM`] and the
+/// capture lasts two seconds or more. Returns the pelvis's range and the
+/// feet's smaller sweep (mm) when it is, for the note that says so.
+pub fn looks_like_treadmill(g: &GaitInput, up: V3) -> Option<(f64, f64)> {
+    if (g.frames as f64) < 2.0 * g.rate {
+        return None;
+    }
+    let (pelvis, feet) = horizontal_motion(g, up)?;
+    (pelvis <= TREADMILL_PELVIS_RANGE_MM && feet >= TREADMILL_FOOT_SWEEP_MM)
+        .then_some((pelvis, feet))
+}
+
+/// How far capture `g`'s mid-pelvis (LASI, RASI) and ankles (LANK, RANK,
+/// the smaller of the two) move horizontally over the capture, mm: twice
+/// the 98th percentile of their distance from their mean position (a few
+/// frames of a mislabelled marker do not count). None without them.
+pub fn horizontal_motion(g: &GaitInput, up: V3) -> Option<(f64, f64)> {
+    let horizontal = |v: V3| v - up * v.dot(&up);
+    let series = |roles: &[&str]| -> Vec<V3> {
+        (0..g.frames)
+            .filter_map(|f| {
+                let p: Vec<V3> = roles.iter().filter_map(|r| g.at(r, f)).collect();
+                (p.len() == roles.len()).then(|| horizontal(p.iter().sum::<V3>() / p.len() as f64))
+            })
+            .collect()
+    };
+    // The largest horizontal distance of a series from its mean, doubled:
+    // its range whichever way it moves.
+    let range = |v: &[V3]| -> Option<f64> {
+        if v.len() < 10 {
+            return None;
+        }
+        let mean = v.iter().sum::<V3>() / v.len() as f64;
+        let mut d: Vec<f64> = v.iter().map(|p| (p - mean).norm()).collect();
+        d.sort_by(f64::total_cmp);
+        Some(2.0 * d[(d.len() - 1) * 98 / 100])
+    };
+    let pelvis = range(&series(&["LASI", "RASI"]))?;
+    let feet = range(&series(&["LANK"]))?.min(range(&series(&["RANK"]))?);
+    Some((pelvis, feet))
+}
+
 /// Least speed a belt is taken to run at, mm/s: below, the feet's
 /// motion says nothing about a direction.
 pub const MIN_BELT_MM_S: f64 = 50.0;

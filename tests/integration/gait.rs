@@ -501,10 +501,26 @@ fn a_treadmill_walk_comes_out_as_the_overground_walk_it_is() {
     let (ground, _) = extract(&source, "ground", &[]);
     let n = ground.f64s("duration_s").unwrap().len();
     assert!(n >= 4, "{n} cycles over the ground");
-    // Without saying it is a treadmill: every cycle skipped, and why.
-    let (none, err) = extract(&treadmill, "unsaid", &[]);
+    // Forced overground: every cycle skipped, and why.
+    let (none, err) = extract(&treadmill, "overground", &["--treadmill", "none"]);
     assert_eq!(none.f64s("duration_s").unwrap().len(), 0);
     assert!(err.contains("--treadmill"), "{err}");
+    // Without saying it is a treadmill: found to be one (the pelvis stays
+    // while the feet cycle), said so, and its cycles are the ground's.
+    let (unsaid, err) = extract(&treadmill, "unsaid", &[]);
+    assert!(err.contains("a treadmill walk"), "{err}");
+    assert_eq!(unsaid.f64s("duration_s").unwrap().len(), n);
+    for (a, b) in ground
+        .f64s("step_length_mm")
+        .unwrap()
+        .iter()
+        .zip(unsaid.f64s("step_length_mm").unwrap())
+    {
+        assert!(
+            (a - b).abs() < 0.01 * a,
+            "step length {b} against {a} over the ground"
+        );
+    }
     // With the belt's speed and direction: the same cycles, to float
     // rounding (0.05 mm, 0.05 mm/s); with its speed alone, the direction
     // measured from the feet (within 0.5 %); measured from the feet

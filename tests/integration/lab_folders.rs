@@ -186,3 +186,155 @@ fn the_clinical_step_width_is_the_distance_between_the_feet() {
         );
     }
 }
+
+/// `../shared/data/gait`: real walks of other labs as they left them.
+fn gait_data() -> std::path::PathBuf {
+    let d = root().join("../shared/data/gait");
+    assert!(
+        d.is_dir(),
+        "{} is missing: the shared data must lie beside the checkout",
+        d.display()
+    );
+    d
+}
+
+/// The walks of the current version of `db`, per capture path, read by
+/// pyarrow from an export; and the manifest's sources.
+fn walks_per_capture(
+    db: &Path,
+    tag: &str,
+) -> (
+    std::collections::BTreeMap<String, Vec<serde_json::Value>>,
+    Vec<serde_json::Value>,
+) {
+    let out = tmp(tag);
+    ok(&poulaine(&["db", "export", s(db), "-o", s(&out)]));
+    let script = r#"
+import json, sys, pathlib, pyarrow.parquet as pq
+d = pathlib.Path(sys.argv[1])
+paths = {r["trial"]: r["path"] for r in pq.read_table(d / "trials.parquet").to_pylist()}
+by = {}
+for r in pq.read_table(d / "walks.parquet").to_pylist():
+    by.setdefault(paths[r["trial"]], []).append(r)
+m = json.loads((d / "manifest.json").read_text())
+print(json.dumps([by, m["sources"]]))
+"#;
+    let o = std::process::Command::new(
+        std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()),
+    )
+    .args(["-c", script, s(&out)])
+    .output()
+    .expect("python3 with pyarrow");
+    let v: serde_json::Value = serde_json::from_str(&ok(&o)).unwrap();
+    let by = v[0]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(k, w)| (k.clone(), w.as_array().unwrap().clone()))
+        .collect();
+    (by, v[1].as_array().unwrap().clone())
+}
+
+#[test]
+fn a_real_lab_folder_with_default_options_keeps_its_walks_and_accounts_for_every_capture() {
+    let data = gait_data();
+    let captures = poulaine::ingest::expand(std::slice::from_ref(&data), &[]).unwrap();
+    assert!(captures.len() >= 12, "{captures:?}");
+    // With the defaults, the whole folder at once.
+    let db = tmp("lab-default-db");
+    let o = poulaine(&["db", "build", s(&db), s(&data), "--keep-going"]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    let (walks, sources) = walks_per_capture(&db, "lab-default-export");
+    // Every capture: walks in the database, a reason in the manifest, or a
+    // failure named on stderr.
+    for c in &captures {
+        let path = c.display().to_string();
+        let source = sources.iter().find(|s| s["path"] == path.as_str());
+        let n = walks.get(&path).map_or(0, Vec::len);
+        match source {
+            Some(s) if n == 0 => assert!(
+                s["no_walk"].is_string(),
+                "{path}: no walk and no reason: {s}"
+            ),
+            Some(s) => assert!(s["no_walk"].is_null() && s["markerset"].is_string(), "{s}"),
+            None => assert!(
+                err.contains(&path),
+                "{path} is neither in the database nor named:\n{err}"
+            ),
+        }
+    }
+    // Every walk has its stride, and the paper's and the clinical width.
+    for (path, w) in &walks {
+        for r in w {
+            assert!(
+                r["step_length_mm"].as_f64().is_some_and(|v| v > 100.0),
+                "{path}: {r}"
+            );
+            assert!(r["step_width_mm"].as_f64().is_some(), "{path}: {r}");
+        }
+    }
+    let default: usize = walks.values().map(Vec::len).sum();
+    // A careful run: each lab's files with the settings written by hand
+    // (the marker set named, events detected, the treadmill said).
+    let careful: Vec<(&str, Vec<&str>)> = vec![
+        (
+            "biomechzoo",
+            vec!["--markerset", "plug-in-gait", "--events", "auto"],
+        ),
+        (
+            "gaitalytics/test_small.c3d",
+            vec!["--markerset", "plug-in-gait"],
+        ),
+        (
+            "gaitalytics/treadmill_events.c3d",
+            vec!["--markerset", "plug-in-gait", "--treadmill", "auto"],
+        ),
+        ("motonms/UNIPD", vec!["--markerset", "isb-cast"]),
+        (
+            "opensim",
+            vec!["--markerset", "opensim", "--events", "auto"],
+        ),
+    ];
+    let mut by_hand = 0;
+    for (k, (sub, opts)) in careful.iter().enumerate() {
+        let db = tmp(&format!("lab-careful-{k}"));
+        let mut args = vec!["db", "build", s(&db)];
+        let p = data.join(sub);
+        args.push(s(&p));
+        args.extend(opts.iter().copied());
+        ok(&poulaine(&args));
+        let (w, _) = walks_per_capture(&db, &format!("lab-careful-{k}-export"));
+        by_hand += w.values().map(Vec::len).sum::<usize>();
+    }
+    assert!(by_hand > 0);
+    assert!(
+        default as f64 >= 0.9 * by_hand as f64,
+        "default options kept {default} walks, the careful run {by_hand}"
+    );
+}
+
+#[test]
+fn extract_says_why_a_capture_gives_no_walk_and_which_set_read_it() {
+    let x = tmp("static-x");
+    let o = poulaine(&[
+        "extract",
+        s(&root().join("fixtures/static_trial.c3d")),
+        "-o",
+        s(&x),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("no walk: a static trial"), "{err}");
+    assert!(
+        err.contains("marker sets: Plug-in Gait lower body ×1"),
+        "{err}"
+    );
+    // A folder of thigh and shank clusters only: named, with why.
+    let uwa = gait_data().join("motonms/UWA");
+    let o = poulaine(&["extract", s(&uwa), "-o", s(&tmp("uwa-x"))]);
+    common::assert_fails_naming(
+        &o,
+        &["Fast Walking.c3d", "LKNE", "clusters", "static calibration"],
+    );
+}
