@@ -358,18 +358,25 @@ struct ExtractArgs {
     /// forces overground.
     #[arg(long)]
     treadmill: Option<String>,
+    /// Most a cycle's heading may turn, degrees (its mid-hip direction over its second
+    /// half against its first): a turning cycle is skipped, not stored as a straight
+    /// walk; 180 keeps every turn.
+    #[arg(long, default_value_t = poulaine::gait::cycles::MAX_TURN_DEG, value_parser = turn_degrees)]
+    max_turn: f64,
 }
 
 impl ExtractArgs {
     fn options(&self) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
-        extract_options(
+        let mut o = extract_options(
             self.hip,
             self.vertical,
             self.events,
             self.subjects.as_deref(),
             self.direction.as_deref(),
             self.treadmill.as_deref(),
-        )
+        )?;
+        o.max_turn_deg = self.max_turn;
+        Ok(o)
     }
 
     /// The settings recorded in a database manifest.
@@ -381,6 +388,7 @@ impl ExtractArgs {
             "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
             "direction": self.direction,
             "treadmill": self.treadmill,
+            "max_turn_deg": self.max_turn,
         })
     }
 }
@@ -1621,6 +1629,7 @@ fn extract_options(
         direction,
         treadmill,
         detect_treadmill,
+        max_turn_deg: poulaine::gait::cycles::MAX_TURN_DEG,
     })
 }
 
@@ -1688,6 +1697,11 @@ fn within(text: &str, range: std::ops::RangeInclusive<f64>, what: &str) -> Resul
             range.end()
         ))
     }
+}
+
+/// A turn's largest angle, degrees.
+fn turn_degrees(text: &str) -> Result<f64, String> {
+    within(text, 0.0..=180.0, "degrees")
 }
 
 /// Measurement noise, mm.

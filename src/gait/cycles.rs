@@ -131,6 +131,26 @@ pub fn extract_cycles_towards(
     rate: f64,
     direction: Option<V3>,
 ) -> (Vec<Cycle>, Vec<Skipped>) {
+    extract_straight_cycles(c, events, vertical, rate, direction, MAX_TURN_DEG)
+}
+
+/// Most a cycle's heading may turn (the pelvis's anterior axis at the next
+/// strike against the strike), degrees, for it to be a straight walk.
+/// Measured on the straight walks of `../shared/data/gait` (four labs) and
+/// the fixtures: 0–9°; on the turning trial there (biomechzoo HC030A22):
+/// 1–66°, four of its ten cycles over 20°.
+pub const MAX_TURN_DEG: f64 = 20.0;
+
+/// [`extract_cycles_towards`], a cycle whose heading turns by more than
+/// `max_turn_deg` skipped as no straight walk.
+pub fn extract_straight_cycles(
+    c: &JointCentres,
+    events: &[FootEvent],
+    vertical: Vertical,
+    rate: f64,
+    direction: Option<V3>,
+    max_turn_deg: f64,
+) -> (Vec<Cycle>, Vec<Skipped>) {
     let up = vertical.up();
     let mut cycles = Vec::new();
     let mut skipped = Vec::new();
@@ -194,6 +214,25 @@ pub fn extract_cycles_towards(
                 skipped.push(skip(format!(
                     "the pelvis travels {:.0} mm over the cycle, not a walk over the ground (a treadmill walk? give --treadmill M_S or --treadmill auto)",
                     travel.norm()
+                )));
+                continue;
+            }
+            // A turn: the pelvis's heading (its anterior axis, horizontal) at
+            // the next strike against the strike. The same instant of the
+            // gait a stride apart, so the pelvis's own rotation and sway
+            // within the stride cancel out, where the mid-hip's path over the
+            // cycle's halves would count the sway as a turn.
+            let heading = |f: usize| {
+                let x = c.pelvis.get(f).copied().flatten()?.row(0).transpose();
+                (x - up * x.dot(&up)).try_normalize(1e-9)
+            };
+            let turn_deg = match (heading(a), heading(b)) {
+                (Some(p), Some(q)) => p.dot(&q).clamp(-1.0, 1.0).acos().to_degrees(),
+                _ => 0.0,
+            };
+            if turn_deg > max_turn_deg {
+                skipped.push(skip(format!(
+                    "the walk turns by {turn_deg:.0}° over the cycle (more than {max_turn_deg:.0}°): not a straight walk (--max-turn DEG keeps it)"
                 )));
                 continue;
             }

@@ -47,6 +47,10 @@ pub struct ExtractOptions {
     /// ([`super::treadmill::looks_like_treadmill`]); false
     /// (`--treadmill none`) forces overground.
     pub detect_treadmill: bool,
+    /// Most a cycle's heading may turn, degrees
+    /// ([`super::cycles::MAX_TURN_DEG`] by default; `--max-turn`): a
+    /// turning cycle is skipped, not stored as a straight walk.
+    pub max_turn_deg: f64,
 }
 
 impl Default for ExtractOptions {
@@ -59,6 +63,7 @@ impl Default for ExtractOptions {
             direction: None,
             treadmill: None,
             detect_treadmill: true,
+            max_turn_deg: super::cycles::MAX_TURN_DEG,
         }
     }
 }
@@ -180,8 +185,14 @@ pub fn analyse(g: &super::GaitInput, o: &ExtractOptions) -> Result<Analysis, Str
             (all, source)
         }
     };
-    let (cycles, skipped) =
-        super::cycles::extract_cycles_towards(&jc, &events, vertical, g.rate, o.direction);
+    let (cycles, skipped) = super::cycles::extract_straight_cycles(
+        &jc,
+        &events,
+        vertical,
+        g.rate,
+        o.direction,
+        o.max_turn_deg,
+    );
     Ok(Analysis {
         cycles,
         skipped,

@@ -338,3 +338,36 @@ fn extract_says_why_a_capture_gives_no_walk_and_which_set_read_it() {
         &["Fast Walking.c3d", "LKNE", "clusters", "static calibration"],
     );
 }
+
+#[test]
+fn turning_cycles_are_not_stored_as_straight_walks_unless_asked() {
+    let turn = gait_data().join("biomechzoo/HC030A22.c3d");
+    let (a, b) = (tmp("turn-default"), tmp("turn-kept"));
+    let o = poulaine(&["extract", s(&turn), "-o", s(&a)]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("the walk turns by"), "{err}");
+    ok(&poulaine(&[
+        "extract",
+        s(&turn),
+        "-o",
+        s(&b),
+        "--max-turn",
+        "180",
+    ]));
+    let (kept, all) = (cycles(&a).len(), cycles(&b).len());
+    assert!(kept > 0 && kept < all, "{kept} of {all} cycles kept");
+    // A straight walk loses none.
+    let straight = gait_data().join("biomechzoo/HC031A06.c3d");
+    let (c, d) = (tmp("straight-default"), tmp("straight-kept"));
+    ok(&poulaine(&["extract", s(&straight), "-o", s(&c)]));
+    ok(&poulaine(&[
+        "extract",
+        s(&straight),
+        "-o",
+        s(&d),
+        "--max-turn",
+        "180",
+    ]));
+    assert_eq!(cycles(&c).len(), cycles(&d).len());
+}
