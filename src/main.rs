@@ -207,6 +207,8 @@ enum Command {
         /// Output folder.
         #[arg(short = 'o', long = "out")]
         output: PathBuf,
+        #[command(flatten)]
+        b: BuildArgs,
     },
     /// Figures.
     Plot {
@@ -328,6 +330,58 @@ impl WalkArgs {
     }
 }
 
+/// How captures are read, filled and extracted into a database (db build,
+/// pipeline).
+#[derive(clap::Args)]
+struct BuildArgs {
+    /// Marker set: auto (chosen per capture from its labels among the built-in ones),
+    /// plug-in-gait, helen-hayes, isb-cast, opensim, qualisys-lower-body, or a JSON file.
+    #[arg(long, default_value = "auto")]
+    markerset: String,
+    /// Longest gap filled, s.
+    #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
+    max_gap: f64,
+    /// Fill methods allowed, comma-separated, from spline,rigid,pattern,pca.
+    #[arg(long, value_delimiter = ',')]
+    methods: Option<Vec<String>>,
+    /// Commit the captures that could be built when others fail (each
+    /// failure is listed, and the exit status is still an error).
+    #[arg(long)]
+    keep_going: bool,
+    #[command(flatten)]
+    x: ExtractArgs,
+}
+
+impl BuildArgs {
+    /// The marker set, the fill's and the extraction's options, and the
+    /// settings a manifest records.
+    fn resolve(
+        &self,
+    ) -> anyhow::Result<(
+        poulaine::markerset::MarkerSet,
+        poulaine::fill::cascade::FillOptions,
+        poulaine::gait::extract::ExtractOptions,
+        serde_json::Value,
+    )> {
+        let set = load_markerset(&self.markerset)?;
+        let methods = parse_methods(self.methods.clone())?;
+        let fill = poulaine::fill::cascade::FillOptions {
+            max_gap_s: self.max_gap,
+            methods: methods.clone(),
+            ..Default::default()
+        };
+        let settings = serde_json::json!({
+            "markerset": set.name,
+            "fill": {
+                "max_gap_s": self.max_gap,
+                "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
+            },
+            "extract": self.x.settings(),
+        });
+        Ok((set, fill, self.x.options()?, settings))
+    }
+}
+
 /// How poulaines are extracted (extract, db build).
 #[derive(clap::Args)]
 struct ExtractArgs {
@@ -424,22 +478,8 @@ enum DbCommand {
         /// What this version is.
         #[arg(long, short = 'm')]
         message: Option<String>,
-        /// Marker set: auto (chosen per capture from its labels among the built-in ones),
-        /// plug-in-gait, helen-hayes, isb-cast, opensim, qualisys-lower-body, or a JSON file.
-        #[arg(long, default_value = "auto")]
-        markerset: String,
-        /// Longest gap filled, s.
-        #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
-        max_gap: f64,
-        /// Fill methods allowed, comma-separated, from spline,rigid,pattern,pca.
-        #[arg(long, value_delimiter = ',')]
-        methods: Option<Vec<String>>,
-        /// Commit the captures that could be built when others fail (each
-        /// failure is listed, and the exit status is still an error).
-        #[arg(long)]
-        keep_going: bool,
         #[command(flatten)]
-        x: ExtractArgs,
+        b: BuildArgs,
     },
     /// One line per version, newest first.
     Log {
@@ -818,7 +858,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Ingest { io } => run_ingest(&io)?,
         Command::Extract { io, x } => run_extract(&io, x.options()?)?,
         Command::Db { what } => run_db(what)?,
-        Command::Pipeline { inputs, output } => {
+        Command::Pipeline { inputs, output, b } => {
+            let (markerset, fill, extract, mut settings) = b.resolve()?;
+            settings["pipeline"] = serde_json::json!(true);
+            let options = poulaine::pipeline::Options {
+                markerset,
+                fill,
+                extract,
+                keep_going: b.keep_going,
+                settings,
+            };
             let root = std::env::current_dir()?;
             let inputs = if inputs.is_empty() {
                 let d = root.join("fixtures/walks-gapped");
@@ -853,7 +902,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             )
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
             .progress_chars("=> ");
-            let outcome = poulaine::pipeline::run(&inputs, &output, &|p| {
+            let outcome = poulaine::pipeline::run(&inputs, &output, &options, &|p| {
                 let Ok(mut slot) = current.lock() else { return };
                 match p {
                     poulaine::pipeline::Progress::Stage(name, steps) => {
@@ -883,6 +932,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 outcome.report.display(),
                 outcome.html.display(),
                 t.elapsed().as_secs_f64()
+            );
+            for (path, why) in &outcome.failed {
+                eprintln!("poulaine: {}: {why}", path.display());
+            }
+            anyhow::ensure!(
+                outcome.failed.is_empty(),
+                "{} captures could not be built; the report lists them and holds the others",
+                outcome.failed.len()
             );
         }
         Command::Sweep {
@@ -1440,31 +1497,10 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
             db,
             paths,
             message,
-            markerset,
-            max_gap,
-            methods,
-            keep_going,
-            x,
+            b,
         } => {
-            let set = load_markerset(&markerset)?;
-            let methods = parse_methods(methods)?;
-            anyhow::ensure!(
-                max_gap.is_finite() && max_gap >= 0.0,
-                "--max-gap must be a non-negative number of seconds"
-            );
-            let fill = poulaine::fill::cascade::FillOptions {
-                max_gap_s: max_gap,
-                methods: methods.clone(),
-                ..Default::default()
-            };
-            let settings = serde_json::json!({
-                "markerset": set.name,
-                "fill": {
-                    "max_gap_s": max_gap,
-                    "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-                },
-                "extract": x.settings(),
-            });
+            let keep_going = b.keep_going;
+            let (set, fill, extract, settings) = b.resolve()?;
             let files = c3d_inputs(&paths)?;
             let bar = indicatif::ProgressBar::new(files.len() as u64);
             let o = db::build::build(
@@ -1472,7 +1508,7 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
                 &files,
                 &set,
                 &fill,
-                &x.options()?,
+                &extract,
                 message.as_deref().unwrap_or(""),
                 settings,
                 poulaine::parallel::threads(),

@@ -41,9 +41,41 @@ pub enum Progress<'a> {
     Step,
 }
 
+/// How the pipeline reads, fills and extracts the captures: `db build`'s
+/// options.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The marker set (`auto`: chosen per capture).
+    pub markerset: crate::markerset::MarkerSet,
+    /// The gap filling.
+    pub fill: crate::fill::cascade::FillOptions,
+    /// The extraction.
+    pub extract: crate::gait::extract::ExtractOptions,
+    /// Build and report the captures that can be when others fail (each
+    /// failure is named in the report and on return).
+    pub keep_going: bool,
+    /// The settings recorded in the database's manifest.
+    pub settings: serde_json::Value,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            markerset: crate::markerset::MarkerSet::load(crate::markerset::AUTO)
+                .unwrap_or_else(|_| crate::markerset::MarkerSet::plug_in_gait()),
+            fill: crate::fill::cascade::FillOptions::default(),
+            extract: crate::gait::extract::ExtractOptions::default(),
+            keep_going: false,
+            settings: serde_json::json!({"pipeline": true}),
+        }
+    }
+}
+
 /// What the pipeline made.
 #[derive(Clone, Debug)]
 pub struct Outcome {
+    /// The captures that could not be built (with `keep_going`), and why.
+    pub failed: Vec<(PathBuf, String)>,
     /// `report.md`.
     pub report: PathBuf,
     /// `report.html`.
@@ -57,6 +89,7 @@ pub struct Outcome {
 pub fn run(
     inputs: &[PathBuf],
     out: &Path,
+    options: &Options,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> anyhow::Result<Outcome> {
     // The output may lie inside an input folder (`pipeline captures -o
@@ -97,8 +130,7 @@ pub fn run(
     ));
     let filled = out.join("filled");
     std::fs::create_dir_all(&filled).map_err(|e| create_error(&filled, e))?;
-    let set =
-        crate::markerset::MarkerSet::load(crate::markerset::AUTO).map_err(anyhow::Error::msg)?;
+    let set = &options.markerset;
     let mut used = std::collections::HashSet::new();
     let names: Vec<String> = files
         .iter()
@@ -118,7 +150,7 @@ pub fn run(
         .collect();
     let name_of: std::collections::HashMap<&Path, &String> =
         files.iter().map(PathBuf::as_path).zip(&names).collect();
-    let fill_options = crate::fill::cascade::FillOptions::default();
+    let fill_options = options.fill.clone();
     let kept = std::sync::Mutex::new(std::collections::HashMap::new());
     let keep = |path: &Path, c: &crate::c3d::C3d, rep: &FillReport| -> Result<(), String> {
         let name = name_of.get(path).ok_or("not among the pipeline's inputs")?;
@@ -133,23 +165,30 @@ pub fn run(
     let b = crate::db::build::build(
         &db_path,
         &files,
-        &set,
+        set,
         &fill_options,
-        &crate::gait::extract::ExtractOptions::default(),
+        &options.extract,
         "poulaine pipeline",
-        serde_json::json!({"pipeline": true}),
+        options.settings.clone(),
         crate::parallel::threads(),
-        false,
+        options.keep_going,
         &keep,
         &step,
     )?;
+    let failed: std::collections::HashSet<&Path> =
+        b.failed.iter().map(|(p, _)| p.as_path()).collect();
     let mut kept = kept
         .into_inner()
         .map_err(|_| anyhow::anyhow!("a filling thread failed"))?;
     // Captures the database had already (a second run into this folder)
     // were skipped by the build: filled here, for `filled/` and the table.
     let mut reports = Vec::with_capacity(files.len());
-    for (input, name) in files.iter().zip(&names) {
+    let built: Vec<(&PathBuf, &String)> = files
+        .iter()
+        .zip(&names)
+        .filter(|(f, _)| !failed.contains(f.as_path()))
+        .collect();
+    for &(input, name) in &built {
         let rep = match kept.remove(input) {
             Some(rep) => rep,
             None => crate::fill::file::fill_file(
@@ -157,14 +196,14 @@ pub fn run(
                 &filled.join(format!("{name}.c3d")),
                 &fill_options,
                 false,
-                Some(&set),
+                Some(set),
             )?,
         };
         reports.push(rep);
     }
     let mut rows = Vec::new();
     let (mut gaps_total, mut left_total) = (0, 0);
-    for ((input, name), rep) in files.iter().zip(&names).zip(reports) {
+    for ((input, name), rep) in built.iter().copied().zip(reports) {
         let mut json = serde_json::to_string_pretty(&rep)?;
         json.push('\n');
         crate::atomic::write_atomic(&filled.join(format!("{name}.fill.json")), json.as_bytes())?;
@@ -235,7 +274,7 @@ pub fn run(
     let version = show["version"].as_u64().unwrap_or(0);
     // A second run into the same folder finds its captures in `db/`
     // already: they are skipped, and said so.
-    let known = files.len() - b.captures;
+    let known = files.len() - b.captures - b.failed.len();
     let captures = if known > 0 {
         format!("{} new captures ({known} already in it)", b.captures)
     } else {
@@ -251,6 +290,37 @@ pub fn run(
         b.gaps_filled, b.gaps_left, show["fit"]["walks"],
     )));
     r.push(Block::Code(crate::db::render_show(&show)));
+    // Every capture accounted for: those that gave no walk, and why.
+    let mut none: Vec<Vec<String>> = b
+        .failed
+        .iter()
+        .map(|(p, why)| {
+            vec![
+                format!("`{}`", p.display()),
+                "could not be built".into(),
+                why.clone(),
+            ]
+        })
+        .collect();
+    none.extend(
+        b.commit
+            .no_walks
+            .iter()
+            .map(|(p, why)| vec![format!("`{p}`"), "no walk".into(), why.clone()]),
+    );
+    r.push(Block::Heading(3, "Captures that gave no walk".into()));
+    if none.is_empty() {
+        r.push(Block::Paragraph("Every new capture gave walks.".into()));
+    } else {
+        summary.push(format!(
+            "{} captures gave no walk (the report says why)",
+            none.len()
+        ));
+        r.push(Block::Table(
+            ["capture", "what", "why"].map(String::from).to_vec(),
+            none,
+        ));
+    }
 
     let trials = crate::plot::poulaine::from_db(&db, None)?;
     progress(Progress::Stage(
@@ -535,6 +605,7 @@ pub fn run(
     let html = out.join("report.html");
     crate::atomic::write_atomic(&html, r.to_html("poulaine report").as_bytes())?;
     Ok(Outcome {
+        failed: b.failed.clone(),
         report,
         html,
         summary,

@@ -371,3 +371,30 @@ fn turning_cycles_are_not_stored_as_straight_walks_unless_asked() {
     ]));
     assert_eq!(cycles(&c).len(), cycles(&d).len());
 }
+
+#[test]
+fn the_main_job_takes_db_builds_options_and_lists_the_captures_that_gave_no_walk() {
+    // Padova's landmarks and Western Australia's clusters: the first
+    // builds, the second cannot (no knee or ankle landmark).
+    let out = tmp("pipeline-motonms");
+    let o = poulaine(&[
+        "pipeline",
+        s(&gait_data().join("motonms")),
+        "-o",
+        s(&out),
+        "--keep-going",
+        "--max-turn",
+        "180",
+        "--events",
+        "auto",
+    ]);
+    let err = common::assert_fails_naming(&o, &["Fast Walking.c3d", "could not be built"]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Captures that gave no walk"), "{err}");
+    assert!(report.contains("Fast Walking.c3d"), "{report}");
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("db/versions/v0001.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["settings"]["extract"]["max_turn_deg"], 180.0, "{m}");
+    assert_eq!(m["settings"]["extract"]["events"], "auto", "{m}");
+}
