@@ -2,10 +2,13 @@
 //! types, units and nullability, checked before every write; files
 //! appear whole or not at all.
 
+use std::fs::File;
+use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use polars::prelude::{
-    Column, DataFrame, DataType, NamedFrom, ParquetReader, ParquetWriter, SerReader, Series,
+    BatchedWriter, Column, DataFrame, DataType, NamedFrom, ParquetReader, ParquetWriter, SchemaRef,
+    SerReader, Series,
 };
 use serde::Deserialize;
 
@@ -239,6 +242,13 @@ pub enum TableError {
         /// What differs.
         message: String,
     },
+    /// A file the rows are made from could not be read (again): the
+    /// message names it.
+    #[error("{message}")]
+    Input {
+        /// What is wrong, and with which file.
+        message: String,
+    },
     /// Writing failed.
     #[error("{path}: {message}")]
     Write {
@@ -310,14 +320,115 @@ fn encode_columns(table: &str, columns: &[(&str, &Values)]) -> Result<Vec<u8>, T
         path: format!("table {table}"),
         message,
     };
-    let rows = columns.first().map_or(0, |(_, v)| v.len());
-    let cols: Vec<Column> = columns.iter().map(|(n, v)| v.column(n)).collect();
-    let mut df = DataFrame::new(rows, cols).map_err(|e| err(e.to_string()))?;
+    let mut df = data_frame(columns).map_err(|e| err(e.to_string()))?;
     let mut bytes = Vec::new();
     ParquetWriter::new(&mut bytes)
         .finish(&mut df)
         .map_err(|e| err(e.to_string()))?;
     Ok(bytes)
+}
+
+/// The polars frame of `columns` (checked by the caller).
+fn data_frame(columns: &[(&str, &Values)]) -> polars::prelude::PolarsResult<DataFrame> {
+    let rows = columns.first().map_or(0, |(_, v)| v.len());
+    let cols: Vec<Column> = columns.iter().map(|(n, v)| v.column(n)).collect();
+    DataFrame::new(rows, cols)
+}
+
+/// A table written to Parquet one batch at a time, each batch a row group
+/// (zstd, as [`encode_parquet`]): a long table (`ingest`'s `markers`, one
+/// row per frame and marker) need never be whole in memory, so memory
+/// stays bounded by a batch whatever the table's length. Every batch is
+/// checked against the schema ([`check`]) and must have the types of the
+/// first, which are the schema's.
+pub struct TableWriter<W: Write> {
+    name: &'static str,
+    file: String,
+    schema: SchemaRef,
+    writer: BatchedWriter<W>,
+    rows: usize,
+    groups: usize,
+}
+
+impl<W: Write> TableWriter<W> {
+    /// Starts table `name` (a schema of `schemas/tables/`) on `out`;
+    /// `file` names the destination in errors.
+    pub fn new(name: &'static str, out: W, file: &str) -> Result<TableWriter<W>, TableError> {
+        let empty = Frame::empty(name).ok_or_else(|| TableError::Schema {
+            table: name.to_string(),
+            message: "no such schema".into(),
+        })?;
+        let columns: Vec<(&str, &Values)> =
+            empty.columns.iter().map(|(n, v)| (n.as_str(), v)).collect();
+        let err = |e: polars::prelude::PolarsError| TableError::Write {
+            path: file.to_string(),
+            message: e.to_string(),
+        };
+        let schema = data_frame(&columns).map_err(err)?.schema().clone();
+        let writer = ParquetWriter::new(out).batched(&schema).map_err(err)?;
+        Ok(TableWriter {
+            name,
+            file: file.to_string(),
+            schema,
+            writer,
+            rows: 0,
+            groups: 0,
+        })
+    }
+
+    /// Writes `batch` (rows of this table, checked against its schema) as
+    /// one row group; a batch of no rows writes nothing.
+    pub fn write(&mut self, batch: Table) -> Result<(), TableError> {
+        if batch.name != self.name {
+            return Err(TableError::Schema {
+                table: self.name.to_string(),
+                message: format!("a batch of table {} given to its writer", batch.name),
+            });
+        }
+        check(&batch)?;
+        let err = |message: String| TableError::Write {
+            path: self.file.clone(),
+            message,
+        };
+        let df = data_frame(&refs(&batch)).map_err(|e| err(e.to_string()))?;
+        // The values are in the frame now: the batch's own copy goes
+        // before the row group is encoded.
+        drop(batch);
+        if df.schema() != &self.schema {
+            return Err(TableError::Schema {
+                table: self.name.to_string(),
+                message: format!(
+                    "a batch's types {:?} differ from the table's {:?}",
+                    df.schema(),
+                    self.schema
+                ),
+            });
+        }
+        if df.height() == 0 {
+            return Ok(());
+        }
+        self.writer
+            .write_batch(&df)
+            .map_err(|e| err(e.to_string()))?;
+        self.rows += df.height();
+        self.groups += 1;
+        Ok(())
+    }
+
+    /// Rows and row groups written so far.
+    pub fn written(&self) -> (usize, usize) {
+        (self.rows, self.groups)
+    }
+
+    /// Writes the file's footer (the writer `out` is then whole, but not
+    /// flushed: that is its owner's).
+    pub fn finish(self) -> Result<(), TableError> {
+        self.writer.finish().map_err(|e| TableError::Write {
+            path: self.file.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(())
+    }
 }
 
 /// Writes `t` to `path` as Parquet (zstd), after [`check`], through a
@@ -671,17 +782,77 @@ pub fn read_parquet(path: &Path, name: &str) -> Result<Frame, ReadError> {
 /// all, and a sealed list of the files that belong together comes last);
 /// `command` names the writer in the seal.
 pub fn write_all(dir: &Path, tables: &[Table], command: &str) -> Result<(), TableError> {
-    let io = |e: std::io::Error| TableError::Write {
-        path: dir.display().to_string(),
-        message: e.to_string(),
-    };
+    let mut w = start_folder(dir, command)?;
+    write_whole(&mut w, dir, tables)?;
+    w.finish().map_err(|e| folder_error(dir, e))
+}
+
+/// The writer a [`TableWriter`] of [`write_all_streaming`] writes to.
+pub type FileOut<'a> = &'a mut BufWriter<File>;
+
+/// Writes the folder `dir` as one unit, as [`write_all`] does: first
+/// table `long` in row groups, `fill` giving each batch to the
+/// [`TableWriter`] it is handed (so that the table is never whole in
+/// memory), then each of `tables` whole. An error of `fill` is the error,
+/// and its file is not put in place (a new folder does not appear).
+pub fn write_all_streaming(
+    dir: &Path,
+    long: &'static str,
+    fill: impl FnOnce(&mut TableWriter<FileOut<'_>>) -> Result<(), TableError>,
+    tables: &[Table],
+    command: &str,
+) -> Result<(), TableError> {
+    let mut w = start_folder(dir, command)?;
+    let name = format!("{long}.parquet");
+    let shown = dir.join(&name).display().to_string();
+    let mut failure = None;
+    let written = w.write_with(&name, |path| {
+        let io = |e: std::io::Error| TableError::Write {
+            path: shown.clone(),
+            message: e.to_string(),
+        };
+        let result = (|| {
+            let mut out = BufWriter::new(File::create(path).map_err(io)?);
+            let mut t = TableWriter::new(long, &mut out, &shown)?;
+            fill(&mut t)?;
+            t.finish()?;
+            out.flush().map_err(io)
+        })();
+        result.map_err(|e| {
+            let message = e.to_string();
+            failure = Some(e);
+            std::io::Error::other(message)
+        })
+    });
+    if let Err(e) = written {
+        return Err(failure.take().unwrap_or_else(|| folder_error(dir, e)));
+    }
+    write_whole(&mut w, dir, tables)?;
+    w.finish().map_err(|e| folder_error(dir, e))
+}
+
+fn start_folder(dir: &Path, command: &str) -> Result<crate::atomic::FolderWriter, TableError> {
     let written_by = format!("poulaine {} {command}", env!("CARGO_PKG_VERSION"));
-    let mut w = crate::atomic::FolderWriter::new(dir, &written_by).map_err(io)?;
+    crate::atomic::FolderWriter::new(dir, &written_by).map_err(|e| folder_error(dir, e))
+}
+
+fn write_whole(
+    w: &mut crate::atomic::FolderWriter,
+    dir: &Path,
+    tables: &[Table],
+) -> Result<(), TableError> {
     for t in tables {
         w.write(&format!("{}.parquet", t.name), &encode_parquet(t)?)
-            .map_err(io)?;
+            .map_err(|e| folder_error(dir, e))?;
     }
-    w.finish().map_err(io)
+    Ok(())
+}
+
+fn folder_error(dir: &Path, e: std::io::Error) -> TableError {
+    TableError::Write {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 /// Reads tables `names` of a folder [`write_all`] wrote, checking that
@@ -724,5 +895,48 @@ mod tests {
             ],
         };
         assert!(check(&t).is_err());
+    }
+
+    fn events(rows: usize) -> Table {
+        Table {
+            name: "events",
+            columns: vec![
+                ("trial", Values::Str(vec!["t".into(); rows])),
+                ("label", Values::Str(vec!["Foot Strike".into(); rows])),
+                ("context", Values::Str(vec!["Left".into(); rows])),
+                ("time_s", Values::F64((0..rows).map(|i| i as f64).collect())),
+                ("frame", Values::I64((0..rows as i64).collect())),
+            ],
+        }
+    }
+
+    #[test]
+    fn a_table_written_in_batches_is_one_row_group_each_and_every_batch_is_checked() {
+        let mut bytes = Vec::new();
+        let mut w = TableWriter::new("events", &mut bytes, "events.parquet").unwrap();
+        w.write(events(3)).unwrap();
+        w.write(events(0)).unwrap();
+        w.write(events(2)).unwrap();
+        assert_eq!(w.written(), (5, 2));
+        // Another table's batch, or one of the wrong types, is refused.
+        let mut wrong = events(1);
+        wrong.name = "trials";
+        assert!(matches!(w.write(wrong), Err(TableError::Schema { .. })));
+        let mut wrong = events(1);
+        wrong.columns[4].1 = Values::F64(vec![1.0]);
+        assert!(matches!(w.write(wrong), Err(TableError::Schema { .. })));
+        w.finish().unwrap();
+        let f = decode_parquet(&bytes, "events", "events.parquet").unwrap();
+        assert_eq!(f.rows(), 5);
+        assert_eq!(f.i64s("frame").unwrap(), &[0, 1, 2, 0, 1]);
+        // No batch: a file of no rows, of the schema's types.
+        let mut bytes = Vec::new();
+        TableWriter::new("events", &mut bytes, "events.parquet")
+            .unwrap()
+            .finish()
+            .unwrap();
+        let f = decode_parquet(&bytes, "events", "events.parquet").unwrap();
+        assert_eq!(f.rows(), 0);
+        assert!(matches!(f.get("time_s"), Some(Values::F64(_))));
     }
 }
