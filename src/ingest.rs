@@ -10,7 +10,7 @@ use crate::c3d;
 use crate::gait::frame::find_vertical;
 use crate::gait::gait_input;
 use crate::markerset::MarkerSet;
-use crate::tables::{Table, Values};
+use crate::tables::{Table, TableError, TableWriter, Values};
 
 /// The hex sha256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -47,6 +47,55 @@ pub struct MarkerRows {
     valid: Vec<bool>,
 }
 
+impl MarkerRows {
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        self.valid.len()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.valid.is_empty()
+    }
+
+    /// No rows, room for `rows`.
+    fn with_capacity(rows: usize) -> MarkerRows {
+        MarkerRows {
+            trial: Vec::with_capacity(rows),
+            frame: Vec::with_capacity(rows),
+            time_s: Vec::with_capacity(rows),
+            marker: Vec::with_capacity(rows),
+            role: Vec::with_capacity(rows),
+            x: Vec::with_capacity(rows),
+            y: Vec::with_capacity(rows),
+            z: Vec::with_capacity(rows),
+            residual: Vec::with_capacity(rows),
+            valid: Vec::with_capacity(rows),
+        }
+    }
+
+    /// These rows as a batch of the `markers` table, in its schema's
+    /// column order.
+    pub fn table(self) -> Table {
+        let m = self;
+        Table {
+            name: "markers",
+            columns: vec![
+                ("trial", Values::Str(m.trial)),
+                ("frame", Values::I64(m.frame)),
+                ("time_s", Values::F64(m.time_s)),
+                ("marker", Values::Str(m.marker)),
+                ("role", Values::OptStr(m.role)),
+                ("x_mm", Values::OptF64(m.x)),
+                ("y_mm", Values::OptF64(m.y)),
+                ("z_mm", Values::OptF64(m.z)),
+                ("residual", Values::F64(m.residual)),
+                ("valid", Values::Bool(m.valid)),
+            ],
+        }
+    }
+}
+
 /// Columns of `events`.
 #[derive(Clone, Debug, Default)]
 pub struct EventRows {
@@ -55,6 +104,32 @@ pub struct EventRows {
     context: Vec<String>,
     time_s: Vec<f64>,
     frame: Vec<i64>,
+}
+
+impl EventRows {
+    /// Appends the rows of `o`.
+    pub fn append(&mut self, o: EventRows) {
+        self.trial.extend(o.trial);
+        self.label.extend(o.label);
+        self.context.extend(o.context);
+        self.time_s.extend(o.time_s);
+        self.frame.extend(o.frame);
+    }
+
+    /// The `events` table.
+    pub fn table(self) -> Table {
+        let e = self;
+        Table {
+            name: "events",
+            columns: vec![
+                ("trial", Values::Str(e.trial)),
+                ("label", Values::Str(e.label)),
+                ("context", Values::Str(e.context)),
+                ("time_s", Values::F64(e.time_s)),
+                ("frame", Values::I64(e.frame)),
+            ],
+        }
+    }
 }
 
 /// Columns of `trials`.
@@ -168,26 +243,59 @@ const PROCESSING: [&str; 10] = [
     "MarkerDiameter",
 ];
 
-/// All rows of an ingest.
-#[derive(Clone, Debug, Default)]
-pub struct IngestTables {
-    /// `trials`.
+/// Rows of `markers` per row group, at least (the last one excepted): a
+/// batch is whole frames, of one capture or several, written as one row
+/// group. Made and encoded, a batch takes some 400 bytes a row (measured
+/// with 2^20-row batches: about 400 MB above the rest), so about 50 MB
+/// at this size; large enough for zstd and for readers (polars writes row groups
+/// of up to 262,144 rows, DuckDB of 122,880).
+pub const MARKER_ROWS_PER_GROUP: usize = 1 << 17;
+
+/// What `ingest` keeps of a capture between reading it and writing the
+/// tables: its `trials` row, its `events` rows, and what making its
+/// `markers` rows again takes. Those rows (one per frame and marker) are
+/// not kept: a long capture's would not fit in memory; they are made
+/// again from the file, a batch at a time, by [`write_tables`].
+#[derive(Clone, Debug)]
+pub struct Ingested {
+    /// The capture's row of `trials`.
     pub trials: TrialRows,
-    /// `markers`.
-    pub markers: MarkerRows,
-    /// `events`.
+    /// The capture's rows of `events`.
     pub events: EventRows,
+    markers: MarkerSource,
 }
 
-/// Adds the capture at `path` to `out`.
-pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d::Result<()> {
+/// Where a capture's `markers` rows come from: the file, the sha256 its
+/// bytes had when first read, its marker points and their labels and
+/// roles.
+#[derive(Clone, Debug)]
+struct MarkerSource {
+    path: PathBuf,
+    sha256: String,
+    /// C3D point index of each marker (the points that are not model
+    /// outputs).
+    points: Vec<usize>,
+    /// Their labels, without subject prefix.
+    labels: Vec<String>,
+    /// Their roles in the marker set, if any.
+    roles: Vec<Option<String>>,
+}
+
+/// Reads the capture at `path` for `ingest` with marker set `set`: its
+/// `trials` row and `events` rows, and which of its points are the
+/// markers of `markers` (every point that is not a model output).
+pub fn ingest_file(path: &Path, set: &MarkerSet) -> c3d::Result<Ingested> {
     let (c, sha) = read_capture(path)?;
     let id = trial_id(&sha);
-    let traj = crate::fill::markers::trajectories(&c);
-    let scale = c.mm_per_unit();
+    let points: Vec<usize> = (0..c.points.count)
+        .filter(|&i| !crate::fill::markers::is_model_output(&c, i))
+        .collect();
+    let labels: Vec<String> = points
+        .iter()
+        .map(|&p| c.normalised_label(p).to_string())
+        .collect();
     let g = gait_input(&c, set);
-    let role_of: Vec<Option<String>> = traj
-        .labels
+    let roles: Vec<Option<String>> = labels
         .iter()
         .map(|l| {
             g.roles
@@ -196,19 +304,83 @@ pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d:
                 .map(|(r, _)| r.to_string())
         })
         .collect();
-    out.trials
-        .push(path, &c, sha, find_vertical(&g), traj.labels.len());
-    let m = &mut out.markers;
-    for f in 0..c.points.frames {
+    let vertical = find_vertical(&g);
+    drop(g);
+    let mut trials = TrialRows::default();
+    trials.push(path, &c, sha.clone(), vertical, points.len());
+    let mut events = EventRows::default();
+    for ev in &c.events {
+        events.trial.push(id.clone());
+        events.label.push(ev.label.clone());
+        events.context.push(ev.context.clone());
+        events.time_s.push(ev.time);
+        events
+            .frame
+            .push(c.frame_of_time(ev.time) + i64::from(c.first_frame));
+    }
+    Ok(Ingested {
+        trials,
+        events,
+        markers: MarkerSource {
+            path: path.to_path_buf(),
+            sha256: sha,
+            points,
+            labels,
+            roles,
+        },
+    })
+}
+
+impl MarkerSource {
+    /// Reads the capture again and adds its `markers` rows to `batch`,
+    /// frame by frame and marker by marker, giving `batch` to `out` as a
+    /// row group each time it holds [`MARKER_ROWS_PER_GROUP`] rows or
+    /// more (whole frames: a row group may span captures). A file whose
+    /// bytes are no longer those first read is an error naming it.
+    fn write(
+        &self,
+        batch: &mut MarkerRows,
+        out: &mut TableWriter<impl std::io::Write>,
+    ) -> Result<(), TableError> {
+        let input = |message: String| TableError::Input { message };
+        let (c, sha) = read_capture(&self.path).map_err(|e| input(e.to_string()))?;
+        if sha != self.sha256 {
+            return Err(input(format!(
+                "{}: changed while it was being ingested (its sha256 is no longer the one first read); nothing was written, ingest it again",
+                self.path.display()
+            )));
+        }
+        if self.points.is_empty() {
+            return Ok(());
+        }
+        let id = trial_id(&sha);
+        for f in 0..c.points.frames {
+            self.push_frame(&c, &id, f, batch);
+            if batch.len() >= MARKER_ROWS_PER_GROUP {
+                out.write(std::mem::take(batch).table())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds the `markers` rows of frame `f` (0-based) of capture `c`,
+    /// whose trial id is `id`, to `m`: coordinates in mm, null where the
+    /// sample is invalid (negative residual) or not finite.
+    fn push_frame(&self, c: &c3d::C3d, id: &str, f: usize, m: &mut MarkerRows) {
+        if m.is_empty() {
+            let rows = MARKER_ROWS_PER_GROUP + self.points.len();
+            *m = MarkerRows::with_capacity(rows);
+        }
+        let scale = c.mm_per_unit();
         let frame = f as i64 + i64::from(c.first_frame);
-        for (k, &p) in traj.points.iter().enumerate() {
+        for ((&p, label), role) in self.points.iter().zip(&self.labels).zip(&self.roles) {
             let s = c.points.sample(f, p);
-            let valid = traj.valid[f * traj.points.len() + k];
-            m.trial.push(id.clone());
+            let valid = s[3] >= 0.0 && s[..3].iter().all(|x| x.is_finite());
+            m.trial.push(id.to_string());
             m.frame.push(frame);
             m.time_s.push((frame - 1) as f64 / c.rate);
-            m.marker.push(traj.labels[k].clone());
-            m.role.push(role_of[k].clone());
+            m.marker.push(label.clone());
+            m.role.push(role.clone());
             let v = |x: f32| valid.then(|| f64::from(x) * scale);
             m.x.push(v(s[0]));
             m.y.push(v(s[1]));
@@ -221,53 +393,38 @@ pub fn ingest_file(path: &Path, set: &MarkerSet, out: &mut IngestTables) -> c3d:
             m.valid.push(valid);
         }
     }
-    let e = &mut out.events;
-    for ev in &c.events {
-        e.trial.push(id.clone());
-        e.label.push(ev.label.clone());
-        e.context.push(ev.context.clone());
-        e.time_s.push(ev.time);
-        e.frame
-            .push(c.frame_of_time(ev.time) + i64::from(c.first_frame));
-    }
-    Ok(())
 }
 
-impl IngestTables {
-    /// The three tables, in their schemas' column order.
-    pub fn tables(self) -> [Table; 3] {
-        let t = self.trials;
-        let m = self.markers;
-        let e = self.events;
-        [
-            t.table(),
-            Table {
-                name: "markers",
-                columns: vec![
-                    ("trial", Values::Str(m.trial)),
-                    ("frame", Values::I64(m.frame)),
-                    ("time_s", Values::F64(m.time_s)),
-                    ("marker", Values::Str(m.marker)),
-                    ("role", Values::OptStr(m.role)),
-                    ("x_mm", Values::OptF64(m.x)),
-                    ("y_mm", Values::OptF64(m.y)),
-                    ("z_mm", Values::OptF64(m.z)),
-                    ("residual", Values::F64(m.residual)),
-                    ("valid", Values::Bool(m.valid)),
-                ],
-            },
-            Table {
-                name: "events",
-                columns: vec![
-                    ("trial", Values::Str(e.trial)),
-                    ("label", Values::Str(e.label)),
-                    ("context", Values::Str(e.context)),
-                    ("time_s", Values::F64(e.time_s)),
-                    ("frame", Values::I64(e.frame)),
-                ],
-            },
-        ]
+/// Writes the tables of `captures` (read by [`ingest_file`], in their
+/// order) into the folder `dir` as one unit, `command` naming the writer
+/// in the seal: `markers` first, in row groups made from each capture's
+/// file again, a batch of whole frames at a time, so that memory stays
+/// bounded by a batch and one capture's samples whatever the captures'
+/// lengths and number; then `trials` and `events`, which are small, whole.
+/// A capture that changed since it was read is an error naming it, and
+/// the folder is not written.
+pub fn write_tables(dir: &Path, captures: Vec<Ingested>, command: &str) -> Result<(), TableError> {
+    let mut trials = TrialRows::default();
+    let mut events = EventRows::default();
+    let mut sources = Vec::with_capacity(captures.len());
+    for c in captures {
+        trials.append(c.trials);
+        events.append(c.events);
+        sources.push(c.markers);
     }
+    crate::tables::write_all_streaming(
+        dir,
+        "markers",
+        |out| {
+            let mut batch = MarkerRows::default();
+            for s in &sources {
+                s.write(&mut batch, out)?;
+            }
+            out.write(batch.table())
+        },
+        &[trials.table(), events.table()],
+        command,
+    )
 }
 
 /// What a run over a folder of captures did with the ones that failed,
@@ -376,64 +533,21 @@ fn walk(
     Ok(())
 }
 
-/// Ingests every file of `files` on `threads` threads (calling `progress`
-/// after each), in the files' order; the first file that cannot be read
-/// is the error, and nothing is returned for the others.
-pub fn ingest_files(
-    files: &[PathBuf],
-    set: &MarkerSet,
-    threads: usize,
-    progress: &(dyn Fn() + Sync),
-) -> c3d::Result<IngestTables> {
-    let mut out = IngestTables::default();
-    for part in ingest_each(files, set, threads, progress) {
-        out.append(part?);
-    }
-    Ok(out)
-}
-
-/// Ingests every file of `files` on `threads` threads (calling `progress`
-/// after each): each file's tables or why it could not be read, in the
-/// files' order.
+/// Reads every file of `files` for `ingest` ([`ingest_file`]) on
+/// `threads` threads (calling `progress` after each): what it keeps of
+/// each file or why it could not be read, in the files' order.
 pub fn ingest_each(
     files: &[PathBuf],
     set: &MarkerSet,
     threads: usize,
     progress: &(dyn Fn() + Sync),
-) -> Vec<c3d::Result<IngestTables>> {
+) -> Vec<c3d::Result<Ingested>> {
     crate::parallel::map(
         files,
         threads,
-        &|path: &PathBuf| {
-            let mut t = IngestTables::default();
-            ingest_file(path, set, &mut t).map(|()| t)
-        },
+        &|path: &PathBuf| ingest_file(path, set),
         progress,
     )
-}
-
-impl IngestTables {
-    /// Appends the rows of `o`.
-    pub fn append(&mut self, o: IngestTables) {
-        self.trials.append(o.trials);
-        let (m, n) = (&mut self.markers, o.markers);
-        m.trial.extend(n.trial);
-        m.frame.extend(n.frame);
-        m.time_s.extend(n.time_s);
-        m.marker.extend(n.marker);
-        m.role.extend(n.role);
-        m.x.extend(n.x);
-        m.y.extend(n.y);
-        m.z.extend(n.z);
-        m.residual.extend(n.residual);
-        m.valid.extend(n.valid);
-        let (e, f) = (&mut self.events, o.events);
-        e.trial.extend(f.trial);
-        e.label.extend(f.label);
-        e.context.extend(f.context);
-        e.time_s.extend(f.time_s);
-        e.frame.extend(f.frame);
-    }
 }
 
 #[cfg(test)]
@@ -467,6 +581,33 @@ mod tests {
         assert_eq!(all.len(), 4);
         let all = expand(std::slice::from_ref(&root), &[&root.join("out")]).unwrap();
         assert_eq!(all.len(), 3);
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_capture_changed_between_its_two_reads_is_named_and_nothing_is_written() {
+        let root = std::env::temp_dir().join(format!("poulaine-changed-{}", std::process::id()));
+        std::fs::create_dir_all(&root).unwrap();
+        let path = root.join("a.c3d");
+        let capture = |x: f32| {
+            let points = c3d::Points {
+                count: 1,
+                frames: 3,
+                values: [x, 0.0, 0.0, 0.5].repeat(3),
+                camera_masks: vec![0; 3],
+            };
+            c3d::C3d::new(100.0, "mm", vec!["M1".into()], points)
+        };
+        c3d::write_file(&capture(1.0), &path, c3d::Storage::Float).unwrap();
+        let read = ingest_file(&path, &MarkerSet::plug_in_gait()).unwrap();
+        c3d::write_file(&capture(2.0), &path, c3d::Storage::Float).unwrap();
+        let out = root.join("out");
+        let e = write_tables(&out, vec![read], "ingest").unwrap_err();
+        assert!(matches!(e, TableError::Input { .. }), "{e}");
+        assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+        assert!(!out.exists());
+        // Nothing left beside it either (the staging folder).
+        assert_eq!(std::fs::read_dir(&root).unwrap().count(), 1);
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -1407,12 +1407,8 @@ fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
         poulaine::ingest::ingest_each(&files, &set, poulaine::parallel::threads(), &|| bar.inc(1));
     bar.finish_and_clear();
     let (good, failed) = split_failures(parts, &files, io.keep_going, "read")?;
-    let mut tables = poulaine::ingest::IngestTables::default();
     let read = good.len();
-    for t in good {
-        tables.append(t);
-    }
-    poulaine::tables::write_all(&io.output, &tables.tables(), "ingest")?;
+    poulaine::ingest::write_tables(&io.output, good, "ingest")?;
     emitln!("{read} captures ingested into {}", io.output.display());
     kept_going(
         failed.len(),
