@@ -778,7 +778,7 @@ pub fn read_parquet(path: &Path, name: &str) -> Result<Frame, ReadError> {
 }
 
 /// Writes each of `tables` as `dir/<name>.parquet`, as one unit
-/// ([`crate::atomic::write_folder`]: a new folder appears whole or not at
+/// ([`crate::atomic::FolderWriter`]: a new folder appears whole or not at
 /// all, and a sealed list of the files that belong together comes last);
 /// `command` names the writer in the seal.
 pub fn write_all(dir: &Path, tables: &[Table], command: &str) -> Result<(), TableError> {
