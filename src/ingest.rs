@@ -598,8 +598,9 @@ mod tests {
             };
             c3d::C3d::new(100.0, "mm", vec!["M1".into()], points)
         };
+        let set = MarkerSet::plug_in_gait();
         c3d::write_file(&capture(1.0), &path, c3d::Storage::Float).unwrap();
-        let read = ingest_file(&path, &MarkerSet::plug_in_gait()).unwrap();
+        let read = ingest_file(&path, &set).unwrap();
         c3d::write_file(&capture(2.0), &path, c3d::Storage::Float).unwrap();
         let out = root.join("out");
         let e = write_tables(&out, vec![read], "ingest").unwrap_err();
@@ -608,6 +609,15 @@ mod tests {
         assert!(!out.exists());
         // Nothing left beside it either (the staging folder).
         assert_eq!(std::fs::read_dir(&root).unwrap().count(), 1);
+        // Into an existing folder: it stays as it was, sealed.
+        let files = ["markers.parquet", "trials.parquet", "events.parquet"];
+        write_tables(&out, vec![ingest_file(&path, &set).unwrap()], "ingest").unwrap();
+        let before = crate::atomic::read_sealed(&out, &files).unwrap();
+        let read = ingest_file(&path, &set).unwrap();
+        c3d::write_file(&capture(3.0), &path, c3d::Storage::Float).unwrap();
+        assert!(write_tables(&out, vec![read], "ingest").is_err());
+        assert_eq!(crate::atomic::read_sealed(&out, &files).unwrap(), before);
+        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 4);
         std::fs::remove_dir_all(&root).unwrap();
     }
 }
