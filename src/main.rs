@@ -1028,6 +1028,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 &|| bar.inc(1),
             )?;
             bar.finish_and_clear();
+            for l in &v.left_out {
+                eprintln!(
+                    "note: walk {} left out of {}: {}",
+                    l.walk, l.method, l.reason
+                );
+            }
             anyhow::ensure!(
                 !v.walks.is_empty(),
                 "{}: no walk could be validated",

@@ -81,6 +81,19 @@ pub struct Validation {
     pub walks: Vec<WalkValidation>,
     /// Per method.
     pub summary: Vec<Summary>,
+    /// Every stored walk not validated, with why.
+    pub left_out: Vec<LeftOut>,
+}
+
+/// A stored walk a validation leaves out, and why.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LeftOut {
+    /// The walk.
+    pub walk: String,
+    /// The method it was left out of, or "all".
+    pub method: String,
+    /// Why.
+    pub reason: String,
 }
 
 /// Settings of a validation.
@@ -421,10 +434,45 @@ pub fn validate(
     } else {
         (HashMap::new(), HashMap::new())
     };
-    let targets: Vec<usize> = (0..walks.len())
-        .filter(|&i| walks[i].step_length_mm.is_some())
-        .take(o.limit.unwrap_or(usize::MAX))
-        .collect();
+    // Every stored walk is validated or named with why it is not: those
+    // the interpolation does not draw on (not in the paper's loop order),
+    // those without a step length, those past --limit.
+    let mut left_out: Vec<LeftOut> = Vec::new();
+    let mut leave = |walk: &str, method: String, reason: String| {
+        left_out.push(LeftOut {
+            walk: walk.to_string(),
+            method,
+            reason,
+        })
+    };
+    {
+        let models = read_table(db, &m, "models")?;
+        let (mw, order) = (
+            models.str("walk").map_err(bad)?,
+            models.str("loop_order").map_err(bad)?,
+        );
+        let loaded: std::collections::HashSet<&str> =
+            walks.iter().map(|w| w.walk.as_str()).collect();
+        for (w, ord) in mw.iter().zip(order) {
+            if !loaded.contains(w.as_str()) {
+                leave(
+                    w,
+                    "all".into(),
+                    format!(
+                        "its characteristic points come in the order {ord}, not the paper's P1 P2 P3 P4, so no synthesis draws on it"
+                    ),
+                );
+            }
+        }
+    }
+    let mut targets: Vec<usize> = Vec::new();
+    for (i, w) in walks.iter().enumerate() {
+        if w.step_length_mm.is_none() {
+            leave(&w.walk, "all".into(), "it has no step length".into());
+        } else if targets.len() < o.limit.unwrap_or(usize::MAX) {
+            targets.push(i);
+        }
+    }
     let subject_of = |w: &StoredWalk| w.subject.clone().unwrap_or_else(|| w.trial.clone());
     // The chain's limits, rest posture and weights, read once.
     let human = crate::synth::species::Species::load("human").ok();
@@ -435,7 +483,7 @@ pub fn validate(
     let results = crate::parallel::map(
         &jobs,
         threads,
-        &|&(i, method): &(usize, Method)| -> Option<WalkValidation> {
+        &|&(i, method): &(usize, Method)| -> Result<WalkValidation, String> {
             let w = &walks[i];
             let pool: Vec<&StoredWalk> = walks
                 .iter()
@@ -445,7 +493,8 @@ pub fn validate(
                             && !(o.leave_subject_out && subject_of(x) == subject_of(w)))
                 })
                 .collect();
-            let coefficients = mean_profile_without(&pool)?;
+            let coefficients = mean_profile_without(&pool)
+                .ok_or("no other walk has a speed profile to time it by")?;
             let posture = match w.posture_deg {
                 (Some(hip), knee) => Posture::Angles {
                     hip_deg: hip,
@@ -456,19 +505,27 @@ pub fn validate(
             let h = Hypotheses {
                 femur_mm: w.femur_mm,
                 tibia_mm: w.tibia_mm,
-                step_length_mm: w.step_length_mm?,
+                step_length_mm: w.step_length_mm.ok_or("it has no step length")?,
                 step_width_mm: w.step_width_mm,
                 posture,
             };
-            let interp = interpolate::interpolate(&pool, &h, method).ok()?;
-            let (cap, idx) = captured(w, samples.get(&w.walk)?)?;
+            let interp = interpolate::interpolate(&pool, &h, method)
+                .map_err(|e| format!("it cannot be interpolated from the others: {e}"))?;
+            let (cap, idx) = captured(
+                w,
+                samples
+                    .get(&w.walk)
+                    .ok_or("its poulaine samples are not in the database")?,
+            )
+            .ok_or("its P1..P4 do not fall on its poulaine samples")?;
             let n = cap.len();
             let syn = timed_loop(&interp.model, &coefficients, n);
             let rms = rms_distance(&syn, &cap);
             let point_errors = [0, 1, 2, 3].map(|k| dist(&interp.model.points[k], &cap[idx[k]]));
             // The same curve timed by the walk's own speed curve.
             let grid = profile::grid();
-            let own = chebyshev::fit(&grid, &w.v_star, profile::DEGREE)?;
+            let own = chebyshev::fit(&grid, &w.v_star, profile::DEGREE)
+                .ok_or("its own speed curve cannot be fitted")?;
             let own_timed = timed_loop(&interp.model, &own, n);
             let timing = rms_distance(&syn, &own_timed);
             let angle_rms = if o.angles {
@@ -537,7 +594,7 @@ pub fn validate(
                 None
             };
             let names = |k: usize| interp.sources[k].iter().map(|s| s.0.clone()).collect();
-            Some(WalkValidation {
+            Ok(WalkValidation {
                 walk: w.walk.clone(),
                 method: method_name(method),
                 poulaine_rms_mm: rms,
@@ -552,7 +609,13 @@ pub fn validate(
         },
         progress,
     );
-    let walks_out: Vec<WalkValidation> = results.into_iter().flatten().collect();
+    let mut walks_out: Vec<WalkValidation> = Vec::new();
+    for (r, &(i, method)) in results.into_iter().zip(&jobs) {
+        match r {
+            Ok(v) => walks_out.push(v),
+            Err(why) => leave(&walks[i].walk, method_name(method), why),
+        }
+    }
     let summary = methods
         .iter()
         .map(|&m| {
@@ -582,6 +645,7 @@ pub fn validate(
     Ok(Validation {
         walks: walks_out,
         summary,
+        left_out,
     })
 }
 

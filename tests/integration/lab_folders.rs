@@ -398,3 +398,24 @@ fn the_main_job_takes_db_builds_options_and_lists_the_captures_that_gave_no_walk
     assert_eq!(m["settings"]["extract"]["max_turn_deg"], 180.0, "{m}");
     assert_eq!(m["settings"]["extract"]["events"], "auto", "{m}");
 }
+
+#[test]
+fn validate_names_every_walk_it_leaves_out() {
+    // One subject: left out, nothing remains to synthesise its walks from.
+    let db = tmp("validate-left-out-db");
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&root().join("fixtures/walks/S01_W1.c3d")),
+    ]));
+    let o = poulaine(&["validate", s(&db), "--leave-subject-out", "--no-angles"]);
+    let err = common::assert_fails_naming(&o, &["no walk could be validated"]);
+    let named = err.lines().filter(|l| l.contains("left out of")).count();
+    // Four walks (two cycles a side), each for nearest and knn4.
+    assert_eq!(named, 8, "{err}");
+    assert!(
+        err.contains("cannot be interpolated from the others") || err.contains("no other walk"),
+        "{err}"
+    );
+}

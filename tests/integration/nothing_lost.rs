@@ -690,3 +690,48 @@ mpath.write_text(json.dumps(m, indent=2))
         &["walks@000000000000", "upgrade"],
     );
 }
+
+#[test]
+fn export_of_a_corrupted_database_writes_nothing() {
+    let db = tmp("export-corrupt-db");
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W1.c3d")),
+    ]));
+    // One object's bytes changed, another removed: each refused, no output.
+    let objects: Vec<std::path::PathBuf> = std::fs::read_dir(db.join("objects"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
+        .collect();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(db.join("versions/v0001.json")).unwrap()).unwrap();
+    // The last table export reads, so that a partial export would have
+    // written the others first.
+    let last = m["tables"]["walks"]["parts"][0]["object"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let victim = objects
+        .iter()
+        .find(|p| p.to_string_lossy().contains(&last))
+        .unwrap();
+    let bytes = std::fs::read(victim).unwrap();
+    let mut bad = bytes.clone();
+    bad[100] ^= 0xff;
+    for (what, content) in [("corrupted", Some(bad)), ("missing", None)] {
+        match &content {
+            Some(b) => std::fs::write(victim, b).unwrap(),
+            None => std::fs::remove_file(victim).unwrap(),
+        }
+        let out = tmp("export-corrupt-out");
+        assert_fails_naming(
+            &poulaine(&["db", "export", s(&db), "-o", s(&out)]),
+            &[&last[..12], what],
+        );
+        assert!(!out.exists(), "{what}: {} was written", out.display());
+    }
+    std::fs::write(victim, &bytes).unwrap();
+}
