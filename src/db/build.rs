@@ -82,11 +82,15 @@ pub fn build(
     // extracted: a build that fails on a bad capture leaves nothing behind.
     let existing = super::store::Db::at(root);
     existing.refuse_lost_current()?;
+    // Captures made under the same settings are skipped; under other ones
+    // they are made again, and the commit replaces their walks.
+    let key = super::manifest::settings_key(&settings);
     let known: HashSet<String> = if existing.exists() {
         existing
             .manifest(existing.current()?)?
             .sources
             .into_iter()
+            .filter(|s| !super::commit::other_settings(key.as_deref(), s.settings_key.as_deref()))
             .map(|s| s.sha256)
             .collect()
     } else {

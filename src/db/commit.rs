@@ -249,6 +249,13 @@ pub struct CommitOutcome {
     pub no_walks: Vec<(String, String)>,
 }
 
+/// Whether a capture recorded under settings `old` must be made again
+/// under `now`: both known and different. A commit without settings
+/// (`db commit --from`), or a source recorded without them, keeps it.
+pub(crate) fn other_settings(now: Option<&str>, old: Option<&str>) -> bool {
+    matches!((now, old), (Some(a), Some(b)) if a != b)
+}
+
 /// The subject key of a trial: its name, or `unnamed-<trial>`.
 fn subject_key(subject: Option<&str>, trial: &str) -> String {
     match subject {
@@ -277,12 +284,15 @@ pub fn commit(
     // the note below names each copy.
     out.notes.extend(input.dedupe()?);
 
-    // Which trials are new.
-    let known: HashMap<&str, u32> = pm
+    // Which trials are new, and which were made with other settings (their
+    // walks are re-extracted and replace the old ones).
+    let key = manifest::settings_key(&settings);
+    let known: HashMap<&str, (u32, Option<&str>)> = pm
         .sources
         .iter()
-        .map(|s| (s.sha256.as_str(), s.added_in))
+        .map(|s| (s.sha256.as_str(), (s.added_in, s.settings_key.as_deref())))
         .collect();
+    let mut replacing: HashSet<String> = HashSet::new();
     let t = &input.trials;
     let (ids, paths, shas) = (
         t.str("trial").map_err(input_err)?,
@@ -292,14 +302,23 @@ pub fn commit(
     let subjects = t.strs("subject").map_err(input_err)?;
     let mut new_rows = Vec::new();
     for i in 0..ids.len() {
-        if let Some(v) = known.get(shas[i].as_str()) {
-            out.notes.push(format!(
-                "{}: already in the database (sha256 {}…, added in v{v:04}), skipped",
-                paths[i],
-                shas[i].get(..12).unwrap_or(&shas[i])
-            ));
-        } else {
-            new_rows.push(i);
+        match known.get(shas[i].as_str()) {
+            Some((v, old)) if !other_settings(key.as_deref(), *old) => {
+                out.notes.push(format!(
+                    "{}: already in the database (sha256 {}…, added in v{v:04}), skipped",
+                    paths[i],
+                    shas[i].get(..12).unwrap_or(&shas[i])
+                ));
+            }
+            Some((v, _)) => {
+                out.notes.push(format!(
+                    "{}: in the database since v{v:04} under other settings: re-extracted, its walks replace the old ones",
+                    paths[i]
+                ));
+                replacing.insert(ids[i].clone());
+                new_rows.push(i);
+            }
+            None => new_rows.push(i),
         }
     }
     if new_rows.is_empty() {
@@ -382,6 +401,73 @@ pub fn commit(
         }
     }
     let mut tables = pm.tables.clone();
+    // The rows of the captures re-extracted leave the parts that hold them.
+    if !replacing.is_empty() {
+        for name in ["trials", "walks", "poulaines", "models"] {
+            let Some(entry) = tables.get_mut(name) else {
+                continue;
+            };
+            let mut kept_parts = Vec::new();
+            for part in &entry.parts {
+                let mut one = pm.clone();
+                one.tables = std::iter::once((
+                    name.to_string(),
+                    TableEntry {
+                        schema: entry.schema.clone(),
+                        rows: part.rows,
+                        parts: vec![part.clone()],
+                    },
+                ))
+                .collect();
+                let f = read_table(db, &one, name)?;
+                let trial = f.str("trial").map_err(input_err)?;
+                let keep: Vec<usize> = (0..f.rows())
+                    .filter(|&r| !replacing.contains(&trial[r]))
+                    .collect();
+                if keep.len() == f.rows() {
+                    kept_parts.push(part.clone());
+                } else if !keep.is_empty() {
+                    let g = f.take(&keep);
+                    let (sha, _) =
+                        db.put_object(&g.encode().map_err(|e| DbError::Input(e.to_string()))?)?;
+                    kept_parts.push(Part {
+                        object: sha,
+                        rows: g.rows() as u64,
+                        subject: part.subject.clone(),
+                        schema: (entry.schema != tables::schema_id(name).unwrap_or_default())
+                            .then(|| tables::schema_id(name).unwrap_or_default()),
+                    });
+                }
+            }
+            // A part rewritten is under the current schema; one kept under
+            // the table's earlier one says so.
+            let current = tables::schema_id(name).unwrap_or_default();
+            if entry.schema != current {
+                for p in &mut kept_parts {
+                    match &p.schema {
+                        Some(s) if *s == current => p.schema = None,
+                        None => p.schema = Some(entry.schema.clone()),
+                        _ => {}
+                    }
+                }
+                entry.schema = current;
+            }
+            entry.rows = kept_parts.iter().map(|p| p.rows).sum();
+            entry.parts = kept_parts;
+        }
+    }
+    // The parent as it stands without them: what the tables over all walks
+    // are rebuilt from.
+    let pm = Manifest {
+        tables: tables.clone(),
+        sources: pm
+            .sources
+            .iter()
+            .filter(|s| !replacing.contains(&s.trial))
+            .cloned()
+            .collect(),
+        ..pm
+    };
     let mut new_walks =
         Frame::empty("walks").ok_or_else(|| DbError::Input("no walks schema".into()))?;
     let mut new_models: Vec<WalkModel> = Vec::new();
@@ -493,6 +579,7 @@ pub fn commit(
             added_in: version,
             no_walk,
             markerset: input.markersets.get(&ids[i]).cloned(),
+            settings_key: key.clone(),
         });
     }
     let subject_of: HashMap<String, String> = sources

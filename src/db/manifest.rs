@@ -67,6 +67,27 @@ pub struct Source {
     /// default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub markerset: Option<String>,
+    /// The identity of the settings its walks were made with
+    /// ([`settings_key`]): a later build with other settings re-extracts
+    /// it; None when the commit recorded no settings (`db commit --from`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings_key: Option<String>,
+}
+
+/// The identity of the settings that decide a capture's walks: the first
+/// 16 hex digits of the sha256 of the marker set, fill and extract
+/// settings (`db build` and `pipeline` record them) as JSON with sorted
+/// keys; None when `settings` holds none of them.
+pub fn settings_key(settings: &serde_json::Value) -> Option<String> {
+    let part: serde_json::Map<String, serde_json::Value> = ["markerset", "fill", "extract"]
+        .iter()
+        .filter_map(|k| Some((k.to_string(), settings.get(*k)?.clone())))
+        .collect();
+    if part.is_empty() {
+        return None;
+    }
+    let text = serde_json::Value::Object(part).to_string();
+    Some(crate::ingest::sha256_hex(text.as_bytes())[..16].to_string())
 }
 
 /// A table of a version: the concatenation of its parts.

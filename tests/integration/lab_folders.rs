@@ -419,3 +419,90 @@ fn validate_names_every_walk_it_leaves_out() {
         "{err}"
     );
 }
+
+#[test]
+fn a_capture_built_again_with_other_settings_replaces_its_walks() {
+    let db = tmp("rebuild-db");
+    let (w1, w2) = (
+        root().join("fixtures/walks/S01_W1.c3d"),
+        root().join("fixtures/walks/S02_W1.c3d"),
+    );
+    // Every cycle turns by more than 0 degrees: S01 gives no walk.
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&w1),
+        "--max-turn",
+        "0",
+    ]));
+    ok(&poulaine(&["db", "build", s(&db), s(&w2)]));
+    let (walks, sources) = walks_per_capture(&db, "rebuild-x1");
+    assert_eq!(walks.get(&w1.display().to_string()).map_or(0, Vec::len), 0);
+    let s1 = sources
+        .iter()
+        .find(|x| x["path"] == w1.display().to_string().as_str())
+        .unwrap();
+    assert!(s1["no_walk"].as_str().unwrap().contains("turns"), "{s1}");
+    // The same settings: skipped, no version.
+    let out = ok(&poulaine(&["db", "build", s(&db), s(&w2)]));
+    assert!(out.contains("no version made"), "{out}");
+    // Other settings: S01 made again, its walks in, said so.
+    let o = poulaine(&["db", "build", s(&db), s(&w1)]);
+    let said = format!("{}{}", ok(&o), String::from_utf8_lossy(&o.stderr));
+    assert!(said.contains("under other settings"), "{said}");
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    let (walks, sources) = walks_per_capture(&db, "rebuild-x2");
+    assert_eq!(
+        walks.get(&w1.display().to_string()).map_or(0, Vec::len),
+        4,
+        "{walks:?}"
+    );
+    assert_eq!(walks.get(&w2.display().to_string()).map_or(0, Vec::len), 4);
+    assert_eq!(sources.len(), 2, "{sources:?}");
+    let s1 = sources
+        .iter()
+        .find(|x| x["path"] == w1.display().to_string().as_str())
+        .unwrap();
+    assert!(s1["no_walk"].is_null(), "{s1}");
+}
+
+#[test]
+fn a_walk_replaced_leaves_its_subjects_other_walks_as_they_were() {
+    let db = tmp("replace-part-db");
+    let (w1, w2) = (
+        root().join("fixtures/walks/S01_W1.c3d"),
+        root().join("fixtures/walks/S01_W2.c3d"),
+    );
+    ok(&poulaine(&["db", "build", s(&db), s(&w1), s(&w2)]));
+    let (before, _) = walks_per_capture(&db, "replace-part-x1");
+    // One capture of the subject made again under settings that keep none
+    // of its cycles: its walks leave the subject's part, the other's stay.
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&w1),
+        "--max-turn",
+        "0",
+    ]));
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    let (after, sources) = walks_per_capture(&db, "replace-part-x2");
+    assert_eq!(after.get(&w1.display().to_string()).map_or(0, Vec::len), 0);
+    assert_eq!(
+        after.get(&w2.display().to_string()),
+        before.get(&w2.display().to_string())
+    );
+    assert_eq!(sources.len(), 2);
+    // Version 1 is as it was.
+    let out = tmp("replace-part-v1");
+    ok(&poulaine(&[
+        "db",
+        "export",
+        s(&db),
+        "--version",
+        "1",
+        "-o",
+        s(&out),
+    ]));
+}
