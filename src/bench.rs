@@ -220,6 +220,9 @@ pub struct ExtractBenchFile {
     pub ms: f64,
     /// Extractions timed.
     pub iterations: u64,
+    /// Mean time to choose the capture's marker set from its labels
+    /// (`--markerset auto`, included in `ms` when that is the set), µs.
+    pub markerset_choice_us: f64,
 }
 
 /// Times the extraction of each of `files` (already read and decoded:
@@ -246,12 +249,23 @@ pub fn bench_extract(
             std::hint::black_box(run());
             iterations += 1;
         }
+        let ms = start.elapsed().as_secs_f64() * 1000.0 / iterations as f64;
+        let labels: Vec<String> = (0..c.points.count)
+            .map(|i| c.normalised_label(i).to_string())
+            .collect();
+        let choose = Instant::now();
+        let mut chosen = 0u64;
+        while choose.elapsed() < Duration::from_millis(200) || chosen < 3 {
+            std::hint::black_box(crate::markerset::MarkerSet::choose(&labels));
+            chosen += 1;
+        }
         out.push(ExtractBenchFile {
             path: path.clone(),
             frames: c.points.frames,
             cycles,
-            ms: start.elapsed().as_secs_f64() * 1000.0 / iterations as f64,
+            ms,
             iterations,
+            markerset_choice_us: choose.elapsed().as_secs_f64() * 1e6 / chosen as f64,
         });
     }
     Ok(out)

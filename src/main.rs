@@ -1196,11 +1196,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             } else {
                 for f in &r {
                     emitln!(
-                        "{:>8.3} ms  {:>6} frames  {:>3} cycles  {}",
+                        "{:>8.3} ms  {:>6} frames  {:>3} cycles  {}  (marker set chosen in {:.0} µs)",
                         f.ms,
                         f.frames,
                         f.cycles,
-                        f.path.display()
+                        f.path.display(),
+                        f.markerset_choice_us
                     );
                 }
             }

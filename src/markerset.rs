@@ -113,11 +113,16 @@ impl MarkerSet {
     /// [`USEFUL_ROLES`], then the first of [`BUILT_IN`]. A few hundred
     /// label comparisons: microseconds a capture.
     pub fn choose(labels: &[String]) -> MarkerSet {
-        let mut best: Option<((usize, usize), MarkerSet)> = None;
-        for (_, text) in BUILT_IN {
-            let Ok(set) = serde_json::from_str::<MarkerSet>(text) else {
-                continue;
-            };
+        // The built-in sets, parsed once per process.
+        static SETS: std::sync::OnceLock<Vec<MarkerSet>> = std::sync::OnceLock::new();
+        let sets = SETS.get_or_init(|| {
+            BUILT_IN
+                .iter()
+                .filter_map(|(_, text)| serde_json::from_str::<MarkerSet>(text).ok())
+                .collect()
+        });
+        let mut best: Option<((usize, usize), &MarkerSet)> = None;
+        for set in sets {
             let has = |r: &str| set.find_role(r, labels).is_some();
             let back = (has("LPSI") && has("RPSI")) || has("SACR");
             let score = (
@@ -128,7 +133,7 @@ impl MarkerSet {
                 best = Some((score, set));
             }
         }
-        best.map_or_else(MarkerSet::plug_in_gait, |(_, s)| s)
+        best.map_or_else(MarkerSet::plug_in_gait, |(_, s)| s.clone())
     }
 
     /// The labels among `labels` that come closest to `role`'s (for an

@@ -30,19 +30,24 @@ pub fn detect_events(g: &GaitInput, up: V3) -> Vec<FootEvent> {
     // The direction of travel, per frame, from the pelvis's motion over
     // ±0.25 s (back-and-forth trials turn).
     let span = ((0.25 * g.rate).round() as usize).max(1);
-    let direction = |f: usize| -> Option<V3> {
-        let a = pelvis_centre(g, f.saturating_sub(span))?;
-        let b = pelvis_centre(g, (f + span).min(n - 1))?;
-        let d = b - a;
-        (d - up * d.dot(&up)).try_normalize(1.0)
-    };
+    // Per frame, once for the four event kinds.
+    let centre: Vec<Option<V3>> = (0..n).map(|f| pelvis_centre(g, f)).collect();
+    let directions: Vec<Option<V3>> = (0..n)
+        .map(|f| {
+            let a = centre[f.saturating_sub(span)]?;
+            let b = centre[(f + span).min(n - 1)]?;
+            let d = b - a;
+            (d - up * d.dot(&up)).try_normalize(1.0)
+        })
+        .collect();
+    let direction = |f: usize| directions[f];
     for (s, side) in ["L", "R"].iter().enumerate() {
         for (strike, role, sign) in [(true, "HEE", 1.0), (false, "TOE", -1.0)] {
             let marker = format!("{side}{role}");
             let lead: Vec<Option<f64>> = (0..n)
                 .map(|f| {
                     let p = g.at(&marker, f)?;
-                    let c = pelvis_centre(g, f)?;
+                    let c = centre[f]?;
                     Some(sign * (p - c).dot(&direction(f)?))
                 })
                 .collect();

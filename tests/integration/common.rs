@@ -64,6 +64,34 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The stdout of `o`, asserting it succeeded (its stdout and stderr in
+/// the failure message).
+pub fn ok(o: &std::process::Output) -> String {
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+/// `p` as a command-line argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Runs a Python `script` with `args` (`POULAINE_PYTHON`, or python3 with
+/// pyarrow: `pip install -r tests/python-requirements.txt`).
+pub fn python(script: &str, args: &[&str]) -> std::process::Output {
+    Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
+        .arg("-c")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("python3 with pyarrow (pip install -r tests/python-requirements.txt)")
+}
+
 /// Runs the `poulaine` binary with `args`.
 pub fn poulaine(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_poulaine"))

@@ -8,22 +8,8 @@ use crate::common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{TmpPath, poulaine, root, tmp};
+use common::{TmpPath, ok, poulaine, root, s, tmp};
 use serde_json::Value;
-
-fn ok(o: &std::process::Output) -> String {
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// The fixture captures of subjects `subjects` (1-based), copied into a
 /// fresh folder.

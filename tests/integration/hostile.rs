@@ -9,21 +9,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{poulaine, root, tmp};
-
-fn ok(o: &std::process::Output) -> String {
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use common::{ok, poulaine, root, s, tmp};
 
 fn fixture(name: &str) -> String {
     root().join("fixtures").join(name).display().to_string()
@@ -244,10 +230,7 @@ import json, sys, pathlib, pyarrow.parquet as pq
 d = pathlib.Path(sys.argv[1])
 print(json.dumps({p.stem: pq.read_table(p).num_rows for p in sorted(d.glob("*.parquet"))}))
 "#;
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(dir)])
-        .output()
-        .unwrap();
+    let o = common::python(script, &[s(dir)]);
     o.status
         .success()
         .then(|| serde_json::from_slice(&o.stdout).unwrap())

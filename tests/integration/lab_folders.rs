@@ -6,33 +6,14 @@ use crate::common;
 
 use std::path::Path;
 
-use common::{poulaine, root, tmp};
+use common::{ok, poulaine, root, s, tmp};
 use poulaine::c3d;
-
-fn ok(o: &std::process::Output) -> String {
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// The rows of an extract folder's cycles, read by pyarrow (an
 /// independent reader) as JSON objects.
 fn cycles(dir: &Path) -> Vec<serde_json::Value> {
     let script = "import json, sys, pyarrow.parquet as pq; print(json.dumps(pq.read_table(sys.argv[1]).to_pylist()))";
-    let o = std::process::Command::new(
-        std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()),
-    )
-    .args(["-c", script, s(&dir.join("cycles.parquet"))])
-    .output()
-    .expect("python3 with pyarrow");
+    let o = common::python(script, &[s(&dir.join("cycles.parquet"))]);
     serde_json::from_str(&ok(&o)).unwrap()
 }
 
@@ -219,12 +200,7 @@ for r in pq.read_table(d / "walks.parquet").to_pylist():
 m = json.loads((d / "manifest.json").read_text())
 print(json.dumps([by, m["sources"]]))
 "#;
-    let o = std::process::Command::new(
-        std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()),
-    )
-    .args(["-c", script, s(&out)])
-    .output()
-    .expect("python3 with pyarrow");
+    let o = common::python(script, &[s(&out)]);
     let v: serde_json::Value = serde_json::from_str(&ok(&o)).unwrap();
     let by = v[0]
         .as_object()

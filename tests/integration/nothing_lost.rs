@@ -8,21 +8,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{assert_fails_naming, poulaine, root, tmp};
-
-fn ok(o: &std::process::Output) -> String {
-    assert!(
-        o.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use common::{assert_fails_naming, ok, poulaine, root, s, tmp};
 
 fn fixture(name: &str) -> std::path::PathBuf {
     root().join("fixtures").join(name)
@@ -40,10 +26,7 @@ for p in sorted(pathlib.Path(sys.argv[1]).glob("*.parquet")):
     out[p.stem] = {"rows": t.num_rows, "types": {f.name: str(f.type) for f in t.schema}}
 print(json.dumps(out))
 "#;
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(export)])
-        .output()
-        .expect("python3 with pyarrow");
+    let o = common::python(script, &[s(export)]);
     serde_json::from_slice(&ok(&o).into_bytes()).unwrap()
 }
 
@@ -122,10 +105,7 @@ for p in m["tables"]["models"]["parts"]:
 mpath.write_text(json.dumps(m, indent=2))
 print(sha)
 "#;
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(&db)])
-        .output()
-        .expect("python3 with pyarrow");
+    let o = common::python(script, &[s(&db)]);
     let sha = ok(&o).trim().to_string();
     let v = ok(&poulaine(&["db", "verify", s(&db)]));
     let all = format!(
@@ -234,10 +214,7 @@ part["rows"] = t.num_rows
 e["rows"] = t.num_rows
 mpath.write_text(json.dumps(m, indent=2))
 "#;
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(&db)])
-        .output()
-        .expect("python3 with pyarrow");
+    let o = common::python(script, &[s(&db)]);
     ok(&o);
     assert_fails_naming(
         &poulaine(&["db", "verify", s(&db)]),
@@ -519,10 +496,7 @@ fn a_forced_vertical_the_data_contradict_is_a_warning_and_what_was_used_is_recor
         "{err}"
     );
     let script = "import sys, pyarrow.parquet as pq; print(pq.read_table(sys.argv[1]).column('vertical').to_pylist())";
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(&out.join("trials.parquet"))])
-        .output()
-        .unwrap();
+    let o = common::python(script, &[s(&out.join("trials.parquet"))]);
     assert_eq!(ok(&o).trim(), "['y']");
     // Not forced: found, no warning.
     let out2 = tmp("vertical-found");
@@ -637,10 +611,7 @@ for part in e["parts"]:
 e["schema"] = "walks@3f81d348afac"
 mpath.write_text(json.dumps(m, indent=2))
 "#;
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(&db)])
-        .output()
-        .expect("python3 with pyarrow");
+    let o = common::python(script, &[s(&db)]);
     ok(&o);
     let v = ok(&poulaine(&["db", "verify", s(&db)]));
     assert!(v.contains("earlier schema walks@3f81d348afac"), "{v}");
@@ -661,10 +632,7 @@ mpath.write_text(json.dumps(m, indent=2))
     let out = tmp("earlier-schema-export");
     ok(&poulaine(&["db", "export", s(&db), "-o", s(&out)]));
     let script = "import sys, pyarrow.parquet as pq; t = pq.read_table(sys.argv[1]); v = t.column('step_width_clinical_mm').to_pylist(); print(sum(x is None for x in v), sum(x is not None for x in v))";
-    let o = Command::new(std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".into()))
-        .args(["-c", script, s(&out.join("walks.parquet"))])
-        .output()
-        .unwrap();
+    let o = common::python(script, &[s(&out.join("walks.parquet"))]);
     let counts = ok(&o);
     let n: Vec<usize> = counts
         .split_whitespace()
