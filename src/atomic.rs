@@ -32,10 +32,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     result
 }
 
-/// The name of the seal a [`write_folder`] leaves last in its folder: which
+/// The name of the seal a [`FolderWriter`] leaves last in its folder: which
 /// files belong together, with their sha256, so that a reader can tell a
 /// whole folder from one a killed writer left mixed.
-pub const SEAL: &str = "tables.json";
+pub const SEAL: &str = "poulaine-tables.json";
 
 /// One file of a folder written as a unit.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq, Eq)]
@@ -60,15 +60,21 @@ pub struct Seal {
 /// at all: the files are written into a hidden staging folder beside it,
 /// renamed into place by [`FolderWriter::finish`]. Into an existing folder
 /// (which may hold other files of the user's, left alone), each file is
-/// written to a temporary name, the old seal removed before the first one
-/// is renamed into place, and the new seal comes last: a writer killed on the way leaves no seal,
-/// and [`read_sealed`] refuses the folder.
+/// written to a temporary name and kept there until `finish`, which
+/// removes the old seal, renames them all into place and writes the new
+/// seal last: an error before `finish` leaves the previous output as it
+/// was, and a writer killed within it leaves no seal, so [`read_sealed`]
+/// refuses the folder. A file named [`SEAL`] that is not poulaine's is
+/// never replaced.
 #[derive(Debug)]
 pub struct FolderWriter {
     dir: PathBuf,
     staging: Option<PathBuf>,
     written_by: String,
     files: Vec<SealedFile>,
+    /// Into an existing folder: each file's temporary and final paths,
+    /// until `finish`.
+    pending: Vec<(PathBuf, PathBuf)>,
 }
 
 impl FolderWriter {
@@ -76,6 +82,18 @@ impl FolderWriter {
     /// the seal (`poulaine 0.1.0 extract`).
     pub fn new(dir: &Path, written_by: &str) -> io::Result<FolderWriter> {
         let staging = if dir.exists() {
+            let seal = dir.join(SEAL);
+            if seal.exists()
+                && fs::read(&seal)
+                    .ok()
+                    .and_then(|b| serde_json::from_slice::<Seal>(&b).ok())
+                    .is_none()
+            {
+                return Err(io::Error::other(format!(
+                    "{} is there and is not poulaine's seal: poulaine will not replace it (write into another folder)",
+                    seal.display()
+                )));
+            }
             None
         } else {
             if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -91,6 +109,7 @@ impl FolderWriter {
             staging,
             written_by: written_by.to_string(),
             files: Vec::new(),
+            pending: Vec::new(),
         })
     }
 
@@ -109,22 +128,13 @@ impl FolderWriter {
         let result = (|| {
             write(&path)?;
             File::open(&path)?.sync_all()?;
-            let sha256 = sha256_of_file(&path)?;
-            if self.staging.is_none() {
-                // The old seal goes before the first file is replaced: the
-                // folder is whole (old) until then, unsealed from then on.
-                if self.files.is_empty() {
-                    match fs::remove_file(self.dir.join(SEAL)) {
-                        Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
-                        _ => {}
-                    }
-                }
-                fs::rename(&path, self.dir.join(name))?;
-            }
-            Ok(sha256)
+            sha256_of_file(&path)
         })();
         match result {
             Ok(sha256) => {
+                if self.staging.is_none() {
+                    self.pending.push((path, self.dir.join(name)));
+                }
                 self.files.push(SealedFile {
                     file: name.to_string(),
                     sha256,
@@ -160,17 +170,32 @@ impl FolderWriter {
                 }
                 result
             }
-            None => write_atomic(&self.dir.join(SEAL), &bytes),
+            None => {
+                // Whole (the old output) until the seal goes, unsealed while
+                // the files are renamed in, whole (the new) with the seal.
+                match fs::remove_file(self.dir.join(SEAL)) {
+                    Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
+                    _ => {}
+                }
+                for (tmp, path) in std::mem::take(&mut self.pending) {
+                    fs::rename(&tmp, &path)?;
+                }
+                write_atomic(&self.dir.join(SEAL), &bytes)
+            }
         }
     }
 }
 
 impl Drop for FolderWriter {
     /// A writer dropped unfinished (an error on the way) leaves no staging
-    /// folder behind.
+    /// folder and no temporary file behind, and the previous output as it
+    /// was.
     fn drop(&mut self) {
         if let Some(staging) = &self.staging {
             let _ = fs::remove_dir_all(staging);
+        }
+        for (tmp, _) in &self.pending {
+            let _ = fs::remove_file(tmp);
         }
     }
 }
@@ -197,7 +222,7 @@ fn write_synced(path: &Path, bytes: &[u8]) -> io::Result<()> {
     f.sync_all()
 }
 
-/// The files `names` of a folder [`write_folder`] wrote, checked against
+/// The files `names` of a folder a [`FolderWriter`] wrote, checked against
 /// its seal: each one listed there, its bytes hashing as the seal says.
 /// The error says what is wrong in words a user can act on.
 pub fn read_sealed(dir: &Path, names: &[&str]) -> Result<Vec<Vec<u8>>, String> {

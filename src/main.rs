@@ -440,6 +440,8 @@ impl ExtractArgs {
             "vertical": self.vertical.map(|v| format!("{:?}", v).to_lowercase()),
             "events": self.events.map_or("default".to_string(), |e| format!("{:?}", e).to_lowercase()),
             "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
+            // What the sheet holds decides the walks, not where it lies.
+            "subjects_sha256": self.subjects.as_ref().and_then(|p| std::fs::read(p).ok()).map(|b| poulaine::ingest::sha256_hex(&b)),
             "direction": self.direction,
             "treadmill": self.treadmill,
             "max_turn_deg": self.max_turn,
@@ -1482,7 +1484,9 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
             );
             let mut input = db::Extracted::empty();
             for dir in &from {
-                input.append(db::Extracted::read_dir(dir)?)?;
+                for note in input.append(db::Extracted::read_dir(dir)?)? {
+                    eprintln!("note: {note}");
+                }
             }
             let settings = serde_json::json!({
                 "from": from.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),

@@ -103,7 +103,7 @@ pub fn build(
     let parts = crate::parallel::map(
         &files,
         threads,
-        &|path: &PathBuf| -> Result<Option<(ExtractTables, usize, usize)>, DbError> {
+        &|path: &PathBuf| -> Result<Option<(String, ExtractTables, usize, usize)>, DbError> {
             let t0 = Instant::now();
             let (mut c, sha) =
                 crate::ingest::read_capture(path).map_err(|e| DbError::Input(e.to_string()))?;
@@ -124,10 +124,11 @@ pub fn build(
                 .map_err(|e| DbError::Input(format!("{}: {e}", path.display())))?;
             let t2 = Instant::now();
             let mut tables = ExtractTables::default();
-            extract_capture(path, &c, sha, set, extract_options, &mut tables)
+            extract_capture(path, &c, sha.clone(), set, extract_options, &mut tables)
                 .map_err(|e| DbError::Input(e.to_string()))?;
             time(2, t2);
             Ok(Some((
+                sha,
                 tables,
                 report.gaps.len() - report.unfilled,
                 report.unfilled,
@@ -137,6 +138,9 @@ pub fn build(
     );
     let mut all = ExtractTables::default();
     let mut failed = Vec::new();
+    // The same bytes twice (a file named and inside a folder named, a copy
+    // under another name): one capture, its first copy's rows.
+    let mut seen: std::collections::HashMap<String, &PathBuf> = std::collections::HashMap::new();
     for (p, path) in parts.into_iter().zip(&files) {
         let p = match p {
             Ok(p) => p,
@@ -146,7 +150,15 @@ pub fn build(
             }
         };
         match p {
-            Some((t, filled, left)) => {
+            Some((sha, _, _, _)) if seen.contains_key(&sha) => {
+                out.commit.notes.push(format!(
+                    "{}: the same bytes as {}, skipped (one capture, stored once)",
+                    path.display(),
+                    seen[&sha].display()
+                ));
+            }
+            Some((sha, t, filled, left)) => {
+                seen.insert(sha, path);
                 out.captures += 1;
                 out.gaps_filled += filled;
                 out.gaps_left += left;

@@ -214,14 +214,46 @@ impl Extracted {
         Ok(notes)
     }
 
-    /// Appends `o`'s rows.
-    pub fn append(&mut self, o: Extracted) -> Result<(), DbError> {
+    /// Appends `o`'s rows, except those of a capture already here (the
+    /// same capture in two extract folders, perhaps extracted otherwise:
+    /// its rows come from the first folder alone, never a mix of both).
+    /// Returns a note per capture left out.
+    pub fn append(&mut self, o: Extracted) -> Result<Vec<String>, DbError> {
         let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+        let here: HashSet<String> = self
+            .trials
+            .str("trial")
+            .map_err(e)?
+            .iter()
+            .cloned()
+            .collect();
+        let mut notes = Vec::new();
+        let mut o = o;
+        let ids = o.trials.str("trial").map_err(e)?;
+        if ids.iter().any(|t| here.contains(t)) {
+            let paths = o.trials.str("path").map_err(e)?;
+            for (t, p) in ids.iter().zip(paths) {
+                if here.contains(t) {
+                    notes.push(format!(
+                        "{p}: the same bytes as a capture of an earlier folder, skipped (its rows are taken from that folder alone)"
+                    ));
+                }
+            }
+            let keep = |f: &Frame| -> Result<Frame, DbError> {
+                let t = f.str("trial").map_err(e)?;
+                let rows: Vec<usize> = (0..t.len()).filter(|&i| !here.contains(&t[i])).collect();
+                Ok(f.take(&rows))
+            };
+            o.trials = keep(&o.trials)?;
+            o.cycles = keep(&o.cycles)?;
+            o.poulaines = keep(&o.poulaines)?;
+        }
         self.trials.append(o.trials).map_err(e)?;
         self.cycles.append(o.cycles).map_err(e)?;
         self.no_walks.extend(o.no_walks);
         self.markersets.extend(o.markersets);
-        self.poulaines.append(o.poulaines).map_err(e)
+        self.poulaines.append(o.poulaines).map_err(e)?;
+        Ok(notes)
     }
 }
 

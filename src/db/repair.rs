@@ -16,26 +16,37 @@ pub fn repair(db: &Db) -> Result<Vec<String>, DbError> {
         message: "versions/ holds no manifest: not a poulaine database (make one with `poulaine db init`)".into(),
     })?;
     let mut lines = Vec::new();
-    for v in (0..=last).rev() {
-        let sound = db.manifest(v).and_then(|m| {
+    let reads_back = |v: u32| {
+        db.manifest(v).and_then(|m| {
             TABLES
                 .iter()
                 .try_for_each(|t| read_table(db, &m, t).map(|_| ()))
-        });
-        match sound {
+        })
+    };
+    // A sound CURRENT stays: a manifest above it is an interrupted commit's,
+    // not a version to make current.
+    if let Ok(v) = db.current()
+        && reads_back(v).is_ok()
+    {
+        lines.push(format!(
+            "CURRENT names v{v:04}, which reads back whole: nothing to repair{}",
+            if last > v {
+                format!(" (the manifests above it, up to v{last:04}, are interrupted commits'; the next commit replaces them)")
+            } else {
+                String::new()
+            }
+        ));
+        return Ok(lines);
+    }
+    for v in (0..=last).rev() {
+        match reads_back(v) {
             Err(e) => lines.push(format!("v{v:04} passed over: {e}",)),
             Ok(()) => {
                 let name = manifest::file_name(v);
-                if db.current().ok() == Some(v) {
-                    lines.push(format!(
-                        "CURRENT already names v{v:04}, the latest sound version: nothing to repair"
-                    ));
-                } else {
-                    db.set_current(v)?;
-                    lines.push(format!(
-                        "CURRENT now names v{v:04} (versions/{name}), the latest version that reads back whole"
-                    ));
-                }
+                db.set_current(v)?;
+                lines.push(format!(
+                    "CURRENT now names v{v:04} (versions/{name}), the latest version that reads back whole"
+                ));
                 return Ok(lines);
             }
         }

@@ -272,7 +272,11 @@ fn a_killed_extract_leaves_a_folder_db_commit_either_takes_whole_or_refuses() {
                 )
                 .unwrap();
             }
-            std::fs::copy(earlier.join("tables.json"), d.join("tables.json")).unwrap();
+            std::fs::copy(
+                earlier.join("poulaine-tables.json"),
+                d.join("poulaine-tables.json"),
+            )
+            .unwrap();
             let mut c = Command::new(bin);
             c.args(["extract", &walks, "-o", s(&d)]);
             dirs.borrow_mut().push(d);
@@ -304,7 +308,7 @@ fn a_killed_extract_leaves_a_folder_db_commit_either_takes_whole_or_refuses() {
             } else {
                 let err = String::from_utf8_lossy(&o.stderr);
                 assert!(
-                    err.contains("tables.json")
+                    err.contains("poulaine-tables.json")
                         || err.contains("not of one run")
                         || err.contains("not the file"),
                     "kill {k}: {err}"

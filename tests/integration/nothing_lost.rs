@@ -703,3 +703,87 @@ fn export_of_a_corrupted_database_writes_nothing() {
     }
     std::fs::write(victim, &bytes).unwrap();
 }
+
+#[test]
+fn one_capture_in_two_extract_folders_is_taken_from_the_first_alone() {
+    // The same capture extracted two ways: every cycle kept in A, every
+    // cycle skipped as a turn in B. Committed together, B adds nothing to
+    // A's rows (never a mix of the two).
+    let (a, b) = (tmp("two-ways-a"), tmp("two-ways-b"));
+    let w = fixture("walks/S01_W1.c3d");
+    ok(&poulaine(&["extract", s(&w), "-o", s(&a)]));
+    ok(&poulaine(&[
+        "extract",
+        s(&w),
+        "-o",
+        s(&b),
+        "--max-turn",
+        "0",
+    ]));
+    let (ab, ba, one) = (tmp("two-ways-ab"), tmp("two-ways-ba"), tmp("two-ways-one"));
+    for (db, from) in [(&ab, [&a, &b]), (&ba, [&b, &a])] {
+        ok(&poulaine(&["db", "init", s(db)]));
+        let o = poulaine(&[
+            "db",
+            "commit",
+            s(db),
+            "--from",
+            s(from[0]),
+            "--from",
+            s(from[1]),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        ok(&o);
+        assert!(
+            err.contains("the same bytes as a capture of an earlier folder"),
+            "{err}"
+        );
+        ok(&poulaine(&["db", "verify", s(db)]));
+    }
+    ok(&poulaine(&["db", "init", s(&one)]));
+    ok(&poulaine(&["db", "commit", s(&one), "--from", s(&a)]));
+    let walks = |db: &Path| {
+        let v: serde_json::Value =
+            serde_json::from_str(&ok(&poulaine(&["db", "show", s(db), "--json"]))).unwrap();
+        v["tables"]["walks"]["rows"].as_u64().unwrap()
+    };
+    assert_eq!(walks(&ab), walks(&one));
+    assert_eq!(walks(&ba), 0);
+}
+
+#[test]
+fn a_file_named_as_the_seal_that_is_not_poulaines_is_never_replaced() {
+    let d = tmp("foreign-seal");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("poulaine-tables.json"), "the lab's own notes\n").unwrap();
+    assert_fails_naming(
+        &poulaine(&["extract", s(&fixture("walks/S01_W1.c3d")), "-o", s(&d)]),
+        &["poulaine-tables.json", "not poulaine's seal"],
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("poulaine-tables.json")).unwrap(),
+        "the lab's own notes\n"
+    );
+    assert!(!d.join("cycles.parquet").exists());
+}
+
+#[test]
+fn repair_leaves_a_sound_current_as_it_is() {
+    let db = two_versions("repair-sound");
+    // An interrupted commit's manifest above CURRENT: not made current.
+    std::fs::copy(
+        db.join("versions/v0002.json"),
+        db.join("versions/v0003.json"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(db.join("versions/v0003.json"))
+        .unwrap()
+        .replace("\"version\": 2", "\"version\": 3");
+    std::fs::write(db.join("versions/v0003.json"), text).unwrap();
+    let out = ok(&poulaine(&["db", "repair", s(&db)]));
+    assert!(out.contains("nothing to repair"), "{out}");
+    assert_eq!(
+        std::fs::read_to_string(db.join("CURRENT")).unwrap().trim(),
+        "v0002"
+    );
+}
