@@ -14,7 +14,7 @@ use crate::c3d::C3d;
 use crate::fill::cascade::FillOptions;
 use crate::fill::file::fill_capture;
 use crate::fill::report::FillReport;
-use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture};
+use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture_accounted};
 use crate::markerset::MarkerSet;
 
 /// How `db build`'s messages name what it does with a failed capture.
@@ -124,7 +124,7 @@ pub fn build(
                 .map_err(|e| DbError::Input(format!("{}: {e}", path.display())))?;
             let t2 = Instant::now();
             let mut tables = ExtractTables::default();
-            extract_capture(path, &c, sha.clone(), set, extract_options, &mut tables)
+            extract_capture_accounted(path, &c, sha.clone(), set, extract_options, &mut tables)
                 .map_err(|e| DbError::Input(e.to_string()))?;
             time(2, t2);
             Ok(Some((

@@ -250,6 +250,39 @@ pub fn why_no_walk(
     }
 }
 
+/// [`extract_capture`], a capture that can be read but not analysed (no
+/// pelvis, no knee or ankle landmarks, a joint width missing, no vertical)
+/// accounted for as one that gives no walk, with the reason, instead of
+/// an error: a build over a lab's folder stores what it can and names the
+/// rest ([`ExtractTables::no_walks`]).
+pub fn extract_capture_accounted(
+    path: &Path,
+    c: &crate::c3d::C3d,
+    sha: String,
+    set: &MarkerSet,
+    o: &ExtractOptions,
+    out: &mut ExtractTables,
+) -> Result<(), ExtractError> {
+    match extract_capture(path, c, sha.clone(), set, o, out) {
+        Err(ExtractError::Capture { message, .. }) => {
+            let g = gait_input(c, set);
+            let id = crate::ingest::trial_id(&sha);
+            let vertical = o.vertical.or_else(|| find_vertical(&g));
+            out.trials.push(
+                path,
+                c,
+                sha,
+                vertical,
+                crate::fill::markers::marker_count(c),
+            );
+            out.markersets.push((id.clone(), g.markerset.clone()));
+            out.no_walks.push((id, path.display().to_string(), message));
+            Ok(())
+        }
+        r => r,
+    }
+}
+
 /// Extracts the capture at `path` into `out`.
 pub fn extract_file(
     path: &Path,

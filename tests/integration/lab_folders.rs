@@ -350,26 +350,37 @@ fn turning_cycles_are_not_stored_as_straight_walks_unless_asked() {
 
 #[test]
 fn the_main_job_takes_db_builds_options_and_lists_the_captures_that_gave_no_walk() {
-    // Padova's landmarks and Western Australia's clusters: the first
-    // builds, the second cannot (no knee or ankle landmark).
+    // Padova's landmarks and Western Australia's clusters, with the
+    // defaults: the first builds, the second gives no walk (no knee or
+    // ankle landmark), and the report says so.
     let out = tmp("pipeline-motonms");
-    let o = poulaine(&[
+    ok(&poulaine(&[
         "pipeline",
         s(&gait_data().join("motonms")),
         "-o",
         s(&out),
-        "--keep-going",
+    ]));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Captures that gave no walk"), "{report}");
+    let line = report
+        .lines()
+        .find(|l| l.contains("Fast Walking.c3d") && l.contains("no walk"))
+        .unwrap_or_else(|| panic!("{report}"));
+    assert!(line.contains("static calibration"), "{line}");
+    // db build's options, recorded in the manifest.
+    let out2 = tmp("pipeline-motonms-options");
+    ok(&poulaine(&[
+        "pipeline",
+        s(&gait_data().join("motonms/UNIPD")),
+        "-o",
+        s(&out2),
         "--max-turn",
         "180",
         "--events",
         "auto",
-    ]);
-    let err = common::assert_fails_naming(&o, &["Fast Walking.c3d", "could not be built"]);
-    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("Captures that gave no walk"), "{err}");
-    assert!(report.contains("Fast Walking.c3d"), "{report}");
+    ]));
     let m: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("db/versions/v0001.json")).unwrap())
+        serde_json::from_slice(&std::fs::read(out2.join("db/versions/v0001.json")).unwrap())
             .unwrap();
     assert_eq!(m["settings"]["extract"]["max_turn_deg"], 180.0, "{m}");
     assert_eq!(m["settings"]["extract"]["events"], "auto", "{m}");
