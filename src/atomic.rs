@@ -249,7 +249,7 @@ pub fn read_sealed(dir: &Path, names: &[&str]) -> Result<Vec<Vec<u8>>, String> {
                 .ok_or_else(|| format!("{}: {SEAL} does not list {name}", dir.display()))?;
             let path = dir.join(name);
             let bytes = fs::read(&path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-            if crate::ingest::sha256_hex(&bytes) != entry.sha256 {
+            if crate::hash::sha256_hex(&bytes) != entry.sha256 {
                 return Err(format!(
                     "{}: not the file {SEAL} lists (another run replaced it, or it was edited); the folder's tables do not belong together, write it again",
                     path.display()

@@ -4,21 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
-use sha2::{Digest, Sha256};
-
 use crate::c3d;
 use crate::gait::frame::find_vertical;
 use crate::gait::gait_input;
 use crate::markerset::MarkerSet;
 use crate::tables::{Table, TableError, TableWriter, Values};
 
-/// The hex sha256 of `bytes`.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
+pub use crate::hash::sha256_hex;
 
 /// Reads the capture at `path` and the sha256 of its bytes (read once).
 pub fn read_capture(path: &Path) -> c3d::Result<(c3d::C3d, String)> {

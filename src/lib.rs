@@ -14,6 +14,7 @@ pub mod db;
 pub mod fill;
 pub mod fixtures;
 pub mod gait;
+pub mod hash;
 pub mod ingest;
 pub mod inspect;
 pub mod markerset;

@@ -64,7 +64,7 @@ pub fn schema_id(name: &str) -> Option<String> {
     let text = schema_text(name)?;
     Some(format!(
         "{name}@{}",
-        &crate::ingest::sha256_hex(text.as_bytes())[..12]
+        &crate::hash::sha256_hex(text.as_bytes())[..12]
     ))
 }
 

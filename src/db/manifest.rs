@@ -87,7 +87,7 @@ pub fn settings_key(settings: &serde_json::Value) -> Option<String> {
         return None;
     }
     let text = serde_json::Value::Object(part).to_string();
-    Some(crate::ingest::sha256_hex(text.as_bytes())[..16].to_string())
+    Some(crate::hash::sha256_hex(text.as_bytes())[..16].to_string())
 }
 
 /// A table of a version: the concatenation of its parts.

@@ -294,10 +294,10 @@ impl Db {
     /// Stores `bytes` as an object and returns its sha256, and whether it
     /// was written (false: an object with these bytes was there).
     pub(crate) fn put_object(&self, bytes: &[u8]) -> Result<(String, bool), DbError> {
-        let sha = crate::ingest::sha256_hex(bytes);
+        let sha = crate::hash::sha256_hex(bytes);
         let path = self.object_path(&sha);
         if let Ok(existing) = std::fs::read(&path)
-            && crate::ingest::sha256_hex(&existing) == sha
+            && crate::hash::sha256_hex(&existing) == sha
         {
             return Ok((sha, false));
         }
@@ -318,7 +318,7 @@ impl Db {
                 format!("cannot read {}: {e}", path.display())
             },
         })?;
-        let got = crate::ingest::sha256_hex(&bytes);
+        let got = crate::hash::sha256_hex(&bytes);
         if got != sha {
             return Err(DbError::Object {
                 db: self.root.display().to_string(),
