@@ -310,6 +310,13 @@ pub fn commit(
     let _lock = db.lock()?;
     let parent = db.current()?;
     let pm = db.manifest(parent)?;
+    // The parts the parent holds, checked when it was made: the read-back
+    // below reads the others, this commit's.
+    let parent_parts: HashSet<(String, String)> = pm
+        .tables
+        .iter()
+        .flat_map(|(t, e)| e.parts.iter().map(move |p| (t.clone(), p.object.clone())))
+        .collect();
     let mut out = CommitOutcome::default();
     let input_err = |e: crate::tables::ReadError| DbError::Input(e.to_string());
     // The same bytes twice are one capture: its first rows are kept, and
@@ -650,15 +657,44 @@ pub fn commit(
         sources,
         tables,
     };
-    // Read back: a version its own reader would refuse never becomes
-    // current (the objects stay, unreferenced, and are harmless).
+    // Read back what this commit wrote (each new part: its hash, schema and
+    // rows) and every table's row count: a version its own reader would
+    // refuse never becomes current (the objects stay, unreferenced, and
+    // are harmless). The parent's parts were read back when it was made,
+    // so a commit costs what it adds, not what the database holds.
+    let refused = |e: String| DbError::Store {
+        db: db.root.display().to_string(),
+        message: format!(
+            "version {version} would not read back, so it was not made ({e}); v{parent:04} stays current"
+        ),
+    };
     for name in manifest::TABLES {
-        read_table(db, &m, name).map_err(|e| DbError::Store {
-            db: db.root.display().to_string(),
-            message: format!(
-                "version {version} would not read back, so it was not made ({e}); v{parent:04} stays current"
-            ),
-        })?;
+        let entry = m
+            .tables
+            .get(name)
+            .ok_or_else(|| refused(format!("no table {name}")))?;
+        if entry.parts.iter().map(|p| p.rows).sum::<u64>() != entry.rows {
+            return Err(refused(format!(
+                "table {name}: its parts' rows do not add up to {}",
+                entry.rows
+            )));
+        }
+        for part in &entry.parts {
+            if parent_parts.contains(&(name.to_string(), part.object.clone())) {
+                continue;
+            }
+            let mut one = m.clone();
+            one.tables = std::iter::once((
+                name.to_string(),
+                TableEntry {
+                    schema: entry.schema.clone(),
+                    rows: part.rows,
+                    parts: vec![part.clone()],
+                },
+            ))
+            .collect();
+            read_table(db, &one, name).map_err(|e| refused(e.to_string()))?;
+        }
     }
     db.write_manifest(&m)?;
     crash_point();
