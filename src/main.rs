@@ -412,8 +412,8 @@ struct ExtractArgs {
     /// forces overground.
     #[arg(long)]
     treadmill: Option<String>,
-    /// Most a cycle's heading may turn, degrees (its mid-hip direction over its second
-    /// half against its first): a turning cycle is skipped, not stored as a straight
+    /// Most a cycle's heading may turn, degrees (the pelvis's heading at the next foot
+    /// strike against the strike): a turning cycle is skipped, not stored as a straight
     /// walk; 180 keeps every turn.
     #[arg(long, default_value_t = poulaine::gait::cycles::MAX_TURN_DEG, value_parser = turn_degrees)]
     max_turn: f64,
