@@ -539,7 +539,7 @@ impl<'a> Polyline<'a> {
 
 /// The two-sided distance of `model` to the captured `path`: the RMS of
 /// the samples' distances to the curve and of the curve's distances to
-/// the path beyond [`PATH_TOLERANCE_MM`] (16 points a segment), each side
+/// the path beyond `PATH_TOLERANCE_MM` (16 points a segment), each side
 /// weighted equally, mm.
 pub fn symmetric_rms(model: &HermiteLoop, path: &[P3], params: &[(usize, f64)]) -> f64 {
     let polyline = Polyline::new(path);

@@ -369,10 +369,10 @@ fn truncated_regression(
     Some(vb)
 }
 
-/// Iterations of [`leading_subspace`].
+/// Iterations of `leading_subspace`.
 pub const SUBSPACE_ITERATIONS: usize = 6;
 
-/// Directions beyond the `k` wanted that [`leading_subspace`] iterates
+/// Directions beyond the `k` wanted that `leading_subspace` iterates
 /// with (the k-th converges as (λ(k+p+1) / λk) per iteration).
 pub const OVERSAMPLING: usize = 2;
 
@@ -478,7 +478,7 @@ enum NeighbourSearch {
     Tree(KdTree),
 }
 
-/// Queries from which the [`KdTree`] is built.
+/// Queries from which the `KdTree` is built.
 pub const TREE_MIN_QUERIES: usize = 60;
 
 impl NeighbourSearch {

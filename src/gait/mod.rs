@@ -4,7 +4,7 @@
 //!
 //! Every stage is a free function on plain data: [`input::GaitInput`]
 //! (marker roles, anthropometry, events, decoded once from the C3D) →
-//! [`centres::joint_centres`] → [`events::foot_events`] →
+//! [`centres::joint_centres`] → [`events::detect_events`] (or the file's, completed by [`events::complete_events`]) →
 //! [`cycles::extract_cycles`].
 
 pub mod centres;

@@ -95,7 +95,7 @@ pub struct Data {
     pub knees: [Vector3<f64>; 2],
     /// Ankle joint centres.
     pub ankles: [Vector3<f64>; 2],
-    /// Each DOF's axis in F, signed so that dR/dθ = [axis]× R.
+    /// Each DOF's axis in F, signed so that dR/dθ = `[axis]×` R.
     pub axes: [Vector3<f64>; DOF],
     /// ∂X/∂θ at the last configuration.
     pub jacobian: Jacobian,
