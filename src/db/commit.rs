@@ -10,7 +10,7 @@ use std::path::Path;
 
 use super::manifest::{self, FORMAT, FORMAT_VERSION, Manifest, Part, Source, TableEntry};
 use super::model::{self, WalkModel};
-use super::read::read_table;
+use super::read::{read_part, read_table};
 use super::store::crash_point;
 use super::{Db, DbError};
 use crate::tables::{self, Frame, Values};
@@ -448,17 +448,7 @@ pub fn commit(
             };
             let mut kept_parts = Vec::new();
             for part in &entry.parts {
-                let mut one = pm.clone();
-                one.tables = std::iter::once((
-                    name.to_string(),
-                    TableEntry {
-                        schema: entry.schema.clone(),
-                        rows: part.rows,
-                        parts: vec![part.clone()],
-                    },
-                ))
-                .collect();
-                let f = read_table(db, &one, name)?;
+                let f = read_part(db, &pm, name, &entry.schema, part)?;
                 let trial = f.str("trial").map_err(input_err)?;
                 let keep: Vec<usize> = (0..f.rows())
                     .filter(|&r| !replacing.contains(&trial[r]))
@@ -683,17 +673,7 @@ pub fn commit(
             if parent_parts.contains(&(name.to_string(), part.object.clone())) {
                 continue;
             }
-            let mut one = m.clone();
-            one.tables = std::iter::once((
-                name.to_string(),
-                TableEntry {
-                    schema: entry.schema.clone(),
-                    rows: part.rows,
-                    parts: vec![part.clone()],
-                },
-            ))
-            .collect();
-            read_table(db, &one, name).map_err(|e| refused(e.to_string()))?;
+            read_part(db, &m, name, &entry.schema, part).map_err(|e| refused(e.to_string()))?;
         }
     }
     db.write_manifest(&m)?;

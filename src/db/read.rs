@@ -70,6 +70,32 @@ pub fn read_table(db: &Db, m: &Manifest, name: &str) -> Result<Frame, DbError> {
     read_table_noting(db, m, name, &mut Vec::new())
 }
 
+/// One part of table `name` of manifest `m`, whose entry is under schema
+/// `schema`: its hash, schema and rows checked as [`read_table`] checks
+/// the whole table's.
+pub fn read_part(
+    db: &Db,
+    m: &Manifest,
+    name: &str,
+    schema: &str,
+    part: &super::manifest::Part,
+) -> Result<Frame, DbError> {
+    let one = Manifest {
+        tables: std::iter::once((
+            name.to_string(),
+            TableEntry {
+                schema: schema.to_string(),
+                rows: part.rows,
+                parts: vec![part.clone()],
+            },
+        ))
+        .collect(),
+        sources: Vec::new(),
+        ..m.clone()
+    };
+    read_table(db, &one, name)
+}
+
 /// [`read_table`], with a note in `notes` for each defect of an earlier
 /// writer that it tolerated ([`tables::decode_parquet_noting`]).
 pub fn read_table_noting(
