@@ -13,6 +13,7 @@ mod db;
 mod fill;
 mod fixtures;
 mod gait;
+mod golden;
 mod hostile;
 mod ingest_long;
 mod lab_folders;
