@@ -8,21 +8,10 @@ use crate::c3d;
 use crate::gait::frame::find_vertical;
 use crate::gait::gait_input;
 use crate::markerset::MarkerSet;
+use crate::tables::trials::TrialRows;
 use crate::tables::{Table, TableError, TableWriter, Values};
 
-pub use crate::hash::sha256_hex;
-
-/// Reads the capture at `path` and the sha256 of its bytes (read once).
-pub fn read_capture(path: &Path) -> c3d::Result<(c3d::C3d, String)> {
-    let bytes = std::fs::read(path).map_err(|e| c3d::Error::io(path, "cannot read", e))?;
-    let c = c3d::read_bytes(&bytes).map_err(|e| e.with_path(path))?;
-    Ok((c, sha256_hex(&bytes)))
-}
-
-/// The trial id of a file: the first 16 hex digits of its sha256.
-pub fn trial_id(sha256: &str) -> String {
-    sha256[..16].to_string()
-}
+use crate::capture::{read_capture, trial_id};
 
 /// Columns of `markers`.
 #[derive(Clone, Debug, Default)]
@@ -124,117 +113,6 @@ impl EventRows {
     }
 }
 
-/// Columns of `trials`.
-#[derive(Clone, Debug, Default)]
-pub struct TrialRows {
-    trial: Vec<String>,
-    path: Vec<String>,
-    sha256: Vec<String>,
-    subject: Vec<Option<String>>,
-    rate: Vec<f64>,
-    frames: Vec<i64>,
-    first_frame: Vec<i64>,
-    units: Vec<Option<String>>,
-    vertical: Vec<Option<String>>,
-    markers: Vec<i64>,
-    processing: [Vec<Option<f64>>; 10],
-}
-
-impl TrialRows {
-    /// Adds the trial of capture `c` read from `path` (its `sha256`, its
-    /// decoded gait input `g`, its `markers` trajectories).
-    pub fn push(
-        &mut self,
-        path: &Path,
-        c: &c3d::C3d,
-        sha: String,
-        vertical: Option<crate::gait::frame::Vertical>,
-        markers: usize,
-    ) {
-        let t = self;
-        t.trial.push(trial_id(&sha));
-        t.path.push(path.display().to_string());
-        t.sha256.push(sha);
-        t.subject.push(c.subject());
-        t.rate.push(c.rate);
-        t.frames.push(c.points.frames as i64);
-        t.first_frame.push(i64::from(c.first_frame));
-        t.units.push(c.units.clone());
-        t.vertical.push(vertical.map(|v| v.name()));
-        t.markers.push(markers as i64);
-        for (col, name) in t.processing.iter_mut().zip(PROCESSING) {
-            col.push(
-                c.parameters
-                    .get("PROCESSING", name)
-                    .and_then(|p| p.as_f64()),
-            );
-        }
-    }
-
-    /// Appends the rows of `u`.
-    pub fn append(&mut self, u: TrialRows) {
-        let t = self;
-        t.trial.extend(u.trial);
-        t.path.extend(u.path);
-        t.sha256.extend(u.sha256);
-        t.subject.extend(u.subject);
-        t.rate.extend(u.rate);
-        t.frames.extend(u.frames);
-        t.first_frame.extend(u.first_frame);
-        t.units.extend(u.units);
-        t.vertical.extend(u.vertical);
-        t.markers.extend(u.markers);
-        for (a, b) in t.processing.iter_mut().zip(u.processing) {
-            a.extend(b);
-        }
-    }
-
-    /// The `trials` table.
-    pub fn table(self) -> Table {
-        let t = self;
-        let [bm, h, ll, rl, lk, rk, la, ra, asis, md] = t.processing;
-        Table {
-            name: "trials",
-            columns: vec![
-                ("trial", Values::Str(t.trial)),
-                ("path", Values::Str(t.path)),
-                ("sha256", Values::Str(t.sha256)),
-                ("subject", Values::OptStr(t.subject)),
-                ("rate_hz", Values::F64(t.rate)),
-                ("frames", Values::I64(t.frames)),
-                ("first_frame", Values::I64(t.first_frame)),
-                ("units", Values::OptStr(t.units)),
-                ("vertical", Values::OptStr(t.vertical)),
-                ("markers", Values::I64(t.markers)),
-                ("bodymass_kg", Values::OptF64(bm)),
-                ("height_mm", Values::OptF64(h)),
-                ("leg_length_l_mm", Values::OptF64(ll)),
-                ("leg_length_r_mm", Values::OptF64(rl)),
-                ("knee_width_l_mm", Values::OptF64(lk)),
-                ("knee_width_r_mm", Values::OptF64(rk)),
-                ("ankle_width_l_mm", Values::OptF64(la)),
-                ("ankle_width_r_mm", Values::OptF64(ra)),
-                ("inter_asis_mm", Values::OptF64(asis)),
-                ("marker_diameter_mm", Values::OptF64(md)),
-            ],
-        }
-    }
-}
-
-/// PROCESSING parameters of the trials table, in column order.
-const PROCESSING: [&str; 10] = [
-    "Bodymass",
-    "Height",
-    "LLegLength",
-    "RLegLength",
-    "LKneeWidth",
-    "RKneeWidth",
-    "LAnkleWidth",
-    "RAnkleWidth",
-    "InterAsisDistance",
-    "MarkerDiameter",
-];
-
 /// Rows of `markers` per row group, at least (the last one excepted): a
 /// batch is whole frames, of one capture or several, written as one row
 /// group. Made and encoded, a batch takes some 400 bytes a row (measured
@@ -280,7 +158,7 @@ pub fn ingest_file(path: &Path, set: &MarkerSet) -> c3d::Result<Ingested> {
     let (c, sha) = read_capture(path)?;
     let id = trial_id(&sha);
     let points: Vec<usize> = (0..c.points.count)
-        .filter(|&i| !crate::fill::markers::is_model_output(&c, i))
+        .filter(|&i| !crate::capture::is_model_output(&c, i))
         .collect();
     let labels: Vec<String> = points
         .iter()
@@ -299,7 +177,13 @@ pub fn ingest_file(path: &Path, set: &MarkerSet) -> c3d::Result<Ingested> {
     let vertical = find_vertical(&g);
     drop(g);
     let mut trials = TrialRows::default();
-    trials.push(path, &c, sha.clone(), vertical, points.len());
+    trials.push(
+        path,
+        &c,
+        sha.clone(),
+        vertical.map(|v| v.name()),
+        points.len(),
+    );
     let mut events = EventRows::default();
     for ev in &c.events {
         events.trial.push(id.clone());
@@ -419,112 +303,6 @@ pub fn write_tables(dir: &Path, captures: Vec<Ingested>, command: &str) -> Resul
     )
 }
 
-/// What a run over a folder of captures did with the ones that failed,
-/// for its messages: `verb` is what they could not be ("read",
-/// "extracted", "built"), `kept` what the others were ("written",
-/// "committed"), `keeps` what `--keep-going` does with them ("writes",
-/// "commits").
-#[derive(Clone, Copy, Debug)]
-pub struct RunWords {
-    /// What a failed capture could not be.
-    pub verb: &'static str,
-    /// What happens to the others' outputs.
-    pub kept: &'static str,
-    /// What `--keep-going` does with the others.
-    pub keeps: &'static str,
-}
-
-/// The error of a run over `total` captures of which those of `failed`
-/// (each message naming its file) failed and nothing was kept: with one
-/// capture, its failure alone; else every failure, then how many, with
-/// the hint that `--keep-going` keeps the others when it was not given.
-pub fn failed_captures_message(
-    failed: &[&str],
-    total: usize,
-    words: RunWords,
-    keep_going: bool,
-) -> String {
-    if let ([one], 1) = (failed, total) {
-        return one.to_string();
-    }
-    format!(
-        "{}\n{} of {total} captures could not be {}; nothing was {}{}",
-        failed.join("\n"),
-        failed.len(),
-        words.verb,
-        words.kept,
-        if keep_going {
-            String::new()
-        } else {
-            format!(" (--keep-going {} the others)", words.keeps)
-        }
-    )
-}
-
-/// The error closing a `--keep-going` run over `total` captures whose
-/// `failed` ones could not be `verb`, the others' output being `place`.
-pub fn kept_going_message(failed: usize, total: usize, verb: &str, place: &str) -> String {
-    format!("{failed} of {total} captures could not be {verb}; the others are in {place}")
-}
-
-/// The C3D files of `paths`: files as given, folders' `.c3d` files
-/// (sorted), recursively, except below the folders of `exclude` (an output
-/// folder inside an input one: its copies are not captures).
-pub fn expand(paths: &[PathBuf], exclude: &[&Path]) -> std::io::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            out.extend(c3d_below(p, exclude)?.into_iter().map(|rel| p.join(rel)));
-        } else {
-            out.push(p.clone());
-        }
-    }
-    Ok(out)
-}
-
-/// The `.c3d` files (any case) below `dir`, recursively, as paths relative
-/// to it, sorted; the folders of `exclude` (an output folder inside the
-/// input, say) are not searched. Symbolic links are followed, but a folder
-/// already seen is not entered again, so a link loop cannot hang the walk.
-pub fn c3d_below(dir: &Path, exclude: &[&Path]) -> std::io::Result<Vec<PathBuf>> {
-    let skip: Vec<PathBuf> = exclude
-        .iter()
-        .filter_map(|p| p.canonicalize().ok())
-        .collect();
-    let mut seen = std::collections::HashSet::new();
-    let mut out = Vec::new();
-    walk(dir, Path::new(""), &skip, &mut seen, &mut out)?;
-    out.sort();
-    Ok(out)
-}
-
-fn walk(
-    root: &Path,
-    rel: &Path,
-    skip: &[PathBuf],
-    seen: &mut std::collections::HashSet<PathBuf>,
-    out: &mut Vec<PathBuf>,
-) -> std::io::Result<()> {
-    let here = root.join(rel);
-    let canonical = here.canonicalize()?;
-    if skip.contains(&canonical) || !seen.insert(canonical) {
-        return Ok(());
-    }
-    for e in std::fs::read_dir(&here)? {
-        let e = e?;
-        let (path, name) = (e.path(), e.file_name());
-        if path.is_dir() {
-            walk(root, &rel.join(&name), skip, seen, out)?;
-        } else if path
-            .extension()
-            .is_some_and(|x| x.eq_ignore_ascii_case("c3d"))
-        {
-            out.push(rel.join(name));
-        }
-    }
-    Ok(())
-}
-
 /// Reads every file of `files` for `ingest` ([`ingest_file`]) on
 /// `threads` threads (calling `progress` after each): what it keeps of
 /// each file or why it could not be read, in the files' order.
@@ -545,36 +323,6 @@ pub fn ingest_each(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_walk_finds_nested_captures_and_survives_a_link_loop() {
-        let root = std::env::temp_dir().join(format!("poulaine-walk-{}", std::process::id()));
-        std::fs::create_dir_all(root.join("S01/Session 1")).unwrap();
-        std::fs::create_dir_all(root.join("out")).unwrap();
-        for f in [
-            "a.c3d",
-            "S01/b.C3D",
-            "S01/Session 1/c.c3d",
-            "S01/notes.txt",
-            "out/d.c3d",
-        ] {
-            std::fs::write(root.join(f), b"").unwrap();
-        }
-        // A link back to the top: followed once, never again.
-        #[cfg(unix)]
-        std::os::unix::fs::symlink(&root, root.join("S01/loop")).unwrap();
-        let found = c3d_below(&root, &[&root.join("out")]).unwrap();
-        let want: Vec<PathBuf> = ["S01/Session 1/c.c3d", "S01/b.C3D", "a.c3d"]
-            .iter()
-            .map(PathBuf::from)
-            .collect();
-        assert_eq!(found, want);
-        let all = expand(std::slice::from_ref(&root), &[]).unwrap();
-        assert_eq!(all.len(), 4);
-        let all = expand(std::slice::from_ref(&root), &[&root.join("out")]).unwrap();
-        assert_eq!(all.len(), 3);
-        std::fs::remove_dir_all(&root).unwrap();
-    }
 
     #[test]
     fn a_capture_changed_between_its_two_reads_is_named_and_nothing_is_written() {

@@ -9,6 +9,7 @@
 pub mod atomic;
 pub mod bench;
 pub mod c3d;
+pub mod capture;
 pub mod curve;
 pub mod db;
 pub mod fill;

@@ -441,7 +441,7 @@ impl ExtractArgs {
             "events": self.events.map_or("default".to_string(), |e| format!("{:?}", e).to_lowercase()),
             "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
             // What the sheet holds decides the walks, not where it lies.
-            "subjects_sha256": self.subjects.as_ref().and_then(|p| std::fs::read(p).ok()).map(|b| poulaine::ingest::sha256_hex(&b)),
+            "subjects_sha256": self.subjects.as_ref().and_then(|p| std::fs::read(p).ok()).map(|b| poulaine::hash::sha256_hex(&b)),
             "direction": self.direction,
             "treadmill": self.treadmill,
             "max_turn_deg": self.max_turn,
@@ -1356,7 +1356,7 @@ fn load_markerset(name: &str) -> anyhow::Result<poulaine::markerset::MarkerSet> 
 }
 
 fn c3d_inputs(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let files = poulaine::ingest::expand(inputs, &[])
+    let files = poulaine::capture::expand(inputs, &[])
         .map_err(|e| anyhow::anyhow!("cannot list the inputs: {e}"))?;
     anyhow::ensure!(!files.is_empty(), "no .c3d file in the inputs");
     Ok(files)
@@ -1381,14 +1381,14 @@ fn split_failures<T, E: std::fmt::Display>(
     }
     if !failed.is_empty() && (!keep_going || good.is_empty()) {
         let list: Vec<&str> = failed.iter().map(String::as_str).collect();
-        let words = poulaine::ingest::RunWords {
+        let words = poulaine::capture::RunWords {
             verb,
             kept: "written",
             keeps: "writes",
         };
         anyhow::bail!(
             "{}",
-            poulaine::ingest::failed_captures_message(&list, files.len(), words, keep_going)
+            poulaine::capture::failed_captures_message(&list, files.len(), words, keep_going)
         );
     }
     for why in &failed {
@@ -1403,7 +1403,7 @@ fn kept_going(failed: usize, files: &[PathBuf], verb: &str, place: &str) -> anyh
     anyhow::ensure!(
         failed == 0,
         "{}",
-        poulaine::ingest::kept_going_message(failed, files.len(), verb, place)
+        poulaine::capture::kept_going_message(failed, files.len(), verb, place)
     );
     Ok(())
 }

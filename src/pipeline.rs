@@ -94,7 +94,7 @@ pub fn run(
 ) -> anyhow::Result<Outcome> {
     // The output may lie inside an input folder (`pipeline captures -o
     // captures/report`): its filled copies are not captures of a second run.
-    let files = crate::ingest::expand(inputs, &[out])
+    let files = crate::capture::expand(inputs, &[out])
         .map_err(|e| anyhow::anyhow!("cannot list the captures: {e}"))?;
     anyhow::ensure!(
         !files.is_empty(),

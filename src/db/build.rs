@@ -18,7 +18,7 @@ use crate::gait::extract::{ExtractOptions, ExtractTables, extract_capture_accoun
 use crate::markerset::MarkerSet;
 
 /// How `db build`'s messages name what it does with a failed capture.
-pub const BUILD_WORDS: crate::ingest::RunWords = crate::ingest::RunWords {
+pub const BUILD_WORDS: crate::capture::RunWords = crate::capture::RunWords {
     verb: "built",
     kept: "committed",
     keeps: "commits",
@@ -74,7 +74,7 @@ pub fn build(
     on_filled: OnFilled<'_>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<BuildOutcome, DbError> {
-    let files = crate::ingest::expand(paths, &[])
+    let files = crate::capture::expand(paths, &[])
         .map_err(|e| DbError::Input(format!("cannot list the captures: {e}")))?;
     let mut out = BuildOutcome::default();
     // The captures already in the database, if it exists. A new database
@@ -106,7 +106,7 @@ pub fn build(
         &|path: &PathBuf| -> Result<Option<(String, ExtractTables, usize, usize)>, DbError> {
             let t0 = Instant::now();
             let (mut c, sha) =
-                crate::ingest::read_capture(path).map_err(|e| DbError::Input(e.to_string()))?;
+                crate::capture::read_capture(path).map_err(|e| DbError::Input(e.to_string()))?;
             time(0, t0);
             if known.contains(&sha) {
                 return Ok(None);
@@ -172,7 +172,7 @@ pub fn build(
     }
     if !failed.is_empty() && (!keep_going || out.captures == 0) {
         let list: Vec<&str> = failed.iter().map(|f| f.1.as_str()).collect();
-        return Err(DbError::Input(crate::ingest::failed_captures_message(
+        return Err(DbError::Input(crate::capture::failed_captures_message(
             &list,
             files.len(),
             BUILD_WORDS,

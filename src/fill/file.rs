@@ -96,7 +96,7 @@ impl FolderJob {
         }
         let mut exclude = vec![output];
         exclude.extend(report);
-        let files = crate::ingest::c3d_below(input, &exclude)
+        let files = crate::capture::c3d_below(input, &exclude)
             .map_err(|e| format!("{}: cannot list the folder: {e}", input.display()))?;
         if files.is_empty() {
             return Err(format!(

@@ -3,6 +3,7 @@
 //! and borrowed by every method.
 
 use crate::c3d::C3d;
+use crate::capture::is_model_output;
 
 /// Positions (mm or the file's units) of `count` markers over `frames`
 /// frames, frame-major: sample (f, m) is at `f * count + m`.
@@ -75,39 +76,6 @@ impl Trajectories {
             segments: &self.segments,
         }
     }
-}
-
-/// C3D point groups Vicon and pyCGM2 use for model outputs (angles,
-/// forces, moments, powers...): not trajectories, never filled nor donors.
-const OUTPUT_GROUPS: [&str; 7] = [
-    "ANGLES",
-    "FORCES",
-    "MOMENTS",
-    "POWERS",
-    "SCALARS",
-    "REACTIONS",
-    "MODELED",
-];
-
-/// Whether point `i` of `c3d` is a model output listed in POINT:ANGLES,
-/// POINT:FORCES, ... (labels compared without prefix).
-pub fn is_model_output(c3d: &C3d, i: usize) -> bool {
-    let label = c3d.normalised_label(i);
-    OUTPUT_GROUPS.iter().any(|g| {
-        c3d.parameters.get("POINT", g).is_some_and(|p| {
-            p.as_strings()
-                .iter()
-                .any(|s| crate::c3d::normalise_label(s.trim()) == label)
-        })
-    })
-}
-
-/// The number of marker trajectories of `c3d` (its points that are not
-/// model outputs), without decoding them.
-pub fn marker_count(c3d: &C3d) -> usize {
-    (0..c3d.points.count)
-        .filter(|&i| !is_model_output(c3d, i))
-        .count()
 }
 
 /// The trajectories of every point of `c3d` that is not a model output.

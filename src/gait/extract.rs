@@ -88,7 +88,7 @@ pub enum ExtractError {
 /// cycles).
 #[derive(Clone, Debug, Default)]
 pub struct ExtractTables {
-    trials: crate::ingest::TrialRows,
+    trials: crate::tables::trials::TrialRows,
     cycles: Vec<CycleRow>,
     poulaines: Vec<PoulaineRow>,
     /// Warnings, one line each.
@@ -266,14 +266,14 @@ pub fn extract_capture_accounted(
     match extract_capture(path, c, sha.clone(), set, o, out) {
         Err(ExtractError::Capture { message, .. }) => {
             let g = gait_input(c, set);
-            let id = crate::ingest::trial_id(&sha);
+            let id = crate::capture::trial_id(&sha);
             let vertical = o.vertical.or_else(|| find_vertical(&g));
             out.trials.push(
                 path,
                 c,
                 sha,
-                vertical,
-                crate::fill::markers::marker_count(c),
+                vertical.map(|v| v.name()),
+                crate::capture::marker_count(c),
             );
             out.markersets.push((id.clone(), g.markerset.clone()));
             out.no_walks.push((id, path.display().to_string(), message));
@@ -290,7 +290,7 @@ pub fn extract_file(
     o: &ExtractOptions,
     out: &mut ExtractTables,
 ) -> Result<(), ExtractError> {
-    let (c, sha) = crate::ingest::read_capture(path)?;
+    let (c, sha) = crate::capture::read_capture(path)?;
     extract_capture(path, &c, sha, set, o, out)
 }
 
@@ -305,7 +305,7 @@ pub fn extract_capture(
     o: &ExtractOptions,
     out: &mut ExtractTables,
 ) -> Result<(), ExtractError> {
-    let id = crate::ingest::trial_id(&sha);
+    let id = crate::capture::trial_id(&sha);
     let subject = c.subject();
     let mut g = gait_input(c, set);
     if let Some(sheet) = &o.subjects {
@@ -389,8 +389,9 @@ pub fn extract_capture(
         out.warnings.push(format!("{}: {n}", path.display()));
     }
     out.markersets.push((id.clone(), g.markerset.clone()));
-    let markers = crate::fill::markers::marker_count(c);
-    out.trials.push(path, c, sha, vertical, markers);
+    let markers = crate::capture::marker_count(c);
+    out.trials
+        .push(path, c, sha, vertical.map(|v| v.name()), markers);
     let ff = c.first_frame as usize;
     let mut skipped_reasons = Vec::new();
     for s in skipped {

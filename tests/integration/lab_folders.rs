@@ -214,7 +214,7 @@ print(json.dumps([by, m["sources"]]))
 #[test]
 fn a_real_lab_folder_with_default_options_keeps_its_walks_and_accounts_for_every_capture() {
     let data = gait_data();
-    let captures = poulaine::ingest::expand(std::slice::from_ref(&data), &[]).unwrap();
+    let captures = poulaine::capture::expand(std::slice::from_ref(&data), &[]).unwrap();
     assert!(captures.len() >= 12, "{captures:?}");
     // With the defaults, the whole folder at once.
     let db = tmp("lab-default-db");

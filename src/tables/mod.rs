@@ -2,6 +2,8 @@
 //! types, units and nullability, checked before every write; files
 //! appear whole or not at all.
 
+pub mod trials;
+
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -70,18 +72,18 @@ pub fn schema_id(name: &str) -> Option<String> {
 
 fn schema_text(name: &str) -> Option<&'static str> {
     Some(match name {
-        "trials" => include_str!("../schemas/tables/trials.json"),
-        "markers" => include_str!("../schemas/tables/markers.json"),
-        "events" => include_str!("../schemas/tables/events.json"),
-        "cycles" => include_str!("../schemas/tables/cycles.json"),
-        "poulaines" => include_str!("../schemas/tables/poulaines.json"),
-        "subjects" => include_str!("../schemas/tables/subjects.json"),
-        "walks" => include_str!("../schemas/tables/walks.json"),
-        "models" => include_str!("../schemas/tables/models.json"),
-        "speed_profile" => include_str!("../schemas/tables/speed_profile.json"),
-        "angles" => include_str!("../schemas/tables/angles.json"),
-        "synth_poulaine" => include_str!("../schemas/tables/synth_poulaine.json"),
-        "sweep" => include_str!("../schemas/tables/sweep.json"),
+        "trials" => include_str!("../../schemas/tables/trials.json"),
+        "markers" => include_str!("../../schemas/tables/markers.json"),
+        "events" => include_str!("../../schemas/tables/events.json"),
+        "cycles" => include_str!("../../schemas/tables/cycles.json"),
+        "poulaines" => include_str!("../../schemas/tables/poulaines.json"),
+        "subjects" => include_str!("../../schemas/tables/subjects.json"),
+        "walks" => include_str!("../../schemas/tables/walks.json"),
+        "models" => include_str!("../../schemas/tables/models.json"),
+        "speed_profile" => include_str!("../../schemas/tables/speed_profile.json"),
+        "angles" => include_str!("../../schemas/tables/angles.json"),
+        "synth_poulaine" => include_str!("../../schemas/tables/synth_poulaine.json"),
+        "sweep" => include_str!("../../schemas/tables/sweep.json"),
         _ => return None,
     })
 }
@@ -99,7 +101,7 @@ pub fn earlier_schema_lacks(name: &str, id: &str) -> Option<Vec<String>> {
     struct File {
         schemas: std::collections::BTreeMap<String, Earlier>,
     }
-    let f: File = serde_json::from_str(include_str!("../schemas/tables/earlier.json")).ok()?;
+    let f: File = serde_json::from_str(include_str!("../../schemas/tables/earlier.json")).ok()?;
     let e = f.schemas.get(id)?;
     (e.table == name).then(|| e.lacks.clone())
 }
