@@ -983,7 +983,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             let seconds = t.elapsed().as_secs_f64();
             bar.finish_and_clear();
-            sweep::write_sweep(&output, &rows, &lengths, &widths).map_err(anyhow::Error::msg)?;
+            sweep::write_sweep(&output, &rows).map_err(anyhow::Error::msg)?;
+            poulaine::plot::sweep::draw_heat_maps(&output, &rows, &lengths, &widths)
+                .map_err(anyhow::Error::msg)?;
             let failed = rows.iter().filter(|r| r.error.is_some()).count();
             let reachable = rows.iter().filter(|r| r.reachable).count();
             emitln!(
@@ -1056,23 +1058,26 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let request = walk.request(step_length, step_width, cycles)?;
             let store = poulaine::db::Db::at(&walk.db);
-            let m = poulaine::synth::synthesise(&store, &request, &output)?;
-            for w in m["warnings"].as_array().into_iter().flatten() {
-                eprintln!("warning: {}", w.as_str().unwrap_or(""));
+            let s = poulaine::synth::synthesise(&store, &request, &output)?;
+            poulaine::plot::angles::draw_synthesis(&output, &s.walk, &request.species)
+                .map_err(anyhow::Error::msg)?;
+            let m = &s.report;
+            for w in &m.warnings {
+                eprintln!("warning: {w}");
             }
             emitln!(
                 "{} frames ({} a cycle at {:.1} Hz) into {}: ankle error max {:.2e} mm, limits respected: {}, C1 {:.3e} rad/s3, C2 {:.4} rad, C3 {:.2} J/kg/s (Willems {:.2}), solved in {:.1} ms",
-                m["frames"],
-                m["frames_per_cycle"],
-                m["rate_hz"].as_f64().unwrap_or(0.0),
+                m.frames,
+                m.frames_per_cycle,
+                m.rate_hz,
                 output.display(),
-                m["ankle_error_max_mm"].as_f64().unwrap_or(f64::NAN),
-                m["limits_respected"],
-                m["c1"].as_f64().unwrap_or(f64::NAN),
-                m["c2"].as_f64().unwrap_or(f64::NAN),
-                m["c3"].as_f64().unwrap_or(f64::NAN),
-                m["c3_willems"].as_f64().unwrap_or(f64::NAN),
-                m["solve_ms"].as_f64().unwrap_or(f64::NAN)
+                m.ankle_error_max_mm,
+                m.limits_respected,
+                m.c1,
+                m.c2,
+                m.c3,
+                m.c3_willems,
+                m.solve_ms
             );
         }
         Command::Plot {

@@ -500,30 +500,30 @@ pub fn run(
             rate: 100.0,
         };
         let dir = out.join("synth").join(name);
-        let m = crate::synth::synthesise(&db, &request, &dir)?;
-        let f = |k: &str| m[k].as_f64().unwrap_or(f64::NAN);
-        let limits = if m["limits_respected"] == true {
+        let s = crate::synth::synthesise(&db, &request, &dir)?;
+        crate::plot::angles::draw_synthesis(&dir, &s.walk, &request.species)
+            .map_err(anyhow::Error::msg)?;
+        let m = &s.report;
+        let limits = if m.limits_respected {
             "respected"
         } else {
             "exceeded"
         };
         summary.push(format!(
             "synthesis {name}: ankle error {:.1e} mm, limits {limits}, C2 {:.1e} rad, C3 {:.3} J/kg/s",
-            f("ankle_error_max_mm"),
-            f("c2"),
-            f("c3")
+            m.ankle_error_max_mm, m.c2, m.c3
         ));
         rows.push(vec![
             format!("`{name}`"),
             format!("{femur} / {tibia}"),
             format!("{step_mm} / {width}"),
             format!("{hip} / {knee}"),
-            format!("{:.1e}", f("ankle_error_max_mm")),
+            format!("{:.1e}", m.ankle_error_max_mm),
             limits.to_string(),
-            format!("{:.0}", f("c1")),
-            format!("{:.1e}", f("c2")),
-            format!("{:.3}", f("c3")),
-            m["warnings"].as_array().map_or(0, Vec::len).to_string(),
+            format!("{:.0}", m.c1),
+            format!("{:.1e}", m.c2),
+            format!("{:.3}", m.c3),
+            m.warnings.len().to_string(),
         ]);
         figures.push((name, dir));
         step();
@@ -574,7 +574,8 @@ pub fn run(
         crate::parallel::threads(),
         &step,
     );
-    crate::synth::sweep::write_sweep(&out.join("sweep"), &rows, &lengths, &widths)
+    crate::synth::sweep::write_sweep(&out.join("sweep"), &rows).map_err(anyhow::Error::msg)?;
+    crate::plot::sweep::draw_heat_maps(&out.join("sweep"), &rows, &lengths, &widths)
         .map_err(anyhow::Error::msg)?;
     let reachable = rows.iter().filter(|r| r.reachable).count();
     summary.push(format!(

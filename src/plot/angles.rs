@@ -13,6 +13,24 @@ struct Angles<'a> {
     walk: &'a Walk,
 }
 
+/// Draws a synthesis's figures into its folder `out`: `angles.svg` and
+/// `angles.png` (the paper's Figure 10), `norms.svg` and `norms.png`
+/// (against the normative curves of `species`, Figure 11). The error
+/// names the file.
+pub fn draw_synthesis(
+    out: &Path,
+    walk: &Walk,
+    species: &crate::synth::species::Species,
+) -> Result<(), String> {
+    for ext in ["svg", "png"] {
+        let p = out.join(format!("angles.{ext}"));
+        draw_angles(walk, &p).map_err(|m| format!("{}: {m}", p.display()))?;
+        let p = out.join(format!("norms.{ext}"));
+        draw_norms(walk, species, &p).map_err(|m| format!("{}: {m}", p.display()))?;
+    }
+    Ok(())
+}
+
 /// Draws the angles of `walk` (degrees against time) into `path`.
 pub fn draw_angles(walk: &Walk, path: &Path) -> Result<(), String> {
     super::save(path, (1100, 1000), &Angles { walk })

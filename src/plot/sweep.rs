@@ -115,3 +115,29 @@ impl super::Figure for Heat<'_> {
         Ok(())
     }
 }
+
+/// Draws the sweep's heat maps into its folder `dir`: C3 and C1 over the
+/// grid of `lengths` × `widths`, each as `sweep_<criterion>.svg` and
+/// `.png`. The error names the file.
+pub fn draw_heat_maps(
+    dir: &Path,
+    rows: &[SweepRow],
+    lengths: &[f64],
+    widths: &[f64],
+) -> Result<(), String> {
+    for (k, name, unit) in [(2usize, "c3", "J/(kg s)"), (0, "c1", "rad/s^3")] {
+        for ext in ["svg", "png"] {
+            let p = dir.join(format!("sweep_{name}.{ext}"));
+            draw_heat_map(
+                rows,
+                lengths,
+                widths,
+                k,
+                &format!("{} ({unit})", name.to_uppercase()),
+                &p,
+            )
+            .map_err(|m| format!("{}: {m}", p.display()))?;
+        }
+    }
+    Ok(())
+}

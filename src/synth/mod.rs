@@ -8,6 +8,7 @@ pub mod interpolate;
 pub mod metrics;
 pub mod norms;
 pub mod output;
+pub mod report;
 pub mod species;
 pub mod sweep;
 pub mod timing;
@@ -176,8 +177,8 @@ pub struct Synthesis {
     pub model: ik::Model,
     /// The walk.
     pub walk: walk::Walk,
-    /// `metrics.json`'s content.
-    pub json: serde_json::Value,
+    /// What it measured and stood on (`metrics.json`).
+    pub report: report::Report,
     /// Walking speed, mm/s.
     pub speed_mm_s: f64,
     /// The smallest distance of any DOF to its limits over the walk, deg
@@ -188,17 +189,17 @@ pub struct Synthesis {
 }
 
 /// Synthesises the walk of `request` from the database `db` and writes
-/// its outputs into `out`; returns `metrics.json`'s content.
+/// its outputs into `out` (tables, `motion.c3d`, `motion.mot`,
+/// `metrics.json`; the figures are the caller's, from the walk returned).
 pub fn synthesise(
     db: &crate::db::Db,
     request: &Request,
     out: &Path,
-) -> Result<serde_json::Value, SynthError> {
+) -> Result<Synthesis, SynthError> {
     let p = prepare(db)?;
     let s = synthesise_prepared(&p, request)?;
-    output::write_all(out, &s.model, &s.walk, s.speed_mm_s, &s.json)?;
-    plot_angles(out, &s.walk, &request.species)?;
-    Ok(s.json)
+    output::write_all(out, &s.model, &s.walk, s.speed_mm_s, &s.report)?;
+    Ok(s)
 }
 
 /// Synthesises the walk of `request` from `p` (no file written).
@@ -307,57 +308,79 @@ pub fn synthesise_from(
             outside.join(", ")
         ));
     }
-    let json = serde_json::json!({
-        "c1": mt.c1,
-        "c1_rms_per_dof": mt.c1_rms_per_dof.iter().map(|(n, v)| (n.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-        "c2": mt.c2,
-        "c3": mt.c3,
-        "c3_willems": mt.c3_willems,
-        "ankle_error_max_mm": error_max,
-        "limits_respected": limits,
-        "frames": w.angles.len(),
-        "frames_per_cycle": frames,
-        "cycles": cycles,
-        "rate_hz": rate,
-        "cycle_s": duration,
-        "solve_ms": w.solve_ms,
-        "warm_up_cycles": w.warm_up_cycles,
-        "warnings": warnings,
-        "species": request.species.name,
-        "normative_curves": curves.as_ref().map(|(c, checks)| serde_json::json!({
-            "source": c.source,
-            "band_sd": c.band_sd,
-            "foot_strike_frame": strike,
-            "dof": checks.iter().map(|k| (k.dof.clone(), serde_json::json!({
-                "inside_fraction": k.inside_fraction,
-                "rms_outside_deg": k.rms_outside_deg,
-                "max_outside_deg": k.max_outside_deg,
-            }))).collect::<serde_json::Map<_, _>>(),
-        })),
-        "normative": {
-            "source": request.species.normative_source,
-            "dof": norms.iter().map(|(n, got, band, inside)| (n.clone(), serde_json::json!({
-                "range_deg": got, "normative_deg": band, "inside": inside,
-            }))).collect::<serde_json::Map<_, _>>(),
+    let posture = match h.posture {
+        interpolate::Posture::Angles { hip_deg, knee_deg } => {
+            report::PostureReport::Angles { hip_deg, knee_deg }
+        }
+        interpolate::Posture::Distance(distance_mm) => {
+            report::PostureReport::Distance { distance_mm }
+        }
+    };
+    let [x, y, z] = interp.sources.clone();
+    let report = report::Report {
+        c1: mt.c1,
+        c1_rms_per_dof: mt.c1_rms_per_dof.iter().cloned().collect(),
+        c2: mt.c2,
+        c3: mt.c3,
+        c3_willems: mt.c3_willems,
+        ankle_error_max_mm: error_max,
+        limits_respected: limits,
+        frames: w.angles.len(),
+        frames_per_cycle: frames,
+        cycles,
+        rate_hz: rate,
+        cycle_s: duration,
+        solve_ms: w.solve_ms,
+        warm_up_cycles: w.warm_up_cycles,
+        warnings,
+        species: request.species.name.clone(),
+        normative_curves: curves.as_ref().map(|(c, checks)| report::CurvesReport {
+            source: c.source.clone(),
+            band_sd: c.band_sd,
+            foot_strike_frame: strike,
+            dof: checks
+                .iter()
+                .map(|k| {
+                    (
+                        k.dof.clone(),
+                        report::CurveReport {
+                            inside_fraction: k.inside_fraction,
+                            rms_outside_deg: k.rms_outside_deg,
+                            max_outside_deg: k.max_outside_deg,
+                        },
+                    )
+                })
+                .collect(),
+        }),
+        normative: report::RangesReport {
+            source: request.species.normative_source.clone(),
+            dof: norms
+                .iter()
+                .map(|(n, got, band, inside)| {
+                    (
+                        n.clone(),
+                        report::RangeReport {
+                            range_deg: *got,
+                            normative_deg: *band,
+                            inside: *inside,
+                        },
+                    )
+                })
+                .collect(),
         },
-        "hypotheses": {
-            "femur_mm": h.femur_mm,
-            "tibia_mm": h.tibia_mm,
-            "hip_width_mm": hip_width,
-            "step_length_mm": h.step_length_mm,
-            "step_width_mm": h.step_width_mm,
-            "posture": match h.posture {
-                interpolate::Posture::Angles { hip_deg, knee_deg } => serde_json::json!({"hip_deg": hip_deg, "knee_deg": knee_deg}),
-                interpolate::Posture::Distance(mm) => serde_json::json!({"distance_mm": mm}),
-            },
+        hypotheses: report::HypothesesReport {
+            femur_mm: h.femur_mm,
+            tibia_mm: h.tibia_mm,
+            hip_width_mm: hip_width,
+            step_length_mm: h.step_length_mm,
+            step_width_mm: h.step_width_mm,
+            posture,
         },
-        "sources": {
-            "x": interp.sources[0], "y": interp.sources[1], "z": interp.sources[2],
-        },
-        "database": p.database,
-        "database_version": p.version,
-        "criteria": "c1: mean over the 11 DOF of the time-mean |d3theta/dt3| (rad/s^3, central differences around the cycle); c2: |theta(end) - theta(start)| (rad); c3: sum |dEk + m g dh| / (m T) (J/kg/s); c3_willems: sum of positive segment kinetic-energy increments / (m T)",
-    });
+        sources: report::SourcesReport { x, y, z },
+        database: p.database.clone(),
+        database_version: p.version,
+        criteria: report::CRITERIA,
+    };
     let limit_margin_deg = w
         .angles
         .iter()
@@ -368,24 +391,8 @@ pub fn synthesise_from(
         speed_mm_s: stride_mm / duration,
         limit_margin_deg,
         reachable: far <= 0.0 && error_max <= 0.01,
-        json,
+        report,
         walk: w,
         model,
     })
-}
-
-fn plot_angles(out: &Path, w: &walk::Walk, species: &species::Species) -> Result<(), SynthError> {
-    for ext in ["svg", "png"] {
-        let fail = |p: &Path, m: String| {
-            SynthError::Output(output::OutputError {
-                path: p.display().to_string(),
-                message: m,
-            })
-        };
-        let p = out.join(format!("angles.{ext}"));
-        crate::plot::angles::draw_angles(w, &p).map_err(|m| fail(&p, m))?;
-        let p = out.join(format!("norms.{ext}"));
-        crate::plot::angles::draw_norms(w, species, &p).map_err(|m| fail(&p, m))?;
-    }
-    Ok(())
 }

@@ -188,7 +188,7 @@ pub fn write_all(
     model: &Model,
     walk: &Walk,
     speed_mm_s: f64,
-    metrics: &serde_json::Value,
+    metrics: &super::report::Report,
 ) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| fail(dir, format!("cannot create the folder: {e}")))?;
@@ -201,7 +201,10 @@ pub fn write_all(
     let c = motion_c3d(model, walk, speed_mm_s);
     let p = dir.join("motion.c3d");
     crate::c3d::write_file(&c, &p, crate::c3d::Storage::Float).map_err(|e| fail(&p, e))?;
-    let mut json = serde_json::to_string_pretty(metrics).map_err(|e| fail(dir, e))?;
+    // Through a JSON value, whose maps are ordered by key: the file's keys
+    // are sorted, as every reader of earlier versions saw them.
+    let value = serde_json::to_value(metrics).map_err(|e| fail(dir, e))?;
+    let mut json = serde_json::to_string_pretty(&value).map_err(|e| fail(dir, e))?;
     json.push('\n');
     write_text(dir, "metrics.json", &json)
 }

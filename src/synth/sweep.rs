@@ -118,15 +118,15 @@ fn sweep_one(
             if s.reachable {
                 *start = s.walk.angles.first().copied();
             }
-            let f = |k: &str| s.json[k].as_f64().unwrap_or(f64::NAN);
+            let m = &s.report;
             SweepRow {
                 step_length_mm: l,
                 step_width_mm: w,
-                criteria: Some([f("c1"), f("c2"), f("c3"), f("c3_willems")]),
+                criteria: Some([m.c1, m.c2, m.c3, m.c3_willems]),
                 limit_margin_deg: Some(s.limit_margin_deg),
-                ankle_error_max_mm: Some(f("ankle_error_max_mm")),
+                ankle_error_max_mm: Some(m.ankle_error_max_mm),
                 reachable: s.reachable,
-                warnings: s.json["warnings"].as_array().map_or(0, Vec::len),
+                warnings: m.warnings.len(),
                 error: None,
             }
         }
@@ -211,14 +211,9 @@ pub fn sweep_csv(rows: &[SweepRow]) -> String {
     s
 }
 
-/// Writes `sweep.parquet`, `sweep.csv` and the heat maps of C3 and C1
-/// into `dir`.
-pub fn write_sweep(
-    dir: &Path,
-    rows: &[SweepRow],
-    lengths: &[f64],
-    widths: &[f64],
-) -> Result<(), String> {
+/// Writes the sweep's tables into `dir`: `sweep.parquet` and `sweep.csv`
+/// (its heat maps are drawn from the same rows by `plot::sweep`).
+pub fn write_sweep(dir: &Path, rows: &[SweepRow]) -> Result<(), String> {
     std::fs::create_dir_all(dir)
         .map_err(|e| format!("{}: cannot create the folder: {e}", dir.display()))?;
     crate::tables::write_parquet(&sweep_table(rows), &dir.join("sweep.parquet"))
@@ -226,20 +221,6 @@ pub fn write_sweep(
     let p = dir.join("sweep.csv");
     crate::atomic::write_atomic(&p, sweep_csv(rows).as_bytes())
         .map_err(|e| format!("{}: {e}", p.display()))?;
-    for (k, name, unit) in [(2usize, "c3", "J/(kg s)"), (0, "c1", "rad/s^3")] {
-        for ext in ["svg", "png"] {
-            let p = dir.join(format!("sweep_{name}.{ext}"));
-            crate::plot::sweep::draw_heat_map(
-                rows,
-                lengths,
-                widths,
-                k,
-                &format!("{} ({unit})", name.to_uppercase()),
-                &p,
-            )
-            .map_err(|m| format!("{}: {m}", p.display()))?;
-        }
-    }
     Ok(())
 }
 
