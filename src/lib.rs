@@ -8,6 +8,7 @@
 
 pub mod atomic;
 pub mod bench;
+pub mod build;
 pub mod c3d;
 pub mod capture;
 pub mod curve;

@@ -1515,16 +1515,18 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
             let (set, fill, extract, settings) = b.resolve()?;
             let files = c3d_inputs(&paths)?;
             let bar = indicatif::ProgressBar::new(files.len() as u64);
-            let o = db::build::build(
+            let o = poulaine::build::build(
                 &db,
                 &files,
-                &set,
-                &fill,
-                &extract,
-                message.as_deref().unwrap_or(""),
-                settings,
-                poulaine::parallel::threads(),
-                keep_going,
+                &poulaine::build::BuildOptions {
+                    set: &set,
+                    fill: &fill,
+                    extract: &extract,
+                    message: message.as_deref().unwrap_or(""),
+                    settings: &settings,
+                    threads: poulaine::parallel::threads(),
+                    keep_going,
+                },
                 &|_, _, _| Ok(()),
                 &|| bar.inc(1),
             )?;
@@ -1553,7 +1555,7 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
             kept_going(
                 o.failed.len(),
                 &files,
-                poulaine::db::build::BUILD_WORDS.verb,
+                poulaine::build::BUILD_WORDS.verb,
                 &place,
             )?;
         }

@@ -162,16 +162,18 @@ pub fn run(
         Ok(())
     };
     let db_path = out.join("db");
-    let b = crate::db::build::build(
+    let b = crate::build::build(
         &db_path,
         &files,
-        set,
-        &fill_options,
-        &options.extract,
-        "poulaine pipeline",
-        options.settings.clone(),
-        crate::parallel::threads(),
-        options.keep_going,
+        &crate::build::BuildOptions {
+            set,
+            fill: &fill_options,
+            extract: &options.extract,
+            message: "poulaine pipeline",
+            settings: &options.settings,
+            threads: crate::parallel::threads(),
+            keep_going: options.keep_going,
+        },
         &keep,
         &step,
     )?;

@@ -24,9 +24,9 @@ pub struct Extracted {
     pub cycles: Frame,
     /// `poulaines`.
     pub poulaines: Frame,
-    /// Trial id → why that capture gave no walk (extract's
-    /// [`crate::gait::extract::why_no_walk`]); a trial without walks that
-    /// is not here gets a reason from the commit.
+    /// Trial id → why that capture gave no walk (as extract says it); a
+    /// trial without walks that is not here gets a reason from the
+    /// commit.
     pub no_walks: HashMap<String, String>,
     /// Trial id → the marker set its labels were read by.
     pub markersets: HashMap<String, String>,
@@ -134,21 +134,6 @@ impl Extracted {
             ));
         }
         Ok(())
-    }
-
-    /// From extract's tables: its rows, why the captures without walks
-    /// gave none, and the marker set each was read by.
-    pub fn from_extract(mut e: crate::gait::extract::ExtractTables) -> Extracted {
-        let no_walks = std::mem::take(&mut e.no_walks);
-        let markersets = std::mem::take(&mut e.markersets);
-        let [trials, cycles, poulaines] = e.tables().map(Frame::from);
-        Extracted {
-            trials,
-            cycles,
-            poulaines,
-            no_walks: no_walks.into_iter().map(|(t, _, why)| (t, why)).collect(),
-            markersets: markersets.into_iter().collect(),
-        }
     }
 
     /// Drops the rows that repeat a trial, a walk or a walk's sample

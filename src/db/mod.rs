@@ -16,7 +16,6 @@
 //! `speed_profile`); earlier versions keep referring to the objects they
 //! had.
 
-pub mod build;
 pub mod commit;
 pub mod manifest;
 pub mod model;

@@ -1,16 +1,18 @@
-//! `db build`: captures to a new version in one go — read (with the
-//! sha256 that identifies each capture), fill the gaps in memory,
-//! extract, then one commit. Captures already in the database are
-//! skipped before any work.
+//! `db build`'s orchestration: captures to a new database version in one
+//! go — read (with the sha256 that identifies each capture), fill the
+//! gaps in memory, extract, then one commit, which models and stores.
+//! Captures already in the database are skipped before any work. It runs
+//! the stages and hands their plain data to the store; the store itself
+//! runs none (`db` only stores).
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use super::DbError;
-use super::commit::{CommitOutcome, Extracted, commit};
 use crate::c3d::C3d;
+use crate::db::commit::{CommitOutcome, Extracted, commit};
+use crate::db::{Db, DbError};
 use crate::fill::cascade::FillOptions;
 use crate::fill::file::fill_capture;
 use crate::fill::report::FillReport;
@@ -50,47 +52,72 @@ pub struct BuildOutcome {
 /// path, the filled capture, the fill's report; an error stops the build.
 pub type OnFilled<'a> = &'a (dyn Fn(&Path, &C3d, &FillReport) -> Result<(), String> + Sync);
 
+/// How a build reads, fills, extracts and records: the same for every
+/// capture of the build.
+#[derive(Clone, Copy, Debug)]
+pub struct BuildOptions<'a> {
+    /// The marker set (or the automatic choice's candidates).
+    pub set: &'a MarkerSet,
+    /// How gaps are filled (in memory; the captures are not rewritten).
+    pub fill: &'a FillOptions,
+    /// How cycles are extracted.
+    pub extract: &'a ExtractOptions,
+    /// The version's message.
+    pub message: &'a str,
+    /// The settings recorded in the version (and their identity, which
+    /// decides whether a capture already stored is made again).
+    pub settings: &'a serde_json::Value,
+    /// Threads.
+    pub threads: usize,
+    /// Commit the captures that succeeded when others failed.
+    pub keep_going: bool,
+}
+
 /// Builds captures `paths` (files, or folders searched recursively) into
-/// the database at `root` (created when absent), on `threads` threads,
-/// calling `on_filled` on each new capture once filled and `progress`
-/// after each capture.
+/// the database at `root` (created when absent) with `o`, calling
+/// `on_filled` on each new capture once filled and `progress` after each
+/// capture.
 ///
 /// Every capture is tried. When some fail, the build fails naming each
-/// of them and commits nothing, unless `keep_going`: then the others are
+/// of them and commits nothing, unless `o.keep_going`: then the others are
 /// committed and the failures listed in [`BuildOutcome::failed`] (a
 /// failed capture is not in the database, so the next build tries it
 /// again).
-#[allow(clippy::too_many_arguments)]
 pub fn build(
     root: &Path,
     paths: &[PathBuf],
-    set: &MarkerSet,
-    fill_options: &FillOptions,
-    extract_options: &ExtractOptions,
-    message: &str,
-    settings: serde_json::Value,
-    threads: usize,
-    keep_going: bool,
+    o: &BuildOptions<'_>,
     on_filled: OnFilled<'_>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<BuildOutcome, DbError> {
+    let BuildOptions {
+        set,
+        fill: fill_options,
+        extract: extract_options,
+        message,
+        settings,
+        threads,
+        keep_going,
+    } = *o;
     let files = crate::capture::expand(paths, &[])
         .map_err(|e| DbError::Input(format!("cannot list the captures: {e}")))?;
     let mut out = BuildOutcome::default();
     // The captures already in the database, if it exists. A new database
     // is created only once every capture has been read, filled and
     // extracted: a build that fails on a bad capture leaves nothing behind.
-    let existing = super::store::Db::at(root);
+    let existing = Db::at(root);
     existing.refuse_lost_current()?;
     // Captures made under the same settings are skipped; under other ones
     // they are made again, and the commit replaces their walks.
-    let key = super::manifest::settings_key(&settings);
+    let key = crate::db::manifest::settings_key(settings);
     let known: HashSet<String> = if existing.exists() {
         existing
             .manifest(existing.current()?)?
             .sources
             .into_iter()
-            .filter(|s| !super::commit::other_settings(key.as_deref(), s.settings_key.as_deref()))
+            .filter(|s| {
+                !crate::db::commit::other_settings(key.as_deref(), s.settings_key.as_deref())
+            })
             .map(|s| s.sha256)
             .collect()
     } else {
@@ -184,17 +211,11 @@ pub fn build(
     if !all.markersets.is_empty() {
         warnings.push(format!("marker sets: {}", all.markersets_used()));
     }
-    let (db, created) = super::read::init_if_absent(root)?;
+    let (db, created) = crate::db::read::init_if_absent(root)?;
     out.created = created;
     let t3 = Instant::now();
     let skipped = std::mem::take(&mut out.commit.notes);
-    let mut c = commit(
-        &db,
-        Extracted::from_extract(all),
-        message,
-        settings,
-        threads,
-    )?;
+    let mut c = commit(&db, extracted(all), message, settings.clone(), threads)?;
     out.seconds = [
         nanos[0].load(Ordering::Relaxed) as f64 * 1e-9,
         nanos[1].load(Ordering::Relaxed) as f64 * 1e-9,
@@ -207,4 +228,19 @@ pub fn build(
     c.notes = notes;
     out.commit = c;
     Ok(out)
+}
+
+/// Extract's tables as the store takes them: its rows, why the captures
+/// without walks gave none, and the marker set each was read by.
+fn extracted(mut e: ExtractTables) -> Extracted {
+    let no_walks = std::mem::take(&mut e.no_walks);
+    let markersets = std::mem::take(&mut e.markersets);
+    let [trials, cycles, poulaines] = e.tables().map(crate::tables::Frame::from);
+    Extracted {
+        trials,
+        cycles,
+        poulaines,
+        no_walks: no_walks.into_iter().map(|(t, _, why)| (t, why)).collect(),
+        markersets: markersets.into_iter().collect(),
+    }
 }
