@@ -1567,7 +1567,7 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
         DbCommand::Show { db, version, json } => {
             let s = db::show(&Db::at(&db), version)?;
             if json {
-                emitln!("{}", serde_json::to_string_pretty(&s)?);
+                emitln!("{}", s.to_json());
             } else {
                 emit!("{}", db::render_show(&s));
             }

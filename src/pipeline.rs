@@ -273,7 +273,7 @@ pub fn run(
 
     let db = crate::db::Db::at(&db_path);
     let show = crate::db::show(&db, None)?;
-    let version = show["version"].as_u64().unwrap_or(0);
+    let version = show.version;
     // A second run into the same folder finds its captures in `db/`
     // already: they are skipped, and said so.
     let known = files.len() - b.captures - b.failed.len();
@@ -284,12 +284,12 @@ pub fn run(
     };
     summary.push(format!(
         "database v{version:04}: {captures}, {} gaps filled ({} left), {} walks modelled",
-        b.gaps_filled, b.gaps_left, show["fit"]["walks"]
+        b.gaps_filled, b.gaps_left, show.fit.walks
     ));
     r.push(Block::Heading(2, "The database".into()));
     r.push(Block::Paragraph(format!(
         "{captures} read, {} gaps filled and {} left, {} walks modelled (version v{version:04}, `db/`).",
-        b.gaps_filled, b.gaps_left, show["fit"]["walks"],
+        b.gaps_filled, b.gaps_left, show.fit.walks,
     )));
     r.push(Block::Code(crate::db::render_show(&show)));
     // Every capture accounted for: those that gave no walk, and why.

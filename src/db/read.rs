@@ -235,10 +235,96 @@ pub fn export(db: &Db, version: Option<u32>, out: &Path) -> Result<Vec<String>, 
     Ok(written)
 }
 
-/// A summary of `version` (default: current): its manifest's fields,
-/// each table's rows and objects, the models' fit errors and the speed
-/// profiles' errors against the walks.
-pub fn show(db: &Db, version: Option<u32>) -> Result<serde_json::Value, DbError> {
+/// What a version holds (`db show`): its manifest's fields, each table's
+/// rows and objects, the models' fit errors and the speed profiles' errors
+/// against the walks. Serialised, it is `db show --json`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Summary {
+    /// The database's folder.
+    pub database: String,
+    /// The version shown.
+    pub version: u32,
+    /// The current version.
+    pub current: u32,
+    /// The version it was made from.
+    pub parent: Option<u32>,
+    /// When it was made (UTC, ISO 8601).
+    pub created_at: String,
+    /// The tool and version that made it.
+    pub tool: String,
+    /// Its message.
+    pub message: String,
+    /// Subjects.
+    pub subjects: usize,
+    /// Captures (sources).
+    pub sources: usize,
+    /// Captures this version added.
+    pub added: usize,
+    /// Per table: rows, objects, schema id.
+    pub tables: std::collections::BTreeMap<String, TableSummary>,
+    /// The Coons models' fit errors.
+    pub fit: FitSummary,
+    /// Each speed profile's error against the walks.
+    pub speed_profile: Vec<ProfileSummary>,
+    /// The settings the version was made with.
+    pub settings: serde_json::Value,
+}
+
+/// One table of a version.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TableSummary {
+    /// Rows.
+    pub rows: u64,
+    /// Objects (parts).
+    pub objects: usize,
+    /// Schema id.
+    pub schema: Option<String>,
+}
+
+/// The models' fit errors over a version's walks, mm (None: no walk).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FitSummary {
+    /// Walks modelled.
+    pub walks: usize,
+    /// Mean of the walks' RMS distances to their model.
+    pub mean_rms_mm: Option<f64>,
+    /// The worst walk's RMS distance.
+    pub worst_rms_mm: Option<f64>,
+    /// The largest distance of any sample.
+    pub worst_max_mm: Option<f64>,
+    /// Mean distance of the curve off the sampled path.
+    pub mean_excursion_mm: Option<f64>,
+    /// The worst walk's.
+    pub worst_excursion_mm: Option<f64>,
+    /// Mean gap between a cycle's start and end before closure.
+    pub mean_closure_gap_mm: Option<f64>,
+}
+
+/// One speed profile against the walks (RMS relative to each walk's mean
+/// speed).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ProfileSummary {
+    /// Which profile (`cycle`, or a segment).
+    pub profile: String,
+    /// Chebyshev degree.
+    pub degree: i64,
+    /// Mean over walks.
+    pub mean_rms_rel: f64,
+    /// Worst walk.
+    pub worst_rms_rel: f64,
+}
+
+impl Summary {
+    /// `db show --json`: pretty JSON, keys sorted.
+    pub fn to_json(&self) -> String {
+        serde_json::to_value(self)
+            .and_then(|v| serde_json::to_string_pretty(&v))
+            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+}
+
+/// A summary of `version` (default: current).
+pub fn show(db: &Db, version: Option<u32>) -> Result<Summary, DbError> {
     let v = match version {
         Some(v) => v,
         None => db.current()?,
@@ -262,113 +348,113 @@ pub fn show(db: &Db, version: Option<u32>) -> Result<serde_json::Value, DbError>
         .i64s("degree")
         .map(<[i64]>::to_vec)
         .unwrap_or_default();
-    let profiles: Vec<serde_json::Value> = (0..names.len())
-        .map(|i| {
-            serde_json::json!({
-                "profile": names[i],
-                "degree": degree[i],
-                "mean_rms_rel": mrms[i],
-                "worst_rms_rel": wrms[i],
-            })
+    let speed_profile = (0..names.len())
+        .map(|i| ProfileSummary {
+            profile: names[i].clone(),
+            degree: degree[i],
+            mean_rms_rel: mrms[i],
+            worst_rms_rel: wrms[i],
         })
         .collect();
     let subjects: std::collections::BTreeSet<&str> =
         m.sources.iter().map(|s| s.subject.as_str()).collect();
-    Ok(serde_json::json!({
-        "database": db.root.display().to_string(),
-        "version": v,
-        "current": db.current()?,
-        "parent": m.parent,
-        "created_at": m.created_at,
-        "tool": m.tool,
-        "message": m.message,
-        "subjects": subjects.len(),
-        "sources": m.sources.len(),
-        "added": m.sources.iter().filter(|s| s.added_in == v).count(),
-        "tables": TABLES.iter().map(|t| {
-            let e = m.tables.get(*t);
-            (t.to_string(), serde_json::json!({
-                "rows": e.map_or(0, |e| e.rows),
-                "objects": e.map_or(0, |e| e.parts.len()),
-                "schema": e.map(|e| e.schema.clone()),
-            }))
-        }).collect::<serde_json::Map<_, _>>(),
-        "fit": {
-            "walks": rms.len(),
-            "mean_rms_mm": mean(&rms),
-            "worst_rms_mm": worst(&rms),
-            "worst_max_mm": worst(&max),
-            "mean_excursion_mm": mean(&excursion),
-            "worst_excursion_mm": worst(&excursion),
-            "mean_closure_gap_mm": mean(&gap),
+    Ok(Summary {
+        database: db.root.display().to_string(),
+        version: v,
+        current: db.current()?,
+        parent: m.parent,
+        created_at: m.created_at.clone(),
+        tool: m.tool.clone(),
+        message: m.message.clone(),
+        subjects: subjects.len(),
+        sources: m.sources.len(),
+        added: m.sources.iter().filter(|s| s.added_in == v).count(),
+        tables: TABLES
+            .iter()
+            .map(|t| {
+                let e = m.tables.get(*t);
+                (
+                    t.to_string(),
+                    TableSummary {
+                        rows: e.map_or(0, |e| e.rows),
+                        objects: e.map_or(0, |e| e.parts.len()),
+                        schema: e.map(|e| e.schema.clone()),
+                    },
+                )
+            })
+            .collect(),
+        fit: FitSummary {
+            walks: rms.len(),
+            mean_rms_mm: mean(&rms),
+            worst_rms_mm: worst(&rms),
+            worst_max_mm: worst(&max),
+            mean_excursion_mm: mean(&excursion),
+            worst_excursion_mm: worst(&excursion),
+            mean_closure_gap_mm: mean(&gap),
         },
-        "speed_profile": profiles,
-        "settings": m.settings,
-    }))
+        speed_profile,
+        settings: m.settings.clone(),
+    })
 }
 
 /// [`show`]'s summary as text.
-pub fn render_show(s: &serde_json::Value) -> String {
+pub fn render_show(s: &Summary) -> String {
     use std::fmt::Write;
     let mut o = String::new();
-    let f = |v: &serde_json::Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.2}"));
-    let pc = |v: &serde_json::Value| {
-        v.as_f64()
-            .map_or("-".to_string(), |x| format!("{:.1} %", 100.0 * x))
+    // A value JSON cannot hold (NaN) is shown as missing, as in the JSON.
+    let f = |v: Option<f64>| {
+        v.filter(|x| x.is_finite())
+            .map_or("-".to_string(), |x| format!("{x:.2}"))
+    };
+    let pc = |x: f64| {
+        if x.is_finite() {
+            format!("{:.1} %", 100.0 * x)
+        } else {
+            "-".to_string()
+        }
     };
     let _ = writeln!(
         o,
         "{} v{:04} (current v{:04}), {}, {}",
-        s["database"].as_str().unwrap_or(""),
-        s["version"].as_u64().unwrap_or(0),
-        s["current"].as_u64().unwrap_or(0),
-        s["created_at"].as_str().unwrap_or(""),
-        s["tool"].as_str().unwrap_or("")
+        s.database, s.version, s.current, s.created_at, s.tool
     );
-    let _ = writeln!(o, "message: {}", s["message"].as_str().unwrap_or(""));
+    let _ = writeln!(o, "message: {}", s.message);
     let _ = writeln!(
         o,
         "{} subjects, {} captures ({} added by this version)",
-        s["subjects"], s["sources"], s["added"]
+        s.subjects, s.sources, s.added
     );
     let _ = writeln!(o, "tables:");
-    if let Some(t) = s["tables"].as_object() {
-        for name in TABLES {
-            let e = &t[name];
-            let _ = writeln!(
-                o,
-                "  {name:<14} {:>8} rows in {} objects",
-                e["rows"], e["objects"]
-            );
+    for name in TABLES {
+        if let Some(e) = s.tables.get(name) {
+            let _ = writeln!(o, "  {name:<14} {} rows in {} objects", e.rows, e.objects);
         }
     }
-    let fit = &s["fit"];
+    let fit = &s.fit;
     let _ = writeln!(
         o,
         "Coons fit over {} walks: RMS mean {} mm, worst {} mm; largest distance {} mm; curve off the path by {} mm on average, {} at worst; mean closure gap {} mm",
-        fit["walks"],
-        f(&fit["mean_rms_mm"]),
-        f(&fit["worst_rms_mm"]),
-        f(&fit["worst_max_mm"]),
-        f(&fit["mean_excursion_mm"]),
-        f(&fit["worst_excursion_mm"]),
-        f(&fit["mean_closure_gap_mm"])
+        fit.walks,
+        f(fit.mean_rms_mm),
+        f(fit.worst_rms_mm),
+        f(fit.worst_max_mm),
+        f(fit.mean_excursion_mm),
+        f(fit.worst_excursion_mm),
+        f(fit.mean_closure_gap_mm)
     );
-    if let Some(ps) = s["speed_profile"].as_array() {
+    let _ = writeln!(
+        o,
+        "speed profiles against each walk (RMS relative to its mean speed):"
+    );
+    for p in &s.speed_profile {
         let _ = writeln!(
             o,
-            "speed profiles against each walk (RMS relative to its mean speed):"
+            "  {:<9} degree {}: mean {}, worst {}",
+            p.profile,
+            p.degree,
+            pc(p.mean_rms_rel),
+            pc(p.worst_rms_rel)
         );
-        for p in ps {
-            let _ = writeln!(
-                o,
-                "  {:<9} degree {:>2}: mean {}, worst {}",
-                p["profile"].as_str().unwrap_or(""),
-                p["degree"],
-                pc(&p["mean_rms_rel"]),
-                pc(&p["worst_rms_rel"])
-            );
-        }
     }
     o
 }
