@@ -2,7 +2,9 @@
 //! toolchain, run through the library or through the real `poulaine`
 //! process. One binary instead of one per file: each links polars and
 //! weighed about 250 MB, so thirteen of them filled CI's disk and cost
-//! thirteen relinks per change.
+//! thirteen relinks per change. The mutation test is the one exception
+//! (`tests/mutation/`): its counting allocator must see its own
+//! allocations only.
 
 mod common;
 
@@ -18,7 +20,6 @@ mod hostile;
 mod ingest_long;
 mod lab_folders;
 mod model;
-mod mutation;
 mod nothing_lost;
 mod roundtrip;
 mod synth;

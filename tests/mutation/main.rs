@@ -4,8 +4,14 @@
 //! allocate more than a small multiple of the file's size (a counting
 //! allocator measures it). What reads is also written back, which must not
 //! panic either.
+//!
+//! A test binary of its own: its counting allocator is the process's, so
+//! beside other tests it counted their allocations too. The cases run on
+//! a worker thread under a watchdog: a case that hangs fails the test,
+//! naming itself, instead of hanging the suite.
 
-use crate::common;
+#[path = "../integration/common.rs"]
+mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -108,9 +114,53 @@ fn run(name: &str, bytes: &[u8], write_back: bool) -> Option<String> {
     }
 }
 
+/// How long one case may run before the watchdog calls it a hang: far
+/// above the 5 s a case may take, so only a true hang trips it.
+const HANG: Duration = Duration::from_secs(60);
+
+/// The case running now, for the watchdog's message.
+static NOW: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
+/// Cases finished so far: the watchdog's sign of progress.
+static DONE: AtomicUsize = AtomicUsize::new(0);
+
+/// [`run`], recorded for the watchdog.
+fn watched(name: String, bytes: &[u8], write_back: bool) -> Option<String> {
+    *NOW.lock().unwrap() = name.clone();
+    let r = run(&name, bytes, write_back);
+    DONE.fetch_add(1, Ordering::Relaxed);
+    r
+}
+
 #[test]
 fn mutated_files_never_panic_hang_or_overallocate() {
-    // Silence the default panic message: a panic is reported as a failure.
+    let worker = std::thread::spawn(cases);
+    let (mut seen, mut since) = (0, Instant::now());
+    while !worker.is_finished() {
+        std::thread::sleep(Duration::from_millis(200));
+        let done = DONE.load(Ordering::Relaxed);
+        if done != seen {
+            (seen, since) = (done, Instant::now());
+        } else if since.elapsed() > HANG {
+            panic!(
+                "hang: case {} ({}) ran for over {HANG:?}",
+                seen + 1,
+                NOW.lock().unwrap()
+            );
+        }
+    }
+    let (cases, ok, failures) = worker.join().unwrap();
+    assert!(cases > 10_000, "{cases} cases");
+    eprintln!("{cases} mutation cases, {ok} clean");
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// Every case: (cases, clean ones, failures).
+fn cases() -> (usize, usize, Vec<String>) {
     let dir = corpus_dir();
     let files: Vec<(String, Vec<u8>)> = entries()
         .iter()
@@ -147,7 +197,7 @@ fn mutated_files_never_panic_hang_or_overallocate() {
         }
         for c in cuts.into_iter().filter(|&c| c < b.len()) {
             record(
-                run(&format!("{name} truncated at {c}"), &b[..c], c % 7 == 0),
+                watched(format!("{name} truncated at {c}"), &b[..c], c % 7 == 0),
                 &mut failures,
             );
         }
@@ -169,7 +219,7 @@ fn mutated_files_never_panic_hang_or_overallocate() {
             m[pos] = (rng.next() & 0xff) as u8;
         }
         record(
-            run(&format!("{name} flip case {i}"), &m, i % 10 == 0),
+            watched(format!("{name} flip case {i}"), &m, i % 10 == 0),
             &mut failures,
         );
     }
@@ -222,20 +272,13 @@ fn mutated_files_never_panic_hang_or_overallocate() {
             }
         }
         record(
-            run(
-                &format!("{name} length case {i} (kind {what}, value {v})"),
+            watched(
+                format!("{name} length case {i} (kind {what}, value {v})"),
                 &m,
                 i % 10 == 0,
             ),
             &mut failures,
         );
     }
-    assert!(cases > 10_000, "{cases} cases");
-    eprintln!("{cases} mutation cases, {ok} clean");
-    assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    (cases, ok, failures)
 }
