@@ -618,17 +618,14 @@ pub fn run(
 /// Each trial's capture file name, from the database's `trials` table.
 fn trial_names(db: &crate::db::Db) -> anyhow::Result<std::collections::HashMap<String, String>> {
     let m = db.manifest(db.current()?)?;
-    let t = crate::db::read_table(db, &m, "trials")?;
-    let ids = t.str("trial")?;
-    let paths = t.str("path")?;
-    Ok(ids
-        .iter()
-        .zip(paths)
-        .map(|(id, p)| {
-            let name = Path::new(p)
+    let trials: Vec<crate::tables::rows::TrialRow> = crate::db::read_rows(db, &m)?;
+    Ok(trials
+        .into_iter()
+        .map(|t| {
+            let name = Path::new(&t.path)
                 .file_name()
-                .map_or_else(|| p.clone(), |n| n.to_string_lossy().into_owned());
-            (id.clone(), name)
+                .map_or_else(|| t.path.clone(), |n| n.to_string_lossy().into_owned());
+            (t.trial, name)
         })
         .collect())
 }

@@ -17,6 +17,7 @@ use crate::db::{Db, DbError, model, read_table};
 use crate::profile;
 use crate::synth::interpolate::{self, Hypotheses, Method, Posture, StoredWalk};
 use crate::synth::timing::timed_loop;
+use crate::tables::rows::{ModelRow, TrialRow};
 
 /// One walk left out and synthesised back.
 #[derive(Clone, Debug, Serialize)]
@@ -406,14 +407,12 @@ pub fn validate(
     let walks = interpolate::load_walks(db, None)?;
     let m = db.manifest(db.current()?)?;
     let poulaines = read_table(db, &m, "poulaines")?;
-    let trials = read_table(db, &m, "trials")?;
+    let trials: Vec<TrialRow> = crate::db::read_rows(db, &m)?;
     let bad = |e: crate::tables::ReadError| DbError::Input(e.to_string());
     let samples = model::samples_by_walk(&poulaines).map_err(bad)?;
-    let ids = trials.str("trial").map_err(bad)?;
-    let rates = trials.f64s("rate_hz").map_err(bad)?;
-    let paths = trials.str("path").map_err(bad)?;
-    let trial_info: HashMap<&str, (f64, &str)> = (0..ids.len())
-        .map(|i| (ids[i].as_str(), (rates[i], paths[i].as_str())))
+    let trial_info: HashMap<&str, (f64, &str)> = trials
+        .iter()
+        .map(|t| (t.trial.as_str(), (t.rate_hz, t.path.as_str())))
         .collect();
     // The reference angles, read once per capture: a synthetic walker's
     // truth file, or else the angles a real capture's own model wrote.
@@ -446,14 +445,15 @@ pub fn validate(
         })
     };
     {
-        let models = read_table(db, &m, "models")?;
-        let (mw, order) = (
-            models.str("walk").map_err(bad)?,
-            models.str("loop_order").map_err(bad)?,
-        );
+        let models: Vec<ModelRow> = crate::db::read_rows(db, &m)?;
         let loaded: std::collections::HashSet<&str> =
             walks.iter().map(|w| w.walk.as_str()).collect();
-        for (w, ord) in mw.iter().zip(order) {
+        for ModelRow {
+            walk: w,
+            loop_order: ord,
+            ..
+        } in &models
+        {
             if !loaded.contains(w.as_str()) {
                 leave(
                     w,

@@ -26,7 +26,7 @@ pub mod verify;
 
 pub use commit::{CommitOutcome, Extracted, commit};
 pub use manifest::{Manifest, TABLES};
-pub use read::{export, init, log, read_table, render_show, show};
+pub use read::{export, init, log, read_rows, read_table, render_show, show};
 pub use store::Db;
 pub use verify::{Report, verify};
 

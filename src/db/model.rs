@@ -57,50 +57,17 @@ pub fn loop_order(idx: [usize; 4], n: usize) -> Option<[usize; 4]> {
     distinct.then_some(order)
 }
 
-/// `order` as stored: "P1 P2 P3 P4".
-pub fn order_name(order: &[usize; 4]) -> String {
-    order
-        .iter()
-        .map(|k| format!("P{}", k + 1))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-/// The order named `name` ([`order_name`]).
-pub fn parse_order(name: &str) -> Option<[usize; 4]> {
-    let v: Vec<usize> = name
-        .split_whitespace()
-        .map(|p| p.strip_prefix('P')?.parse::<usize>().ok()?.checked_sub(1))
-        .collect::<Option<_>>()?;
-    let order: [usize; 4] = v.try_into().ok()?;
-    let mut seen = order;
-    seen.sort_unstable();
-    (seen == [0, 1, 2, 3] && order[0] == 0).then_some(order)
-}
+pub use crate::tables::rows::{order_name, parse_order};
 
 /// The loop of row `i` of a `models` table, in its loop order.
 pub fn loop_of(models: &Frame, i: usize) -> Result<crate::curve::HermiteLoop, ReadError> {
-    let order_col = models.str("loop_order")?;
-    let order = parse_order(&order_col[i]).ok_or_else(|| ReadError {
-        source_name: "table models".into(),
-        message: format!(
-            "row {i}: loop_order {:?} is not an order of P1..P4",
-            order_col[i]
-        ),
-    })?;
-    let mut l = crate::curve::HermiteLoop {
-        points: [[0.0; 3]; 4],
-        tangents: [[0.0; 3]; 4],
-        spans: [0.0; 4],
-    };
-    for (j, &k) in order.iter().enumerate() {
-        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
-            l.points[j][a] = models.f64s(&format!("p{}_{axis}_mm", k + 1))?[i];
-            l.tangents[j][a] = models.f64s(&format!("t{}_{axis}_mm", k + 1))?[i];
-        }
-        l.spans[j] = models.f64s(&format!("span{}", k + 1))?[i];
-    }
-    Ok(l)
+    let rows = crate::tables::rows::ModelRow::decode(models)?;
+    rows.get(i)
+        .ok_or_else(|| ReadError {
+            source_name: "table models".into(),
+            message: format!("no row {i} ({} rows)", rows.len()),
+        })?
+        .hermite_loop()
 }
 
 /// The samples (in F, mm, in time order) of every walk of `poulaines`,

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use super::manifest::{self, FORMAT, FORMAT_VERSION, Manifest, TABLES, TableEntry};
 use super::{Db, DbError};
+use crate::tables::rows::{ModelRow, SpeedProfileRow};
 use crate::tables::{self, Frame};
 
 /// Creates an empty database at `root`: version 0, with every table
@@ -68,6 +69,18 @@ pub fn init_if_absent(root: &Path) -> Result<(Db, bool), DbError> {
 /// schemas checked, concatenated.
 pub fn read_table(db: &Db, m: &Manifest, name: &str) -> Result<Frame, DbError> {
     read_table_noting(db, m, name, &mut Vec::new())
+}
+
+/// Every row of table `R` of manifest `m`, typed ([`read_table`], then
+/// the table's codec).
+pub fn read_rows<R: crate::tables::rows::Row>(db: &Db, m: &Manifest) -> Result<Vec<R>, DbError> {
+    let f = read_table(db, m, R::TABLE)?;
+    R::decode(&f).map_err(|e| DbError::Table {
+        db: db.root.display().to_string(),
+        version: m.version,
+        table: R::TABLE.to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// One part of table `name` of manifest `m`, whose entry is under schema
@@ -330,30 +343,21 @@ pub fn show(db: &Db, version: Option<u32>) -> Result<Summary, DbError> {
         None => db.current()?,
     };
     let m = db.manifest(v)?;
-    let models = read_table(db, &m, "models")?;
-    let rms = models.f64s("fit_rms_mm").unwrap_or_default();
-    let max = models.f64s("fit_max_mm").unwrap_or_default();
-    let gap = models.f64s("closure_gap_mm").unwrap_or_default();
-    let excursion = models.f64s("fit_excursion_mm").unwrap_or_default();
+    let models: Vec<ModelRow> = read_rows(db, &m)?;
+    let col = |f: fn(&ModelRow) -> f64| models.iter().map(f).collect::<Vec<f64>>();
+    let rms = col(|r| r.fit_rms_mm);
+    let max = col(|r| r.fit_max_mm);
+    let gap = col(|r| r.closure_gap_mm);
+    let excursion = col(|r| r.fit_excursion_mm);
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let worst = |v: &[f64]| v.iter().copied().reduce(f64::max);
-    let profile = read_table(db, &m, "speed_profile")?;
-    let names = profile
-        .str("profile")
-        .map(<[String]>::to_vec)
-        .unwrap_or_default();
-    let mrms = profile.f64s("mean_rms_rel").unwrap_or_default();
-    let wrms = profile.f64s("worst_rms_rel").unwrap_or_default();
-    let degree = profile
-        .i64s("degree")
-        .map(<[i64]>::to_vec)
-        .unwrap_or_default();
-    let speed_profile = (0..names.len())
-        .map(|i| ProfileSummary {
-            profile: names[i].clone(),
-            degree: degree[i],
-            mean_rms_rel: mrms[i],
-            worst_rms_rel: wrms[i],
+    let speed_profile = read_rows::<SpeedProfileRow>(db, &m)?
+        .into_iter()
+        .map(|p| ProfileSummary {
+            profile: p.profile,
+            degree: p.degree,
+            mean_rms_rel: p.mean_rms_rel,
+            worst_rms_rel: p.worst_rms_rel,
         })
         .collect();
     let subjects: std::collections::BTreeSet<&str> =

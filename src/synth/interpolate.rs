@@ -12,7 +12,8 @@
 //! walks whose segments join other points cannot be put together.
 
 use crate::curve::HermiteLoop;
-use crate::db::{Db, DbError, model, read_table};
+use crate::db::{Db, DbError, read_table};
+use crate::tables::rows::{ModelRow, WalkRow};
 
 /// A stored walk, as interpolation needs it.
 #[derive(Clone, Debug)]
@@ -67,68 +68,43 @@ pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbEr
         table: "models/walks".into(),
         message: e.to_string(),
     };
-    let ids = walks.str("walk").map_err(bad)?;
-    let row_of: std::collections::HashMap<&str, usize> = ids
-        .iter()
-        .enumerate()
-        .map(|(i, w)| (w.as_str(), i))
-        .collect();
-    let step = walks.opt_f64s("step_length_mm").map_err(bad)?;
-    let width = walks.f64s("step_width_mm").map_err(bad)?;
-    let posture = walks.f64s("posture_mm").map_err(bad)?;
-    let hip = walks.opt_f64s("hip_angle_p3_deg").map_err(bad)?;
-    let knee = walks.f64s("knee_angle_p3_deg").map_err(bad)?;
-    let femur = walks.f64s("femur_mm").map_err(bad)?;
-    let tibia = walks.f64s("tibia_mm").map_err(bad)?;
-    let duration = walks.f64s("duration_s").map_err(bad)?;
-    let side = walks.str("side").map_err(bad)?;
-    let trial = walks.str("trial").map_err(bad)?;
-    let cycle = walks.i64s("cycle").map_err(bad)?;
-    let subject = walks.strs("subject").map_err(bad)?;
-    let first = walks.i64s("first_frame").map_err(bad)?;
-    let pf = [
-        walks.i64s("p1_frame").map_err(bad)?,
-        walks.i64s("p2_frame").map_err(bad)?,
-        walks.i64s("p3_frame").map_err(bad)?,
-        walks.i64s("p4_frame").map_err(bad)?,
-    ];
-    let v_star = models.lists("v_star").map_err(bad)?;
-    let mids = models.str("walk").map_err(bad)?;
-    let order = models.str("loop_order").map_err(bad)?;
+    let walks = WalkRow::decode(&walks).map_err(bad)?;
+    let row_of: std::collections::HashMap<&str, &WalkRow> =
+        walks.iter().map(|w| (w.walk.as_str(), w)).collect();
     let mut out = Vec::new();
-    for i in 0..mids.len() {
-        let Some(&r) = row_of.get(mids[i].as_str()) else {
+    for m in ModelRow::decode(&models).map_err(bad)? {
+        let Some(&r) = row_of.get(m.walk.as_str()) else {
             continue;
         };
-        if order[i] != "P1 P2 P3 P4" {
+        if m.loop_order != "P1 P2 P3 P4" {
             continue;
         }
-        let mut l = model::loop_of(&models, i).map_err(bad)?;
-        if side[r] == "R" {
+        let mut l = m.hermite_loop().map_err(bad)?;
+        if r.side == "R" {
             for k in 0..4 {
                 l.points[k][1] = -l.points[k][1];
                 l.tangents[k][1] = -l.tangents[k][1];
             }
         }
         out.push(StoredWalk {
-            walk: mids[i].clone(),
+            walk: m.walk,
             model: l,
-            step_length_mm: step[r],
-            step_width_mm: width[r],
-            posture_mm: posture[r],
+            step_length_mm: r.step_length_mm,
+            step_width_mm: r.step_width_mm,
+            posture_mm: r.posture_mm,
             // The walks store knee flexion positive; the chain's knee angle
             // (and the hypotheses') is negative when flexed.
-            posture_deg: (hip[r], -knee[r]),
-            leg_mm: femur[r] + tibia[r],
-            duration_s: duration[r],
-            femur_mm: femur[r],
-            tibia_mm: tibia[r],
-            trial: trial[r].clone(),
-            side: side[r].clone(),
-            cycle: cycle[r],
-            subject: subject[r].map(str::to_string),
-            frames: (first[r], [pf[0][r], pf[1][r], pf[2][r], pf[3][r]]),
-            v_star: v_star[i].clone(),
+            posture_deg: (r.hip_angle_p3_deg, -r.knee_angle_p3_deg),
+            leg_mm: r.femur_mm + r.tibia_mm,
+            duration_s: r.duration_s,
+            femur_mm: r.femur_mm,
+            tibia_mm: r.tibia_mm,
+            trial: r.trial.clone(),
+            side: r.side.clone(),
+            cycle: r.cycle,
+            subject: r.subject.clone(),
+            frames: (r.first_frame, r.point_frames()),
+            v_star: m.v_star,
         });
     }
     Ok(out)

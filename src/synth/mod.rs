@@ -151,17 +151,12 @@ pub struct Prepared {
 pub fn prepare(db: &crate::db::Db) -> Result<Prepared, SynthError> {
     let walks = interpolate::load_walks(db, None)?;
     let m = db.manifest(db.current()?)?;
-    let profile = crate::db::read_table(db, &m, "speed_profile")?;
-    let names = profile
-        .str("profile")
-        .map_err(|e| SynthError::Request(e.to_string()))?;
-    let row = names.iter().position(|n| n == "cycle").ok_or_else(|| {
-        SynthError::Request("the database has no speed profile (no walks)".into())
-    })?;
-    let coefficients = profile
-        .lists("coefficients")
-        .map_err(|e| SynthError::Request(e.to_string()))?[row]
-        .clone();
+    let profiles: Vec<crate::tables::rows::SpeedProfileRow> = crate::db::read_rows(db, &m)?;
+    let coefficients = profiles
+        .into_iter()
+        .find(|p| p.profile == "cycle")
+        .ok_or_else(|| SynthError::Request("the database has no speed profile (no walks)".into()))?
+        .coefficients;
     Ok(Prepared {
         walks,
         coefficients,

@@ -2,6 +2,7 @@
 //! types, units and nullability, checked before every write; files
 //! appear whole or not at all.
 
+pub mod rows;
 pub mod trials;
 
 use std::fs::File;
@@ -107,7 +108,7 @@ pub fn earlier_schema_lacks(name: &str, id: &str) -> Option<Vec<String>> {
 }
 
 /// The values of one column.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Values {
     /// Strings.
     Str(Vec<String>),
@@ -458,7 +459,7 @@ fn empty_values(c: &ColumnSchema) -> Values {
 }
 
 /// A table read back: named columns in the schema's order.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
     /// Schema name.
     pub name: String,
