@@ -20,6 +20,7 @@ pub mod hash;
 pub mod ingest;
 pub mod inspect;
 pub mod markerset;
+pub mod model;
 pub mod parallel;
 pub mod pipeline;
 pub mod plot;

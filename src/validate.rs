@@ -13,7 +13,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::curve::{chebyshev, close_cycle};
-use crate::db::{Db, DbError, model, read_table};
+use crate::db::{Db, DbError, read_table};
+use crate::model;
 use crate::profile;
 use crate::synth::interpolate::{self, Hypotheses, Method, Posture, StoredWalk};
 use crate::synth::timing::timed_loop;

@@ -9,10 +9,10 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::Path;
 
 use super::manifest::{self, FORMAT, FORMAT_VERSION, Manifest, Part, Source, TableEntry};
-use super::model::{self, WalkModel};
 use super::read::{read_part, read_table};
 use super::store::crash_point;
 use super::{Db, DbError};
+use crate::model::{self, WalkModel};
 use crate::tables::{self, Frame, Values};
 
 /// The rows `extract` makes: `trials`, `cycles` and `poulaines`.

@@ -18,7 +18,6 @@
 
 pub mod commit;
 pub mod manifest;
-pub mod model;
 pub mod read;
 pub mod repair;
 pub mod store;

@@ -31,16 +31,16 @@ pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Resul
         )));
     };
     let f = |name: &str| models.f64s(name).map(|c| c[i]).map_err(col);
-    let model = crate::db::model::loop_of(&models, i).map_err(col)?;
+    let model = crate::model::loop_of(&models, i).map_err(col)?;
     let rms = f("fit_rms_mm")?;
     let (trial, side, cycle) = (
         models.str("trial").map_err(col)?[i].clone(),
         models.str("side").map_err(col)?[i].clone(),
         models.i64s("cycle").map_err(col)?[i],
     );
-    let raw = crate::db::model::samples_by_walk(&p)
+    let raw = crate::model::samples_by_walk(&p)
         .map_err(col)?
-        .remove(&crate::db::model::walk_id(&trial, &side, cycle))
+        .remove(&crate::model::walk_id(&trial, &side, cycle))
         .unwrap_or_default();
     let closed = close_cycle(&raw);
     let fig = Fit {

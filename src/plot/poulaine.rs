@@ -179,11 +179,11 @@ pub fn from_db(
             },
         );
     }
-    let mut samples = crate::db::model::samples_by_walk(&p).map_err(col)?;
+    let mut samples = crate::model::samples_by_walk(&p).map_err(col)?;
     for (trial, cycles) in out.iter_mut() {
         for ((side, cycle), c) in cycles.iter_mut() {
             c.samples = samples
-                .remove(&crate::db::model::walk_id(trial, side, *cycle))
+                .remove(&crate::model::walk_id(trial, side, *cycle))
                 .unwrap_or_default();
         }
     }

@@ -1,12 +1,18 @@
-//! The database's rows made from extracted walks: each walk's Coons model
-//! and speed curves (`models`), and the tables over all walks
-//! (`subjects`, `speed_profile`).
+//! The modelling stage, between extract and the store: each extracted
+//! walk's Coons model (its loop closed, tangents fitted by least squares
+//! with parameter correction) and its dimensionless speed curves
+//! ([`model_walk`], [`model_walks`]), then the tables over all walks of a
+//! version: the speed profiles ([`speed_profile_table`]) and the subjects
+//! ([`subjects_table`]). Plain data in and out: typed rows
+//! ([`crate::tables::rows`]) and [`WalkModel`]s; the store only stores
+//! what this stage made.
 
 use std::collections::{BTreeMap, HashMap};
 
 use crate::curve::{CoonsFit, chebyshev, close_cycle, fit_coons};
 use crate::profile::{self, CycleProfile, MeanProfile, ProfileError};
-use crate::tables::{Frame, ReadError, Table, Values};
+use crate::tables::rows::{ModelRow, PoulaineRow, SpeedProfileRow, SubjectRow, TrialRow, WalkRow};
+use crate::tables::{Frame, ReadError, Table};
 
 /// The degree of each per-segment speed polynomial: a segment is a
 /// quarter of the cycle, with a simpler speed curve than the whole.
@@ -73,28 +79,24 @@ pub fn loop_of(models: &Frame, i: usize) -> Result<crate::curve::HermiteLoop, Re
 /// The samples (in F, mm, in time order) of every walk of `poulaines`,
 /// by walk id.
 pub fn samples_by_walk(poulaines: &Frame) -> Result<HashMap<String, Vec<[f64; 3]>>, ReadError> {
-    let trial = poulaines.str("trial")?;
-    let side = poulaines.str("side")?;
-    let cycle = poulaines.i64s("cycle")?;
-    let sample = poulaines.i64s("sample")?;
-    let (x, y, z) = (
-        poulaines.f64s("x_mm")?,
-        poulaines.f64s("y_mm")?,
-        poulaines.f64s("z_mm")?,
-    );
+    Ok(samples_of(&PoulaineRow::decode(poulaines)?))
+}
+
+/// The samples (in F, mm, in time order) of every walk of `rows`, by walk
+/// id.
+pub fn samples_of(rows: &[PoulaineRow]) -> HashMap<String, Vec<[f64; 3]>> {
     let mut by: HashMap<String, Vec<(i64, [f64; 3])>> = HashMap::new();
-    for i in 0..trial.len() {
-        by.entry(walk_id(&trial[i], &side[i], cycle[i]))
+    for r in rows {
+        by.entry(walk_id(&r.trial, &r.side, r.cycle))
             .or_default()
-            .push((sample[i], [x[i], y[i], z[i]]));
+            .push((r.sample, [r.x_mm, r.y_mm, r.z_mm]));
     }
-    Ok(by
-        .into_iter()
+    by.into_iter()
         .map(|(k, mut v)| {
             v.sort_by_key(|(s, _)| *s);
             (k, v.into_iter().map(|(_, p)| p).collect())
         })
-        .collect())
+        .collect()
 }
 
 /// Models the walk `walk` from its `samples` and the frames of its
@@ -153,92 +155,73 @@ pub fn model_walk(
     })
 }
 
+impl WalkModel {
+    /// This walk's row of `models`: points, tangents, spans, length
+    /// fractions and speed curves by characteristic point (P1..P4), not by
+    /// their position in the walk's loop.
+    pub fn row(&self) -> ModelRow {
+        let at = |k: usize| self.order.iter().position(|&o| o == k).unwrap_or(k);
+        let l = &self.fit.model;
+        let (p, t) = (|k: usize| l.points[at(k)], |k: usize| l.tangents[at(k)]);
+        let span = |k: usize| l.spans[at(k)];
+        let fraction = |k: usize| self.profile.length_fractions[at(k)];
+        let segment = |k: usize| self.profile.segments[at(k)].clone();
+        ModelRow {
+            walk: self.walk.clone(),
+            trial: self.trial.clone(),
+            side: self.side.clone(),
+            cycle: self.cycle,
+            loop_order: order_name(&self.order),
+            p1_x_mm: p(0)[0],
+            p1_y_mm: p(0)[1],
+            p1_z_mm: p(0)[2],
+            p2_x_mm: p(1)[0],
+            p2_y_mm: p(1)[1],
+            p2_z_mm: p(1)[2],
+            p3_x_mm: p(2)[0],
+            p3_y_mm: p(2)[1],
+            p3_z_mm: p(2)[2],
+            p4_x_mm: p(3)[0],
+            p4_y_mm: p(3)[1],
+            p4_z_mm: p(3)[2],
+            t1_x_mm: t(0)[0],
+            t1_y_mm: t(0)[1],
+            t1_z_mm: t(0)[2],
+            t2_x_mm: t(1)[0],
+            t2_y_mm: t(1)[1],
+            t2_z_mm: t(1)[2],
+            t3_x_mm: t(2)[0],
+            t3_y_mm: t(2)[1],
+            t3_z_mm: t(2)[2],
+            t4_x_mm: t(3)[0],
+            t4_y_mm: t(3)[1],
+            t4_z_mm: t(3)[2],
+            span1: span(0),
+            span2: span(1),
+            span3: span(2),
+            span4: span(3),
+            length_fraction1: fraction(0),
+            length_fraction2: fraction(1),
+            length_fraction3: fraction(2),
+            length_fraction4: fraction(3),
+            fit_rms_mm: self.fit.rms_mm,
+            fit_max_mm: self.fit.max_mm,
+            fit_excursion_mm: self.fit.excursion_mm,
+            fit_iterations: self.fit.iterations as i64,
+            closure_gap_mm: self.closure_gap_mm,
+            path_length_mm: self.path_length_mm,
+            v_star: self.profile.v_star.clone(),
+            v_star_segment1: segment(0),
+            v_star_segment2: segment(1),
+            v_star_segment3: segment(2),
+            v_star_segment4: segment(3),
+        }
+    }
+}
+
 /// The `models` table of `models`.
 pub fn models_table(models: &[WalkModel]) -> Table {
-    let f = |g: &dyn Fn(&WalkModel) -> f64| Values::F64(models.iter().map(g).collect());
-    let s = |g: &dyn Fn(&WalkModel) -> String| Values::Str(models.iter().map(g).collect());
-    let mut cols: Vec<(&'static str, Values)> = vec![
-        ("walk", s(&|m| m.walk.clone())),
-        ("trial", s(&|m| m.trial.clone())),
-        ("side", s(&|m| m.side.clone())),
-        (
-            "cycle",
-            Values::I64(models.iter().map(|m| m.cycle).collect()),
-        ),
-        ("loop_order", s(&|m| order_name(&m.order))),
-    ];
-    // Columns by characteristic point: its position in each walk's loop.
-    let at = |m: &WalkModel, k: usize| m.order.iter().position(|&o| o == k).unwrap_or(k);
-    const P: [[&str; 3]; 4] = [
-        ["p1_x_mm", "p1_y_mm", "p1_z_mm"],
-        ["p2_x_mm", "p2_y_mm", "p2_z_mm"],
-        ["p3_x_mm", "p3_y_mm", "p3_z_mm"],
-        ["p4_x_mm", "p4_y_mm", "p4_z_mm"],
-    ];
-    const T: [[&str; 3]; 4] = [
-        ["t1_x_mm", "t1_y_mm", "t1_z_mm"],
-        ["t2_x_mm", "t2_y_mm", "t2_z_mm"],
-        ["t3_x_mm", "t3_y_mm", "t3_z_mm"],
-        ["t4_x_mm", "t4_y_mm", "t4_z_mm"],
-    ];
-    for (k, names) in P.iter().enumerate() {
-        for (a, name) in names.iter().enumerate() {
-            cols.push((name, f(&|m| m.fit.model.points[at(m, k)][a])));
-        }
-    }
-    for (k, names) in T.iter().enumerate() {
-        for (a, name) in names.iter().enumerate() {
-            cols.push((name, f(&|m| m.fit.model.tangents[at(m, k)][a])));
-        }
-    }
-    for (k, name) in ["span1", "span2", "span3", "span4"].iter().enumerate() {
-        cols.push((name, f(&|m| m.fit.model.spans[at(m, k)])));
-    }
-    let fractions = [
-        "length_fraction1",
-        "length_fraction2",
-        "length_fraction3",
-        "length_fraction4",
-    ];
-    for (k, name) in fractions.iter().enumerate() {
-        cols.push((name, f(&|m| m.profile.length_fractions[at(m, k)])));
-    }
-    cols.extend([
-        ("fit_rms_mm", f(&|m| m.fit.rms_mm)),
-        ("fit_max_mm", f(&|m| m.fit.max_mm)),
-        ("fit_excursion_mm", f(&|m| m.fit.excursion_mm)),
-        (
-            "fit_iterations",
-            Values::I64(models.iter().map(|m| m.fit.iterations as i64).collect()),
-        ),
-        ("closure_gap_mm", f(&|m| m.closure_gap_mm)),
-        ("path_length_mm", f(&|m| m.path_length_mm)),
-        (
-            "v_star",
-            Values::ListF64(models.iter().map(|m| m.profile.v_star.clone()).collect()),
-        ),
-    ]);
-    let seg = [
-        "v_star_segment1",
-        "v_star_segment2",
-        "v_star_segment3",
-        "v_star_segment4",
-    ];
-    for (k, name) in seg.iter().enumerate() {
-        cols.push((
-            name,
-            Values::ListF64(
-                models
-                    .iter()
-                    .map(|m| m.profile.segments[at(m, k)].clone())
-                    .collect(),
-            ),
-        ));
-    }
-    Table {
-        name: "models",
-        columns: cols,
-    }
+    ModelRow::encode(models.iter().map(WalkModel::row).collect())
 }
 
 /// A walk's speed curves, with its id and whether its loop is in the
@@ -273,37 +256,27 @@ impl WalkModel {
 
 /// The speed curves of every row of a `models` table.
 pub fn profiles_of(models: &Frame) -> Result<Vec<WalkProfile>, ReadError> {
-    let walks = models.str("walk")?.to_vec();
-    let order = models.str("loop_order")?;
-    let v = models.lists("v_star")?;
-    let segs = [
-        models.lists("v_star_segment1")?,
-        models.lists("v_star_segment2")?,
-        models.lists("v_star_segment3")?,
-        models.lists("v_star_segment4")?,
-    ];
-    let spans = [
-        models.f64s("span1")?,
-        models.f64s("span2")?,
-        models.f64s("span3")?,
-        models.f64s("span4")?,
-    ];
-    let fr = [
-        models.f64s("length_fraction1")?,
-        models.f64s("length_fraction2")?,
-        models.f64s("length_fraction3")?,
-        models.f64s("length_fraction4")?,
-    ];
-    Ok((0..walks.len())
-        .map(|i| WalkProfile {
-            walk: walks[i].clone(),
-            paper_order: order[i] == "P1 P2 P3 P4",
+    Ok(ModelRow::decode(models)?
+        .into_iter()
+        .map(|m| WalkProfile {
+            paper_order: m.loop_order == "P1 P2 P3 P4",
             profile: CycleProfile {
-                v_star: v[i].clone(),
-                segments: std::array::from_fn(|k| segs[k][i].clone()),
-                time_fractions: std::array::from_fn(|k| spans[k][i]),
-                length_fractions: std::array::from_fn(|k| fr[k][i]),
+                segments: [
+                    m.v_star_segment1,
+                    m.v_star_segment2,
+                    m.v_star_segment3,
+                    m.v_star_segment4,
+                ],
+                time_fractions: [m.span1, m.span2, m.span3, m.span4],
+                length_fractions: [
+                    m.length_fraction1,
+                    m.length_fraction2,
+                    m.length_fraction3,
+                    m.length_fraction4,
+                ],
+                v_star: m.v_star,
             },
+            walk: m.walk,
         })
         .collect())
 }
@@ -385,21 +358,10 @@ pub fn speed_profile_table(walks: &[WalkProfile]) -> Table {
     c.table()
 }
 
+/// The rows of `speed_profile`, as they are made.
 #[derive(Default)]
 struct Columns {
-    profile: Vec<String>,
-    degree: Vec<i64>,
-    span: Vec<f64>,
-    coefficients: Vec<Vec<f64>>,
-    grid: Vec<Vec<f64>>,
-    mean: Vec<Vec<f64>>,
-    sd: Vec<Vec<f64>>,
-    polynomial: Vec<Vec<f64>>,
-    walks: Vec<Vec<String>>,
-    rms: Vec<Vec<f64>>,
-    max: Vec<Vec<f64>>,
-    mean_rms: Vec<f64>,
-    worst_rms: Vec<f64>,
+    rows: Vec<SpeedProfileRow>,
 }
 
 impl Columns {
@@ -416,44 +378,27 @@ impl Columns {
         walks: &[String],
         errors: &[ProfileError],
     ) {
-        self.profile.push(name.to_string());
-        self.degree.push(degree as i64);
-        self.span.push(span);
-        self.coefficients.push(coefficients);
-        self.grid.push(grid.to_vec());
-        self.mean.push(mean.mean.clone());
-        self.sd.push(mean.sd.clone());
-        self.polynomial.push(polynomial.to_vec());
-        self.walks.push(walks.to_vec());
         let rms: Vec<f64> = errors.iter().map(|e| e.rms).collect();
-        self.mean_rms
-            .push(rms.iter().sum::<f64>() / rms.len().max(1) as f64);
-        self.worst_rms.push(rms.iter().copied().fold(0.0, f64::max));
-        self.rms.push(rms);
-        self.max.push(errors.iter().map(|e| e.max).collect());
+        self.rows.push(SpeedProfileRow {
+            profile: name.to_string(),
+            basis: chebyshev::BASIS.to_string(),
+            degree: degree as i64,
+            span,
+            coefficients,
+            grid_t: grid.to_vec(),
+            mean: mean.mean.clone(),
+            sd: mean.sd.clone(),
+            polynomial: polynomial.to_vec(),
+            walks: walks.to_vec(),
+            mean_rms_rel: rms.iter().sum::<f64>() / rms.len().max(1) as f64,
+            worst_rms_rel: rms.iter().copied().fold(0.0, f64::max),
+            rms_rel: rms,
+            max_rel: errors.iter().map(|e| e.max).collect(),
+        });
     }
 
     fn table(self) -> Table {
-        let n = self.profile.len();
-        Table {
-            name: "speed_profile",
-            columns: vec![
-                ("profile", Values::Str(self.profile)),
-                ("basis", Values::Str(vec![chebyshev::BASIS.to_string(); n])),
-                ("degree", Values::I64(self.degree)),
-                ("span", Values::F64(self.span)),
-                ("coefficients", Values::ListF64(self.coefficients)),
-                ("grid_t", Values::ListF64(self.grid)),
-                ("mean", Values::ListF64(self.mean)),
-                ("sd", Values::ListF64(self.sd)),
-                ("polynomial", Values::ListF64(self.polynomial)),
-                ("walks", Values::ListStr(self.walks)),
-                ("rms_rel", Values::ListF64(self.rms)),
-                ("max_rel", Values::ListF64(self.max)),
-                ("mean_rms_rel", Values::F64(self.mean_rms)),
-                ("worst_rms_rel", Values::F64(self.worst_rms)),
-            ],
-        }
+        SpeedProfileRow::encode(self.rows)
     }
 }
 
@@ -478,6 +423,23 @@ pub fn subjects_table(
     walks: &Frame,
     subject_of: &HashMap<String, String>,
 ) -> Result<Table, ReadError> {
+    Ok(SubjectRow::encode(subjects_of(
+        &TrialRow::decode(trials)?,
+        &WalkRow::decode(walks)?,
+        subject_of,
+    )))
+}
+
+/// One row per subject of `trials` and `walks` (the subject of each trial
+/// id given by `subject_of`, else `unnamed-<trial>`), in the subjects'
+/// order: its captures and walks, the medians of its measurements (height,
+/// mass, leg length from the trials; femur, tibia, step, posture and speed
+/// from the walks).
+pub fn subjects_of(
+    trials: &[TrialRow],
+    walks: &[WalkRow],
+    subject_of: &HashMap<String, String>,
+) -> Vec<SubjectRow> {
     #[derive(Default)]
     struct Acc {
         trials: i64,
@@ -494,77 +456,50 @@ pub fn subjects_table(
             .cloned()
             .unwrap_or_else(|| format!("unnamed-{trial}"))
     };
-    let ids = trials.str("trial")?;
-    let height = trials.f64s("height_mm")?;
-    let mass = trials.f64s("bodymass_kg")?;
-    let (ll, rl) = (
-        trials.f64s("leg_length_l_mm")?,
-        trials.f64s("leg_length_r_mm")?,
-    );
-    for i in 0..ids.len() {
-        let a = by.entry(key(&ids[i])).or_default();
+    let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    for t in trials {
+        let a = by.entry(key(&t.trial)).or_default();
         a.trials += 1;
-        a.height.push(height[i]);
-        a.mass.push(mass[i]);
-        a.leg.push((ll[i] + rl[i]) / 2.0);
+        a.height.push(nan(t.height_mm));
+        a.mass.push(nan(t.bodymass_kg));
+        a.leg
+            .push((nan(t.leg_length_l_mm) + nan(t.leg_length_r_mm)) / 2.0);
     }
-    let wt = walks.str("trial")?;
-    let names = [
-        "femur_mm",
-        "tibia_mm",
-        "step_length_mm",
-        "step_width_mm",
-        "posture_mm",
-        "speed_m_s",
-    ];
-    let mut cols = Vec::new();
-    for n in names {
-        cols.push(walks.f64s(n)?);
-    }
-    for i in 0..wt.len() {
-        let a = by.entry(key(&wt[i])).or_default();
+    for w in walks {
+        let a = by.entry(key(&w.trial)).or_default();
         a.walks += 1;
-        for (k, c) in cols.iter().enumerate() {
-            a.cols[k].push(c[i]);
+        let values = [
+            w.femur_mm,
+            w.tibia_mm,
+            nan(w.step_length_mm),
+            w.step_width_mm,
+            w.posture_mm,
+            w.speed_m_s,
+        ];
+        for (c, v) in a.cols.iter_mut().zip(values) {
+            c.push(v);
         }
     }
     let opt = |x: f64| x.is_finite().then_some(x);
-    let mut subject = Vec::new();
-    let (mut nt, mut nw) = (Vec::new(), Vec::new());
-    let (mut h, mut m, mut l) = (Vec::new(), Vec::new(), Vec::new());
-    let mut meds: [Vec<f64>; 6] = Default::default();
-    for (s, a) in by {
-        subject.push(s);
-        nt.push(a.trials);
-        nw.push(a.walks);
-        h.push(opt(median(a.height)));
-        m.push(opt(median(a.mass)));
-        l.push(opt(median(a.leg)));
-        for (k, c) in a.cols.into_iter().enumerate() {
-            meds[k].push(median(c));
-        }
-    }
-    let [femur, tibia, step, width, posture, speed] = meds;
-    Ok(Table {
-        name: "subjects",
-        columns: vec![
-            ("subject", Values::Str(subject)),
-            ("trials", Values::I64(nt)),
-            ("walks", Values::I64(nw)),
-            ("height_mm", Values::OptF64(h)),
-            ("bodymass_kg", Values::OptF64(m)),
-            ("leg_length_mm", Values::OptF64(l)),
-            ("femur_mm", Values::F64(femur)),
-            ("tibia_mm", Values::F64(tibia)),
-            (
-                "step_length_mm",
-                Values::OptF64(step.into_iter().map(opt).collect()),
-            ),
-            ("step_width_mm", Values::F64(width)),
-            ("posture_mm", Values::F64(posture)),
-            ("speed_m_s", Values::F64(speed)),
-        ],
-    })
+    by.into_iter()
+        .map(|(subject, a)| {
+            let [femur, tibia, step, width, posture, speed] = a.cols.map(median);
+            SubjectRow {
+                subject,
+                trials: a.trials,
+                walks: a.walks,
+                height_mm: opt(median(a.height)),
+                bodymass_kg: opt(median(a.mass)),
+                leg_length_mm: opt(median(a.leg)),
+                femur_mm: femur,
+                tibia_mm: tibia,
+                step_length_mm: opt(step),
+                step_width_mm: width,
+                posture_mm: posture,
+                speed_m_s: speed,
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
