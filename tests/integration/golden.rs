@@ -8,11 +8,16 @@
 //! whole run took, and the database's LOCK (a pid and a time). Every other
 //! byte counts, Parquet objects and C3D files included.
 //!
+//! Every command runs from the repository's root with the fixtures named
+//! by relative paths: the tables record each capture's path as given, so
+//! the digests hold in any checkout (CI's clone included).
+//!
 //! `POULAINE_GOLDEN_RECORD=1 cargo test golden` rewrites
-//! `tests/golden/*.sha256`: only ever on a commit whose behaviour is the
-//! reference, and said in its commit message.
+//! `tests/golden/*.sha256`: only ever with the reference behaviour, and
+//! said in its commit message. `POULAINE_GOLDEN_BIN` runs another binary
+//! (the one built at the reference commit, to record with).
 
-use crate::common::{TmpPath, ok, poulaine, root, s, tmp};
+use crate::common::{TmpPath, ok, root, s, tmp};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -169,17 +174,31 @@ fn masking_hides_times_and_paths_only() {
     assert_eq!(mask(&[0xff, 0x00, 0x10], dir), vec![0xff, 0x00, 0x10]);
 }
 
+/// Runs the binary under test (or `POULAINE_GOLDEN_BIN`) from the
+/// repository's root.
+fn poulaine(args: &[&str]) -> std::process::Output {
+    let bin = std::env::var_os("POULAINE_GOLDEN_BIN").map_or_else(
+        || env!("CARGO_BIN_EXE_poulaine").into(),
+        std::path::PathBuf::from,
+    );
+    std::process::Command::new(bin)
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("run poulaine")
+}
+
 /// The pipeline on the embedded fixtures: db, fill, poulaines, profile,
 /// validation, the three syntheses, the sweep and the report.
 #[test]
 fn the_pipeline_writes_what_it_wrote_before_the_restructuring() {
     let out = tmp("golden-pipeline");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_poulaine"))
-        .current_dir(root())
-        .args(["pipeline", "-o", s(&out)])
-        .output()
-        .unwrap();
-    ok(&o);
+    ok(&poulaine(&[
+        "pipeline",
+        "fixtures/walks-gapped",
+        "-o",
+        s(&out),
+    ]));
     check("pipeline", &out);
 }
 
@@ -189,31 +208,19 @@ fn the_pipeline_writes_what_it_wrote_before_the_restructuring() {
 fn the_stage_commands_write_what_they_wrote_before_the_restructuring() {
     let out: TmpPath = tmp("golden-stages");
     std::fs::create_dir_all(&*out).unwrap();
-    let gapped = root().join("fixtures/walks-gapped");
-    let one = gapped.join("S01_W1.c3d");
-    let walks = root().join("fixtures/walks");
+    let one = "fixtures/walks-gapped/S01_W1.c3d";
     let db = out.join("db");
-    ok(&poulaine(&[
-        "ingest",
-        s(&one),
-        "-o",
-        s(&out.join("ingest")),
-    ]));
+    ok(&poulaine(&["ingest", one, "-o", s(&out.join("ingest"))]));
     ok(&poulaine(&[
         "fill",
-        s(&one),
+        one,
         "-o",
         s(&out.join("filled.c3d")),
         "--report",
         s(&out.join("filled.json")),
     ]));
-    ok(&poulaine(&[
-        "extract",
-        s(&one),
-        "-o",
-        s(&out.join("extract")),
-    ]));
-    ok(&poulaine(&["db", "build", s(&db), s(&walks)]));
+    ok(&poulaine(&["extract", one, "-o", s(&out.join("extract"))]));
+    ok(&poulaine(&["db", "build", s(&db), "fixtures/walks"]));
     ok(&poulaine(&[
         "synth",
         "--db",
