@@ -215,7 +215,8 @@ pub fn build(
     out.created = created;
     let t3 = Instant::now();
     let skipped = std::mem::take(&mut out.commit.notes);
-    let mut c = commit(&db, extracted(all), message, settings.clone(), threads)?;
+    let modelled = crate::model::model_extracted(extracted(all)?, threads);
+    let mut c = commit(&db, modelled, message, settings.clone())?;
     out.seconds = [
         nanos[0].load(Ordering::Relaxed) as f64 * 1e-9,
         nanos[1].load(Ordering::Relaxed) as f64 * 1e-9,
@@ -230,17 +231,19 @@ pub fn build(
     Ok(out)
 }
 
-/// Extract's tables as the store takes them: its rows, why the captures
-/// without walks gave none, and the marker set each was read by.
-fn extracted(mut e: ExtractTables) -> Extracted {
+/// Extract's tables as typed rows: its rows, why the captures without
+/// walks gave none, and the marker set each was read by.
+fn extracted(mut e: ExtractTables) -> Result<Extracted, DbError> {
+    use crate::tables::rows::{CycleRow, PoulaineRow, TrialRow};
     let no_walks = std::mem::take(&mut e.no_walks);
     let markersets = std::mem::take(&mut e.markersets);
     let [trials, cycles, poulaines] = e.tables().map(crate::tables::Frame::from);
-    Extracted {
-        trials,
-        cycles,
-        poulaines,
+    let bad = |e: crate::tables::ReadError| DbError::Input(e.to_string());
+    Ok(Extracted {
+        trials: TrialRow::decode(&trials).map_err(bad)?,
+        cycles: CycleRow::decode(&cycles).map_err(bad)?,
+        poulaines: PoulaineRow::decode(&poulaines).map_err(bad)?,
         no_walks: no_walks.into_iter().map(|(t, _, why)| (t, why)).collect(),
         markersets: markersets.into_iter().collect(),
-    }
+    })
 }

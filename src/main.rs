@@ -1489,19 +1489,19 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
             );
             let mut input = db::Extracted::empty();
             for dir in &from {
-                for note in input.append(db::Extracted::read_dir(dir)?)? {
+                for note in input.append(db::Extracted::read_dir(dir)?) {
                     eprintln!("note: {note}");
                 }
             }
             let settings = serde_json::json!({
                 "from": from.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             });
+            let threads = poulaine::parallel::threads();
             let o = db::commit(
                 &store,
-                input,
+                poulaine::model::model_extracted(input, threads),
                 message.as_deref().unwrap_or(""),
                 settings,
-                poulaine::parallel::threads(),
             )?;
             emit!("{}", commit_summary(&o));
         }

@@ -23,10 +23,7 @@ pub const SEGMENT_DEGREE: usize = 8;
 /// (where P4 falls next to P1) has no speed curve worth averaging.
 pub const MIN_SEGMENT_SPAN: f64 = 0.03;
 
-/// The walk id of a cycle: trial id, '-', side, cycle index.
-pub fn walk_id(trial: &str, side: &str, cycle: i64) -> String {
-    format!("{trial}-{side}{cycle}")
-}
+pub use crate::tables::rows::walk_id;
 
 /// One walk's model.
 #[derive(Clone, Debug)]
@@ -155,6 +152,74 @@ pub fn model_walk(
     })
 }
 
+/// Extracted walks with their models: what the store commits.
+#[derive(Clone, Debug, Default)]
+pub struct Modelled {
+    /// The walks as extracted.
+    pub extracted: crate::tables::extracted::Extracted,
+    /// Each walk's model, by walk id.
+    pub models: HashMap<String, WalkModel>,
+    /// The walks that could not be modelled: (trial id, note saying why).
+    pub failed: Vec<(String, String)>,
+}
+
+/// Models every walk of `e` ([`model_walk`]) on `threads` threads: a walk
+/// given twice is modelled once, and one that cannot be modelled is left
+/// out with a note.
+pub fn model_extracted(e: crate::tables::extracted::Extracted, threads: usize) -> Modelled {
+    let samples = samples_of(&e.poulaines);
+    let rate_of: HashMap<&str, f64> = e
+        .trials
+        .iter()
+        .map(|t| (t.trial.as_str(), t.rate_hz))
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    let walks: Vec<(String, &crate::tables::rows::CycleRow)> = e
+        .cycles
+        .iter()
+        .map(|c| (c.walk_id(), c))
+        .filter(|(w, _)| seen.insert(w.clone()))
+        .collect();
+    let empty = Vec::new();
+    let fitted = crate::parallel::map(
+        &walks,
+        threads,
+        &|(walk, c): &(String, &crate::tables::rows::CycleRow)| {
+            let s = samples.get(walk).unwrap_or(&empty);
+            let rate = rate_of.get(c.trial.as_str()).copied().unwrap_or(f64::NAN);
+            model_walk(
+                (walk, &c.trial, &c.side, c.cycle),
+                s,
+                c.first_frame,
+                c.point_frames(),
+                rate,
+            )
+            .map_err(|why| {
+                (
+                    c.trial.clone(),
+                    format!("walk {walk}: cannot be modelled ({why}), left out"),
+                )
+            })
+        },
+        &|| {},
+    );
+    let mut models = HashMap::new();
+    let mut failed = Vec::new();
+    for r in fitted {
+        match r {
+            Ok(m) => {
+                models.insert(m.walk.clone(), m);
+            }
+            Err(f) => failed.push(f),
+        }
+    }
+    Modelled {
+        extracted: e,
+        models,
+        failed,
+    }
+}
+
 impl WalkModel {
     /// This walk's row of `models`: points, tangents, spans, length
     /// fractions and speed curves by characteristic point (P1..P4), not by
@@ -258,7 +323,14 @@ impl WalkModel {
 pub fn profiles_of(models: &Frame) -> Result<Vec<WalkProfile>, ReadError> {
     Ok(ModelRow::decode(models)?
         .into_iter()
-        .map(|m| WalkProfile {
+        .map(WalkProfile::of)
+        .collect())
+}
+
+impl WalkProfile {
+    /// The speed curves of a stored walk's model row.
+    pub fn of(m: ModelRow) -> WalkProfile {
+        WalkProfile {
             paper_order: m.loop_order == "P1 P2 P3 P4",
             profile: CycleProfile {
                 segments: [
@@ -277,8 +349,8 @@ pub fn profiles_of(models: &Frame) -> Result<Vec<WalkProfile>, ReadError> {
                 v_star: m.v_star,
             },
             walk: m.walk,
-        })
-        .collect())
+        }
+    }
 }
 
 /// The `speed_profile` table over `walks`: the whole-cycle profile over

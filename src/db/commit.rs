@@ -1,246 +1,22 @@
-//! `db commit`: extracted walks into a new version. Under the writers'
+//! `db commit`: modelled walks into a new version. Under the writers'
 //! lock: the captures already in the current version are skipped, each
-//! new walk is modelled, each subject's rows become new objects, the
-//! tables over all walks are rebuilt, and the manifest then `CURRENT`
-//! are written last, so that a crash at any point leaves the previous
-//! version current and intact.
+//! subject's new rows become new objects, the tables over all walks are
+//! rebuilt, and the manifest then `CURRENT` are written last, so that a
+//! crash at any point leaves the previous version current and intact.
+//! The rows come typed from the stages (extract, then the modelling
+//! stage); the store encodes them with the tables' codec.
 
 use std::collections::{BTreeMap, HashMap, HashSet};
-use std::path::Path;
 
 use super::manifest::{self, FORMAT, FORMAT_VERSION, Manifest, Part, Source, TableEntry};
-use super::read::{read_part, read_table};
+use super::read::{read_part, read_rows};
 use super::store::crash_point;
 use super::{Db, DbError};
-use crate::model::{self, WalkModel};
-use crate::tables::{self, Frame, Values};
+use crate::model::{self, Modelled, WalkModel};
+use crate::tables::rows::{ModelRow, OfTrial, PoulaineRow, Row, TrialRow, WalkRow};
+use crate::tables::{self, Frame};
 
-/// The rows `extract` makes: `trials`, `cycles` and `poulaines`.
-#[derive(Clone, Debug)]
-pub struct Extracted {
-    /// `trials`.
-    pub trials: Frame,
-    /// `cycles`.
-    pub cycles: Frame,
-    /// `poulaines`.
-    pub poulaines: Frame,
-    /// Trial id → why that capture gave no walk (as extract says it); a
-    /// trial without walks that is not here gets a reason from the
-    /// commit.
-    pub no_walks: HashMap<String, String>,
-    /// Trial id → the marker set its labels were read by.
-    pub markersets: HashMap<String, String>,
-}
-
-impl Extracted {
-    /// No rows.
-    pub fn empty() -> Extracted {
-        let e = |n| {
-            Frame::empty(n).unwrap_or(Frame {
-                name: n.to_string(),
-                columns: Vec::new(),
-            })
-        };
-        Extracted {
-            trials: e("trials"),
-            cycles: e("cycles"),
-            poulaines: e("poulaines"),
-            no_walks: HashMap::new(),
-            markersets: HashMap::new(),
-        }
-    }
-
-    /// Reads an extract folder (`poulaine extract -o DIR`), checking that
-    /// its tables belong together (written by one run, its seal says so,
-    /// and every walk has its trial and its samples) and each against its
-    /// schema.
-    pub fn read_dir(dir: &Path) -> Result<Extracted, DbError> {
-        if !dir.join("cycles.parquet").is_file() {
-            return Err(DbError::Input(format!(
-                "{}: no cycles.parquet (make the folder with `poulaine extract CAPTURES -o {}`)",
-                dir.display(),
-                dir.display()
-            )));
-        }
-        let [trials, cycles, poulaines]: [Frame; 3] =
-            tables::read_all(dir, &["trials", "cycles", "poulaines"])
-                .map_err(|e| {
-                    DbError::Input(format!(
-                        "{e} (`poulaine extract CAPTURES -o {}`)",
-                        dir.display()
-                    ))
-                })?
-                .try_into()
-                .map_err(|_| DbError::Input("three tables expected".into()))?;
-        let e = Extracted {
-            trials,
-            cycles,
-            poulaines,
-            no_walks: HashMap::new(),
-            markersets: HashMap::new(),
-        };
-        e.check_together()
-            .map_err(|m| DbError::Input(format!("{}: {m}", dir.display())))?;
-        Ok(e)
-    }
-
-    /// Whether the three tables tell of the same walks: each cycle's trial
-    /// is in `trials`, and the walks of `cycles` and of `poulaines` are
-    /// the same.
-    fn check_together(&self) -> Result<(), String> {
-        let e = |e: crate::tables::ReadError| e.to_string();
-        let trials: HashSet<&str> = self
-            .trials
-            .str("trial")
-            .map_err(e)?
-            .iter()
-            .map(String::as_str)
-            .collect();
-        let walks = |f: &Frame| -> Result<HashSet<String>, String> {
-            let (t, s, c) = (
-                f.str("trial").map_err(e)?,
-                f.str("side").map_err(e)?,
-                f.i64s("cycle").map_err(e)?,
-            );
-            Ok((0..t.len())
-                .map(|i| model::walk_id(&t[i], &s[i], c[i]))
-                .collect())
-        };
-        if let Some(t) = self
-            .cycles
-            .str("trial")
-            .map_err(e)?
-            .iter()
-            .find(|t| !trials.contains(t.as_str()))
-        {
-            return Err(format!(
-                "cycles.parquet has walks of trial {t}, which trials.parquet does not list: the tables are not of one run"
-            ));
-        }
-        let (a, b) = (walks(&self.cycles)?, walks(&self.poulaines)?);
-        if let Some(w) = a.symmetric_difference(&b).next() {
-            return Err(format!(
-                "walk {w} is in {} but not in {}: the tables are not of one run",
-                if a.contains(w) {
-                    "cycles.parquet"
-                } else {
-                    "poulaines.parquet"
-                },
-                if a.contains(w) {
-                    "poulaines.parquet"
-                } else {
-                    "cycles.parquet"
-                },
-            ));
-        }
-        Ok(())
-    }
-
-    /// Drops the rows that repeat a trial, a walk or a walk's sample
-    /// already in the input (the same capture given twice, as a file and
-    /// inside a folder, as a copy under another name, or an extract folder
-    /// given twice): a walk id is unique in a version. Returns a note per
-    /// capture dropped, naming the one kept.
-    pub fn dedupe(&mut self) -> Result<Vec<String>, DbError> {
-        let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
-        let first = |keys: Vec<String>| {
-            let mut seen = HashSet::new();
-            keys.into_iter()
-                .enumerate()
-                .filter_map(|(i, k)| seen.insert(k).then_some(i))
-                .collect::<Vec<usize>>()
-        };
-        let ids = self.trials.str("trial").map_err(e)?;
-        let paths = self.trials.str("path").map_err(e)?;
-        let trials = first(ids.to_vec());
-        let mut notes = Vec::new();
-        let mut kept: HashMap<&str, &str> = HashMap::new();
-        for (id, path) in ids.iter().zip(paths) {
-            match kept.get(id.as_str()) {
-                Some(first) => notes.push(format!(
-                    "{path}: the same bytes as {first}, skipped (one capture, stored once)"
-                )),
-                None => {
-                    kept.insert(id, path);
-                }
-            }
-        }
-        let c = &self.cycles;
-        let (ct, cs, cc) = (
-            c.str("trial").map_err(e)?,
-            c.str("side").map_err(e)?,
-            c.i64s("cycle").map_err(e)?,
-        );
-        let cycles = first(
-            (0..ct.len())
-                .map(|i| model::walk_id(&ct[i], &cs[i], cc[i]))
-                .collect(),
-        );
-        let p = &self.poulaines;
-        let (pt, ps, pc, pn) = (
-            p.str("trial").map_err(e)?,
-            p.str("side").map_err(e)?,
-            p.i64s("cycle").map_err(e)?,
-            p.i64s("sample").map_err(e)?,
-        );
-        let samples = first(
-            (0..pt.len())
-                .map(|i| format!("{}#{}", model::walk_id(&pt[i], &ps[i], pc[i]), pn[i]))
-                .collect(),
-        );
-        let whole = trials.len() == self.trials.rows()
-            && cycles.len() == self.cycles.rows()
-            && samples.len() == self.poulaines.rows();
-        if !whole {
-            self.trials = self.trials.take(&trials);
-            self.cycles = self.cycles.take(&cycles);
-            self.poulaines = self.poulaines.take(&samples);
-        }
-        Ok(notes)
-    }
-
-    /// Appends `o`'s rows, except those of a capture already here (the
-    /// same capture in two extract folders, perhaps extracted otherwise:
-    /// its rows come from the first folder alone, never a mix of both).
-    /// Returns a note per capture left out.
-    pub fn append(&mut self, o: Extracted) -> Result<Vec<String>, DbError> {
-        let e = |e: crate::tables::ReadError| DbError::Input(e.to_string());
-        let here: HashSet<String> = self
-            .trials
-            .str("trial")
-            .map_err(e)?
-            .iter()
-            .cloned()
-            .collect();
-        let mut notes = Vec::new();
-        let mut o = o;
-        let ids = o.trials.str("trial").map_err(e)?;
-        if ids.iter().any(|t| here.contains(t)) {
-            let paths = o.trials.str("path").map_err(e)?;
-            for (t, p) in ids.iter().zip(paths) {
-                if here.contains(t) {
-                    notes.push(format!(
-                        "{p}: the same bytes as a capture of an earlier folder, skipped (its rows are taken from that folder alone)"
-                    ));
-                }
-            }
-            let keep = |f: &Frame| -> Result<Frame, DbError> {
-                let t = f.str("trial").map_err(e)?;
-                let rows: Vec<usize> = (0..t.len()).filter(|&i| !here.contains(&t[i])).collect();
-                Ok(f.take(&rows))
-            };
-            o.trials = keep(&o.trials)?;
-            o.cycles = keep(&o.cycles)?;
-            o.poulaines = keep(&o.poulaines)?;
-        }
-        self.trials.append(o.trials).map_err(e)?;
-        self.cycles.append(o.cycles).map_err(e)?;
-        self.no_walks.extend(o.no_walks);
-        self.markersets.extend(o.markersets);
-        self.poulaines.append(o.poulaines).map_err(e)?;
-        Ok(notes)
-    }
-}
+pub use crate::tables::extracted::Extracted;
 
 /// What a commit did.
 #[derive(Clone, Debug, Default)]
@@ -282,16 +58,18 @@ fn subject_key(subject: Option<&str>, trial: &str) -> String {
 }
 
 /// Commits `input` to `db` as version current + 1, with `message` and
-/// the `settings` of the stages that made it; models are fitted on
-/// `threads` threads.
+/// the `settings` of the stages that made it.
 pub fn commit(
     db: &Db,
-    input: Extracted,
+    input: Modelled,
     message: &str,
     settings: serde_json::Value,
-    threads: usize,
 ) -> Result<CommitOutcome, DbError> {
-    let mut input = input;
+    let Modelled {
+        extracted: mut input,
+        mut models,
+        failed,
+    } = input;
     let _lock = db.lock()?;
     let parent = db.current()?;
     let pm = db.manifest(parent)?;
@@ -306,7 +84,7 @@ pub fn commit(
     let input_err = |e: crate::tables::ReadError| DbError::Input(e.to_string());
     // The same bytes twice are one capture: its first rows are kept, and
     // the note below names each copy.
-    out.notes.extend(input.dedupe()?);
+    out.notes.extend(input.dedupe());
 
     // Which trials are new, and which were made with other settings (their
     // walks are re-extracted and replace the old ones).
@@ -317,111 +95,88 @@ pub fn commit(
         .map(|s| (s.sha256.as_str(), (s.added_in, s.settings_key.as_deref())))
         .collect();
     let mut replacing: HashSet<String> = HashSet::new();
-    let t = &input.trials;
-    let (ids, paths, shas) = (
-        t.str("trial").map_err(input_err)?,
-        t.str("path").map_err(input_err)?,
-        t.str("sha256").map_err(input_err)?,
-    );
-    let subjects = t.strs("subject").map_err(input_err)?;
-    let mut new_rows = Vec::new();
-    for i in 0..ids.len() {
-        match known.get(shas[i].as_str()) {
+    let mut new_trials: Vec<TrialRow> = Vec::new();
+    for t in std::mem::take(&mut input.trials) {
+        match known.get(t.sha256.as_str()) {
             Some((v, old)) if !other_settings(key.as_deref(), *old) => {
                 out.notes.push(format!(
                     "{}: already in the database (sha256 {}…, added in v{v:04}), skipped",
-                    paths[i],
-                    shas[i].get(..12).unwrap_or(&shas[i])
+                    t.path,
+                    t.sha256.get(..12).unwrap_or(&t.sha256)
                 ));
             }
             Some((v, _)) => {
                 out.notes.push(format!(
                     "{}: in the database since v{v:04} under other settings: re-extracted, its walks replace the old ones",
-                    paths[i]
+                    t.path
                 ));
-                replacing.insert(ids[i].clone());
-                new_rows.push(i);
+                replacing.insert(t.trial.clone());
+                new_trials.push(t);
             }
-            None => new_rows.push(i),
+            None => new_trials.push(t),
         }
     }
-    if new_rows.is_empty() {
+    if new_trials.is_empty() {
         out.notes.push(format!(
             "nothing new: v{parent:04} stays current, no version made"
         ));
         return Ok(out);
     }
     let version = parent + 1;
-    let rate_of: HashMap<&str, f64> = {
-        let rates = t.f64s("rate_hz").map_err(input_err)?;
-        new_rows
-            .iter()
-            .map(|&i| (ids[i].as_str(), rates[i]))
-            .collect()
-    };
-    let subject_of_new: HashMap<String, String> = new_rows
+    let subject_of_new: HashMap<String, String> = new_trials
         .iter()
-        .map(|&i| (ids[i].clone(), subject_key(subjects[i], &ids[i])))
+        .map(|t| (t.trial.clone(), subject_key(t.subject.as_deref(), &t.trial)))
         .collect();
 
-    // Model every new walk.
-    let c = &input.cycles;
-    let ct = c.str("trial").map_err(input_err)?;
-    let cs = c.str("side").map_err(input_err)?;
-    let cc = c.i64s("cycle").map_err(input_err)?;
-    let cf = c.i64s("first_frame").map_err(input_err)?;
-    let pf = [
-        c.i64s("p1_frame").map_err(input_err)?,
-        c.i64s("p2_frame").map_err(input_err)?,
-        c.i64s("p3_frame").map_err(input_err)?,
-        c.i64s("p4_frame").map_err(input_err)?,
-    ];
-    let samples = model::samples_by_walk(&input.poulaines).map_err(input_err)?;
-    let cycle_rows: Vec<usize> = (0..ct.len())
-        .filter(|&i| subject_of_new.contains_key(&ct[i]))
-        .collect();
-    let empty = Vec::new();
-    let fitted = crate::parallel::map(
-        &cycle_rows,
-        threads,
-        &|&i: &usize| {
-            let walk = model::walk_id(&ct[i], &cs[i], cc[i]);
-            let s = samples.get(&walk).unwrap_or(&empty);
-            let rate = rate_of.get(ct[i].as_str()).copied().unwrap_or(f64::NAN);
-            let frames = [pf[0][i], pf[1][i], pf[2][i], pf[3][i]];
-            model::model_walk((&walk, &ct[i], &cs[i], cc[i]), s, cf[i], frames, rate)
-                .map_err(|e| format!("walk {walk}: cannot be modelled ({e}), left out"))
-        },
-        &|| {},
+    // The new captures' walks, with the models the modelling stage made.
+    out.notes.extend(
+        failed
+            .into_iter()
+            .filter(|(trial, _)| subject_of_new.contains_key(trial))
+            .map(|(_, note)| note),
     );
-    let mut models: HashMap<String, WalkModel> = HashMap::new();
-    for r in fitted {
-        match r {
-            Ok(m) => {
-                models.insert(m.walk.clone(), m);
-            }
-            Err(note) => out.notes.push(note),
-        }
-    }
+    let new_cycles: Vec<_> = std::mem::take(&mut input.cycles)
+        .into_iter()
+        .filter(|c| subject_of_new.contains_key(&c.trial))
+        .collect();
+    let cycles_of = |trial: &str| new_cycles.iter().filter(|c| c.trial == trial).count();
+    let mut walks_of: HashMap<String, usize> = HashMap::new();
 
     // Each subject's rows, one part per table.
-    let pt = input.poulaines.str("trial").map_err(input_err)?;
-    let ps = input.poulaines.str("side").map_err(input_err)?;
-    let pc = input.poulaines.i64s("cycle").map_err(input_err)?;
-    let mut by_subject: BTreeMap<&str, [Vec<usize>; 3]> = BTreeMap::new();
-    for &i in &new_rows {
-        by_subject.entry(&subject_of_new[&ids[i]]).or_default()[0].push(i);
+    #[derive(Default)]
+    struct Rows {
+        trials: Vec<TrialRow>,
+        walks: Vec<WalkRow>,
+        poulaines: Vec<PoulaineRow>,
+        models: Vec<ModelRow>,
     }
-    for &i in &cycle_rows {
-        if models.contains_key(&model::walk_id(&ct[i], &cs[i], cc[i])) {
-            by_subject.entry(&subject_of_new[&ct[i]]).or_default()[1].push(i);
+    let mut by_subject: BTreeMap<String, Rows> = BTreeMap::new();
+    for t in &new_trials {
+        by_subject
+            .entry(subject_of_new[&t.trial].clone())
+            .or_default()
+            .trials
+            .push(t.clone());
+    }
+    let mut new_models: Vec<WalkModel> = Vec::new();
+    for c in &new_cycles {
+        let walk = c.walk_id();
+        if let Some(m) = models.remove(&walk) {
+            *walks_of.entry(c.trial.clone()).or_default() += 1;
+            let rows = by_subject
+                .entry(subject_of_new[&c.trial].clone())
+                .or_default();
+            rows.models.push(m.row());
+            rows.walks.push(c.clone().into_walk(walk));
+            new_models.push(m);
         }
     }
-    for i in 0..pt.len() {
-        if let Some(s) = subject_of_new.get(&pt[i])
-            && models.contains_key(&model::walk_id(&pt[i], &ps[i], pc[i]))
+    let modelled: HashSet<&str> = new_models.iter().map(|m| m.walk.as_str()).collect();
+    for p in std::mem::take(&mut input.poulaines) {
+        if let Some(s) = subject_of_new.get(&p.trial)
+            && modelled.contains(p.walk_id().as_str())
         {
-            by_subject.entry(s).or_default()[2].push(i);
+            by_subject.entry(s.clone()).or_default().poulaines.push(p);
         }
     }
     let mut tables = pm.tables.clone();
@@ -434,23 +189,27 @@ pub fn commit(
             let mut kept_parts = Vec::new();
             for part in &entry.parts {
                 let f = read_part(db, &pm, name, &entry.schema, part)?;
-                let trial = f.str("trial").map_err(input_err)?;
-                let keep: Vec<usize> = (0..f.rows())
-                    .filter(|&r| !replacing.contains(&trial[r]))
-                    .collect();
-                if keep.len() == f.rows() {
-                    kept_parts.push(part.clone());
-                } else if !keep.is_empty() {
-                    let g = f.take(&keep);
-                    let (sha, _) =
-                        db.put_object(&g.encode().map_err(|e| DbError::Input(e.to_string()))?)?;
-                    kept_parts.push(Part {
-                        object: sha,
-                        rows: g.rows() as u64,
-                        subject: part.subject.clone(),
-                        schema: (entry.schema != tables::schema_id(name).unwrap_or_default())
-                            .then(|| tables::schema_id(name).unwrap_or_default()),
-                    });
+                let kept = match name {
+                    "trials" => without::<TrialRow>(&f, &replacing),
+                    "walks" => without::<WalkRow>(&f, &replacing),
+                    "poulaines" => without::<PoulaineRow>(&f, &replacing),
+                    _ => without::<ModelRow>(&f, &replacing),
+                }
+                .map_err(input_err)?;
+                match kept {
+                    None => kept_parts.push(part.clone()),
+                    Some(g) if g.rows() > 0 => {
+                        let (sha, _) =
+                            db.put_object(&g.encode().map_err(|e| DbError::Input(e.to_string()))?)?;
+                        kept_parts.push(Part {
+                            object: sha,
+                            rows: g.rows() as u64,
+                            subject: part.subject.clone(),
+                            schema: (entry.schema != tables::schema_id(name).unwrap_or_default())
+                                .then(|| tables::schema_id(name).unwrap_or_default()),
+                        });
+                    }
+                    Some(_) => {}
                 }
             }
             // A part rewritten is under the current schema; one kept under
@@ -482,9 +241,7 @@ pub fn commit(
             .collect(),
         ..pm
     };
-    let mut new_walks =
-        Frame::empty("walks").ok_or_else(|| DbError::Input("no walks schema".into()))?;
-    let mut new_models: Vec<WalkModel> = Vec::new();
+    let mut new_walks: Vec<WalkRow> = Vec::new();
     let mut store = |name: &str,
                      bytes: Vec<u8>,
                      rows: usize,
@@ -526,73 +283,53 @@ pub fn commit(
         });
         Ok::<(), DbError>(())
     };
-    let enc = |f: &Frame| f.encode().map_err(|e| DbError::Input(e.to_string()));
-    for (subject, [trial_rows, walk_rows, sample_rows]) in &by_subject {
-        out.subjects.push(subject.to_string());
-        let trials = input.trials.take(trial_rows);
-        let mut walks = input.cycles.take(walk_rows);
-        let walk_ids: Vec<String> = walk_rows
-            .iter()
-            .map(|&i| model::walk_id(&ct[i], &cs[i], cc[i]))
-            .collect();
-        walks
-            .columns
-            .insert(0, ("walk".into(), Values::Str(walk_ids.clone())));
-        walks.name = "walks".into();
-        let poulaines = input.poulaines.take(sample_rows);
-        let subject_models: Vec<WalkModel> = walk_ids
-            .iter()
-            .filter_map(|w| models.get(w).cloned())
-            .collect();
-        let models_frame = Frame::from(model::models_table(&subject_models));
-        for (name, f) in [
-            ("trials", &trials),
-            ("walks", &walks),
-            ("poulaines", &poulaines),
-            ("models", &models_frame),
-        ] {
-            store(name, enc(f)?, f.rows(), Some(subject), &mut out)?;
-        }
-        out.trials_added += trials.rows();
-        out.walks_added += walks.rows();
+    let enc = |f: Frame| -> Result<(Vec<u8>, usize), DbError> {
+        let bytes = f.encode().map_err(|e| DbError::Input(e.to_string()))?;
+        Ok((bytes, f.rows()))
+    };
+    for (subject, rows) in by_subject {
+        out.subjects.push(subject.clone());
+        out.trials_added += rows.trials.len();
+        out.walks_added += rows.walks.len();
         out.fit_rms_mm
-            .extend(subject_models.iter().map(|m| m.fit.rms_mm));
-        new_walks.append(walks).map_err(input_err)?;
-        new_models.extend(subject_models);
+            .extend(rows.models.iter().map(|m| m.fit_rms_mm));
+        new_walks.extend(rows.walks.iter().cloned());
+        for (name, f) in [
+            ("trials", TrialRow::encode(rows.trials)),
+            ("walks", WalkRow::encode(rows.walks)),
+            ("poulaines", PoulaineRow::encode(rows.poulaines)),
+            ("models", ModelRow::encode(rows.models)),
+        ] {
+            let (bytes, n) = enc(Frame::from(f))?;
+            store(name, bytes, n, Some(&subject), &mut out)?;
+        }
     }
 
     // The tables over all walks.
     let mut sources = pm.sources.clone();
     // Every new capture gives walks or says why it gave none.
-    let mut walks_of: HashMap<&str, usize> = HashMap::new();
-    for &i in &cycle_rows {
-        if models.contains_key(&model::walk_id(&ct[i], &cs[i], cc[i])) {
-            *walks_of.entry(ct[i].as_str()).or_default() += 1;
-        }
-    }
-    let cycles_of = |trial: &str| ct.iter().filter(|t| t.as_str() == trial).count();
-    for &i in &new_rows {
-        let no_walk = (walks_of.get(ids[i].as_str()).copied().unwrap_or(0) == 0).then(|| {
+    for t in &new_trials {
+        let no_walk = (walks_of.get(&t.trial).copied().unwrap_or(0) == 0).then(|| {
             input
                 .no_walks
-                .get(&ids[i])
+                .get(&t.trial)
                 .cloned()
-                .unwrap_or_else(|| match cycles_of(&ids[i]) {
+                .unwrap_or_else(|| match cycles_of(&t.trial) {
                     0 => "no cycle was extracted from it".to_string(),
                     n => format!("none of its {n} cycles could be modelled (the notes say why)"),
                 })
         });
         if let Some(why) = &no_walk {
-            out.no_walks.push((paths[i].clone(), why.clone()));
+            out.no_walks.push((t.path.clone(), why.clone()));
         }
         sources.push(Source {
-            path: paths[i].clone(),
-            sha256: shas[i].clone(),
-            subject: subject_of_new[&ids[i]].clone(),
-            trial: ids[i].clone(),
+            path: t.path.clone(),
+            sha256: t.sha256.clone(),
+            subject: subject_of_new[&t.trial].clone(),
+            trial: t.trial.clone(),
             added_in: version,
             no_walk,
-            markerset: input.markersets.get(&ids[i]).cloned(),
+            markerset: input.markersets.get(&t.trial).cloned(),
             settings_key: key.clone(),
         });
     }
@@ -600,24 +337,25 @@ pub fn commit(
         .iter()
         .map(|s| (s.trial.clone(), s.subject.clone()))
         .collect();
-    let mut all_trials = read_table(db, &pm, "trials")?;
-    all_trials
-        .append(input.trials.take(&new_rows))
-        .map_err(input_err)?;
-    let mut all_walks = read_table(db, &pm, "walks")?;
-    all_walks.append(new_walks).map_err(input_err)?;
-    let subjects_table = Frame::from(
-        model::subjects_table(&all_trials, &all_walks, &subject_of).map_err(input_err)?,
-    );
-    let parent_models = read_table(db, &pm, "models")?;
-    let mut profiles = model::profiles_of(&parent_models).map_err(input_err)?;
+    let mut all_trials: Vec<TrialRow> = read_rows(db, &pm)?;
+    all_trials.extend(new_trials);
+    let mut all_walks: Vec<WalkRow> = read_rows(db, &pm)?;
+    all_walks.extend(new_walks);
+    let subjects = model::subjects_of(&all_trials, &all_walks, &subject_of);
+    let mut profiles: Vec<model::WalkProfile> = read_rows::<ModelRow>(db, &pm)?
+        .into_iter()
+        .map(model::WalkProfile::of)
+        .collect();
     profiles.extend(new_models.iter().map(WalkModel::walk_profile));
-    let profile_table = Frame::from(model::speed_profile_table(&profiles));
     for (name, f) in [
-        ("subjects", &subjects_table),
-        ("speed_profile", &profile_table),
+        (
+            "subjects",
+            crate::tables::rows::SubjectRow::encode(subjects),
+        ),
+        ("speed_profile", model::speed_profile_table(&profiles)),
     ] {
-        store(name, enc(f)?, f.rows(), None, &mut out)?;
+        let (bytes, n) = enc(Frame::from(f))?;
+        store(name, bytes, n, None, &mut out)?;
     }
 
     let m = Manifest {
@@ -666,4 +404,22 @@ pub fn commit(
     db.set_current(version)?;
     out.version = Some(version);
     Ok(out)
+}
+
+/// The rows of `f` (a table of rows `R`) whose trial is not in `trials`:
+/// None when none is (the part is kept as it is), else the rows left, as
+/// the table.
+fn without<R: Row + OfTrial>(
+    f: &Frame,
+    trials: &HashSet<String>,
+) -> Result<Option<Frame>, crate::tables::ReadError> {
+    let rows = R::decode(f)?;
+    if !rows.iter().any(|r| trials.contains(r.trial())) {
+        return Ok(None);
+    }
+    let kept: Vec<R> = rows
+        .into_iter()
+        .filter(|r| !trials.contains(r.trial()))
+        .collect();
+    Ok(Some(Frame::from(R::encode(kept))))
 }

@@ -2,6 +2,7 @@
 //! types, units and nullability, checked before every write; files
 //! appear whole or not at all.
 
+pub mod extracted;
 pub mod rows;
 pub mod trials;
 

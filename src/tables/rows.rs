@@ -246,6 +246,84 @@ row! {
 }
 
 row! {
+    /// One extracted gait cycle (`cycles`): one side's cycle, its four
+    /// characteristic points and the walk's parameters. Stored, it is a
+    /// [`WalkRow`].
+    CycleRow = "cycles" {
+        /// Trial id.
+        trial: String,
+        /// Subject.
+        subject: Option<String>,
+        /// "L" or "R".
+        side: String,
+        /// Cycle index in the trial.
+        cycle: i64,
+        /// First frame of the cycle.
+        first_frame: i64,
+        /// Last frame.
+        last_frame: i64,
+        /// Duration, s.
+        duration_s: f64,
+        /// P1's frame.
+        p1_frame: i64,
+        /// P1, mm.
+        p1_x_mm: f64,
+        /// P1, mm.
+        p1_y_mm: f64,
+        /// P1, mm.
+        p1_z_mm: f64,
+        /// P2's frame.
+        p2_frame: i64,
+        /// P2, mm.
+        p2_x_mm: f64,
+        /// P2, mm.
+        p2_y_mm: f64,
+        /// P2, mm.
+        p2_z_mm: f64,
+        /// P3's frame.
+        p3_frame: i64,
+        /// P3, mm.
+        p3_x_mm: f64,
+        /// P3, mm.
+        p3_y_mm: f64,
+        /// P3, mm.
+        p3_z_mm: f64,
+        /// P4's frame.
+        p4_frame: i64,
+        /// P4, mm.
+        p4_x_mm: f64,
+        /// P4, mm.
+        p4_y_mm: f64,
+        /// P4, mm.
+        p4_z_mm: f64,
+        /// Step length, mm (None: no stride measured).
+        step_length_mm: Option<f64>,
+        /// Step width, the paper's measure, mm.
+        step_width_mm: f64,
+        /// Step width, the clinical measure, mm.
+        step_width_clinical_mm: Option<f64>,
+        /// Reference posture: hip–ankle distance at P3, mm.
+        posture_mm: f64,
+        /// Hip angle at P3, degrees.
+        hip_angle_p3_deg: Option<f64>,
+        /// Knee angle at P3, degrees.
+        knee_angle_p3_deg: f64,
+        /// Femur length, mm.
+        femur_mm: f64,
+        /// Tibia length, mm.
+        tibia_mm: f64,
+        /// Walking speed, m/s.
+        speed_m_s: f64,
+        /// Cadence, steps/min.
+        cadence_steps_min: f64,
+        /// Foot-off frame.
+        foot_off_frame: i64,
+        /// Which events were detected rather than read.
+        events: String,
+    }
+}
+
+row! {
     /// One stored walk (`walks`): a gait cycle of one side, its four
     /// characteristic points and the walk's parameters.
     WalkRow = "walks" {
@@ -586,6 +664,92 @@ impl ModelRow {
     }
 }
 
+/// The rows of the tables that hold a trial's rows (`trials`, `cycles`,
+/// `walks`, `poulaines`, `models`): the trial each row belongs to, for
+/// the store's replacement and de-duplication of whole captures.
+pub trait OfTrial {
+    /// The row's trial id.
+    fn trial(&self) -> &str;
+}
+
+macro_rules! of_trial {
+    ($($row:ty),*) => {
+        $(impl OfTrial for $row {
+            fn trial(&self) -> &str {
+                &self.trial
+            }
+        })*
+    };
+}
+
+of_trial!(TrialRow, CycleRow, WalkRow, PoulaineRow, ModelRow);
+
+impl CycleRow {
+    /// The walk id of this cycle: trial, side, cycle.
+    pub fn walk_id(&self) -> String {
+        walk_id(&self.trial, &self.side, self.cycle)
+    }
+
+    /// This cycle as a stored walk, `walk` its id.
+    pub fn into_walk(self, walk: String) -> WalkRow {
+        WalkRow {
+            walk,
+            trial: self.trial,
+            subject: self.subject,
+            side: self.side,
+            cycle: self.cycle,
+            first_frame: self.first_frame,
+            last_frame: self.last_frame,
+            duration_s: self.duration_s,
+            p1_frame: self.p1_frame,
+            p1_x_mm: self.p1_x_mm,
+            p1_y_mm: self.p1_y_mm,
+            p1_z_mm: self.p1_z_mm,
+            p2_frame: self.p2_frame,
+            p2_x_mm: self.p2_x_mm,
+            p2_y_mm: self.p2_y_mm,
+            p2_z_mm: self.p2_z_mm,
+            p3_frame: self.p3_frame,
+            p3_x_mm: self.p3_x_mm,
+            p3_y_mm: self.p3_y_mm,
+            p3_z_mm: self.p3_z_mm,
+            p4_frame: self.p4_frame,
+            p4_x_mm: self.p4_x_mm,
+            p4_y_mm: self.p4_y_mm,
+            p4_z_mm: self.p4_z_mm,
+            step_length_mm: self.step_length_mm,
+            step_width_mm: self.step_width_mm,
+            step_width_clinical_mm: self.step_width_clinical_mm,
+            posture_mm: self.posture_mm,
+            hip_angle_p3_deg: self.hip_angle_p3_deg,
+            knee_angle_p3_deg: self.knee_angle_p3_deg,
+            femur_mm: self.femur_mm,
+            tibia_mm: self.tibia_mm,
+            speed_m_s: self.speed_m_s,
+            cadence_steps_min: self.cadence_steps_min,
+            foot_off_frame: self.foot_off_frame,
+            events: self.events,
+        }
+    }
+
+    /// The C3D frames of P1..P4.
+    pub fn point_frames(&self) -> [i64; 4] {
+        [self.p1_frame, self.p2_frame, self.p3_frame, self.p4_frame]
+    }
+}
+
+impl PoulaineRow {
+    /// The walk id of the cycle this sample belongs to.
+    pub fn walk_id(&self) -> String {
+        walk_id(&self.trial, &self.side, self.cycle)
+    }
+}
+
+/// The walk id of a cycle: trial id, '-', side, cycle index.
+pub fn walk_id(trial: &str, side: &str, cycle: i64) -> String {
+    format!("{trial}-{side}{cycle}")
+}
+
 impl WalkRow {
     /// The C3D frames of P1..P4.
     pub fn point_frames(&self) -> [i64; 4] {
@@ -603,6 +767,7 @@ mod tests {
     fn every_row_type_has_its_schemas_columns() {
         for (table, columns) in [
             (TrialRow::TABLE, TrialRow::COLUMNS),
+            (CycleRow::TABLE, CycleRow::COLUMNS),
             (WalkRow::TABLE, WalkRow::COLUMNS),
             (PoulaineRow::TABLE, PoulaineRow::COLUMNS),
             (ModelRow::TABLE, ModelRow::COLUMNS),
