@@ -3,9 +3,19 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 
 use poulaine::{bench, c3d, inspect};
+
+mod cli;
+
+use cli::args::{
+    BuildArgs, ExtractArgs, MethodArg, SkeletonArg, StorageArg, TableIo, VerticalArg, WalkArgs,
+};
+use cli::common::{
+    bench_seconds, c3d_inputs, emit, emitln, finite, gap_seconds, kept_going, load_markerset,
+    noise_mm, parse_methods, rate_hz, same_file, split_failures,
+};
 
 #[derive(Parser)]
 #[command(
@@ -222,233 +232,6 @@ enum Command {
     },
 }
 
-/// The database, skeleton, posture, pace, method and species of a synthesis
-/// (synth, sweep).
-#[derive(clap::Args)]
-struct WalkArgs {
-    /// The database.
-    #[arg(long)]
-    db: PathBuf,
-    /// Femur length (hip to knee joint centre), mm.
-    #[arg(long, value_parser = finite)]
-    femur: f64,
-    /// Tibia length (knee to ankle joint centre), mm.
-    #[arg(long, value_parser = finite)]
-    tibia: f64,
-    /// Distance between the hip joint centres, mm (default: 19 % of femur + tibia).
-    #[arg(long, value_parser = finite)]
-    hip_width: Option<f64>,
-    /// Reference posture as hip and knee angles at P3, degrees (knee negative when flexed),
-    /// e.g. 22.2,-45.5.
-    #[arg(
-        long,
-        value_parser = finite,
-        value_delimiter = ',',
-        allow_hyphen_values = true,
-        conflicts_with = "posture_distance",
-        required_unless_present = "posture_distance"
-    )]
-    posture_angles: Option<Vec<f64>>,
-    /// Reference posture as the mid-hip to ankle distance at P3, mm.
-    #[arg(long, value_parser = finite)]
-    posture_distance: Option<f64>,
-    /// Steps per minute (default: the interpolated walks' own pace).
-    #[arg(long, value_parser = finite, conflicts_with = "speed")]
-    cadence: Option<f64>,
-    /// Walking speed, m/s.
-    #[arg(long, value_parser = finite)]
-    speed: Option<f64>,
-    /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
-    #[arg(long, value_enum, default_value_t = MethodArg::Nearest)]
-    method: MethodArg,
-    /// k of --method knn.
-    #[arg(long, default_value_t = 4)]
-    k: usize,
-    /// Joint limits, rest posture, task weights, body mass and normative ranges: human or
-    /// hominin-template (built in), or a species file (copy species/hominin-template.json
-    /// to edit).
-    #[arg(long, default_value = "human")]
-    species: String,
-}
-
-impl WalkArgs {
-    /// The request for `step_length` and `step_width` over `cycles` cycles.
-    fn request(
-        &self,
-        step_length: f64,
-        step_width: f64,
-        cycles: usize,
-    ) -> anyhow::Result<poulaine::synth::Request> {
-        use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
-        use poulaine::synth::{Pace, Request};
-        anyhow::ensure!(
-            (1..=100).contains(&cycles),
-            "--cycles must be between 1 and 100, not {cycles}"
-        );
-        anyhow::ensure!(
-            self.k >= 1 || matches!(self.method, MethodArg::Nearest),
-            "--k must be at least 1"
-        );
-        let posture = match (&self.posture_angles, self.posture_distance) {
-            (Some(a), _) if a.len() == 2 => Posture::Angles {
-                hip_deg: a[0],
-                knee_deg: a[1],
-            },
-            (Some(a), _) => anyhow::bail!(
-                "--posture-angles takes two angles, HIP,KNEE in degrees (e.g. 22.2,-45.5), not {} values",
-                a.len()
-            ),
-            (None, Some(d)) => Posture::Distance(d),
-            (None, None) => {
-                anyhow::bail!("give --posture-angles HIP,KNEE or --posture-distance MM")
-            }
-        };
-        let species = poulaine::synth::species::Species::load(&self.species)
-            .map_err(|e| anyhow::anyhow!("--species: {e}"))?;
-        Ok(Request {
-            species,
-            hypotheses: Hypotheses {
-                femur_mm: self.femur,
-                tibia_mm: self.tibia,
-                step_length_mm: step_length,
-                step_width_mm: step_width,
-                posture,
-            },
-            hip_width_mm: self.hip_width,
-            pace: match (self.cadence, self.speed) {
-                (Some(c), _) => Pace::Cadence(c),
-                (None, Some(v)) => Pace::Speed(v),
-                _ => Pace::FromDatabase,
-            },
-            method: match self.method {
-                MethodArg::Nearest => Method::Nearest,
-                MethodArg::Knn => Method::Knn(self.k),
-            },
-            cycles,
-            rate: 100.0,
-        })
-    }
-}
-
-/// How captures are read, filled and extracted into a database (db build,
-/// pipeline).
-#[derive(clap::Args)]
-struct BuildArgs {
-    /// Marker set: auto (chosen per capture from its labels among the built-in ones),
-    /// plug-in-gait, helen-hayes, isb-cast, opensim, qualisys-lower-body, or a JSON file.
-    #[arg(long, default_value = "auto")]
-    markerset: String,
-    /// Longest gap filled, s.
-    #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
-    max_gap: f64,
-    /// Fill methods allowed, comma-separated, from spline,rigid,pattern,pca.
-    #[arg(long, value_delimiter = ',')]
-    methods: Option<Vec<String>>,
-    /// Commit the captures that could be built when others fail (each
-    /// failure is listed, and the exit status is still an error).
-    #[arg(long)]
-    keep_going: bool,
-    #[command(flatten)]
-    x: ExtractArgs,
-}
-
-impl BuildArgs {
-    /// The marker set, the fill's and the extraction's options, and the
-    /// settings a manifest records.
-    fn resolve(
-        &self,
-    ) -> anyhow::Result<(
-        poulaine::markerset::MarkerSet,
-        poulaine::fill::cascade::FillOptions,
-        poulaine::gait::extract::ExtractOptions,
-        serde_json::Value,
-    )> {
-        let set = load_markerset(&self.markerset)?;
-        let methods = parse_methods(self.methods.clone())?;
-        let fill = poulaine::fill::cascade::FillOptions {
-            max_gap_s: self.max_gap,
-            methods: methods.clone(),
-            ..Default::default()
-        };
-        let settings = serde_json::json!({
-            "markerset": set.name,
-            "fill": {
-                "max_gap_s": self.max_gap,
-                "methods": methods.iter().map(|m| m.name()).collect::<Vec<_>>(),
-            },
-            "extract": self.x.settings(),
-        });
-        Ok((set, fill, self.x.options()?, settings))
-    }
-}
-
-/// How poulaines are extracted (extract, db build).
-#[derive(clap::Args)]
-struct ExtractArgs {
-    /// Hip joint centres: Harrington 2007 from the pelvis markers, Davis 1991 from leg
-    /// length, or markers in the file.
-    #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
-    hip: HipArg,
-    /// Force the lab's vertical axis (default: found from the data).
-    #[arg(long, value_enum)]
-    vertical: Option<VerticalArg>,
-    /// Foot events: the file's, or detected from the kinematics (default: the file's when
-    /// it has them).
-    #[arg(long, value_enum)]
-    events: Option<EventsArg>,
-    /// Subject sheet (CSV: subject, knee_width_l_mm, ..., marker_diameter_mm) overriding
-    /// the captures' PROCESSING values.
-    #[arg(long)]
-    subjects: Option<PathBuf>,
-    /// Force the direction of travel (F's x) to a lab axis: +x, -x, +y, -y, +z or -z
-    /// (default: each cycle's own travel, so back-and-forth trials come out alike).
-    #[arg(long, allow_hyphen_values = true)]
-    direction: Option<String>,
-    /// A treadmill walk: the belt's speed in m/s, or `auto` to measure it from the foot
-    /// markers. The belt's travel is added back to every marker, so the walk comes out as
-    /// over the ground (step length, speed); the direction of walking is opposite the
-    /// feet's stance motion unless --direction says it. Without it, a capture whose pelvis
-    /// does not travel while the feet cycle is taken for one (`auto`, with a note); `none`
-    /// forces overground.
-    #[arg(long)]
-    treadmill: Option<String>,
-    /// Most a cycle's heading may turn, degrees (the pelvis's heading at the next foot
-    /// strike against the strike): a turning cycle is skipped, not stored as a straight
-    /// walk; 180 keeps every turn.
-    #[arg(long, default_value_t = poulaine::gait::cycles::MAX_TURN_DEG, value_parser = turn_degrees)]
-    max_turn: f64,
-}
-
-impl ExtractArgs {
-    fn options(&self) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
-        let mut o = extract_options(
-            self.hip,
-            self.vertical,
-            self.events,
-            self.subjects.as_deref(),
-            self.direction.as_deref(),
-            self.treadmill.as_deref(),
-        )?;
-        o.max_turn_deg = self.max_turn;
-        Ok(o)
-    }
-
-    /// The settings recorded in a database manifest.
-    fn settings(&self) -> serde_json::Value {
-        serde_json::json!({
-            "hip": format!("{:?}", self.hip).to_lowercase(),
-            "vertical": self.vertical.map(|v| format!("{:?}", v).to_lowercase()),
-            "events": self.events.map_or("default".to_string(), |e| format!("{:?}", e).to_lowercase()),
-            "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
-            // What the sheet holds decides the walks, not where it lies.
-            "subjects_sha256": self.subjects.as_ref().and_then(|p| std::fs::read(p).ok()).map(|b| poulaine::ingest::sha256_hex(&b)),
-            "direction": self.direction,
-            "treadmill": self.treadmill,
-            "max_turn_deg": self.max_turn,
-        })
-    }
-}
-
 #[derive(Subcommand)]
 enum DbCommand {
     /// Create an empty database (version 0).
@@ -521,27 +304,6 @@ enum DbCommand {
         #[arg(short = 'o', long = "out")]
         out: PathBuf,
     },
-}
-
-/// Inputs, output folder and marker set of the commands that write tables.
-#[derive(clap::Args)]
-struct TableIo {
-    /// C3D files or folders (for extract: filled captures, `poulaine fill` first).
-    #[arg(required = true)]
-    inputs: Vec<PathBuf>,
-    /// Output folder.
-    #[arg(short = 'o', long = "out")]
-    output: PathBuf,
-    /// Marker set giving each label its role: auto (chosen per capture from its labels
-    /// among the built-in ones), plug-in-gait, helen-hayes, isb-cast, opensim,
-    /// qualisys-lower-body, or a JSON file of the same shape (markersets/).
-    #[arg(long, default_value = "auto")]
-    markerset: String,
-    /// Write the tables of the captures that could be read when others
-    /// fail (each failure is listed, and the exit status is still an
-    /// error); without it a failure writes nothing.
-    #[arg(long)]
-    keep_going: bool,
 }
 
 #[derive(Subcommand)]
@@ -670,75 +432,6 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum StorageArg {
-    Float,
-    Int,
-}
-
-impl StorageArg {
-    fn storage(self) -> c3d::Storage {
-        match self {
-            StorageArg::Float => c3d::Storage::Float,
-            StorageArg::Int => c3d::Storage::Int,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum SkeletonArg {
-    Adult,
-    Child,
-    Australopithecus,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum MethodArg {
-    Nearest,
-    Knn,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum VerticalArg {
-    Z,
-    Y,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum HipArg {
-    Harrington,
-    Davis,
-    Markers,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum EventsArg {
-    File,
-    Auto,
-}
-
-/// Writes to stdout; a closed pipe (`poulaine inspect F | head`) ends the
-/// program quietly instead of panicking as `print!` does.
-fn emit_str(text: &str) {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(0);
-        }
-        eprintln!("poulaine: cannot write to stdout: {e}");
-        std::process::exit(2);
-    }
-}
-
-macro_rules! emit {
-    ($($arg:tt)*) => { emit_str(&format!($($arg)*)) };
-}
-
-macro_rules! emitln {
-    ($($arg:tt)*) => { emit_str(&format!("{}\n", format!($($arg)*))) };
 }
 
 fn main() -> ExitCode {
@@ -1351,63 +1044,6 @@ fn run_fill(
     Ok(())
 }
 
-fn load_markerset(name: &str) -> anyhow::Result<poulaine::markerset::MarkerSet> {
-    poulaine::markerset::MarkerSet::load(name).map_err(|e| anyhow::anyhow!("--markerset: {e}"))
-}
-
-fn c3d_inputs(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
-    let files = poulaine::ingest::expand(inputs, &[])
-        .map_err(|e| anyhow::anyhow!("cannot list the inputs: {e}"))?;
-    anyhow::ensure!(!files.is_empty(), "no .c3d file in the inputs");
-    Ok(files)
-}
-
-/// The captures that could be read among `parts` (one per file of
-/// `files`, in order) and why each other one could not; with failures and
-/// without `keep_going`, the error naming every one of them.
-fn split_failures<T, E: std::fmt::Display>(
-    parts: Vec<Result<T, E>>,
-    files: &[PathBuf],
-    keep_going: bool,
-    verb: &'static str,
-) -> anyhow::Result<(Vec<T>, Vec<String>)> {
-    let mut good = Vec::new();
-    let mut failed = Vec::new();
-    for part in parts {
-        match part {
-            Ok(t) => good.push(t),
-            Err(e) => failed.push(e.to_string()),
-        }
-    }
-    if !failed.is_empty() && (!keep_going || good.is_empty()) {
-        let list: Vec<&str> = failed.iter().map(String::as_str).collect();
-        let words = poulaine::ingest::RunWords {
-            verb,
-            kept: "written",
-            keeps: "writes",
-        };
-        anyhow::bail!(
-            "{}",
-            poulaine::ingest::failed_captures_message(&list, files.len(), words, keep_going)
-        );
-    }
-    for why in &failed {
-        eprintln!("poulaine: {why}");
-    }
-    Ok((good, failed))
-}
-
-/// After a `--keep-going` run whose other captures' output is `place`:
-/// the error saying how many of `files` could not be `verb`.
-fn kept_going(failed: usize, files: &[PathBuf], verb: &str, place: &str) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        failed == 0,
-        "{}",
-        poulaine::ingest::kept_going_message(failed, files.len(), verb, place)
-    );
-    Ok(())
-}
-
 fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
     let set = load_markerset(&io.markerset)?;
     let files = c3d_inputs(&io.inputs)?;
@@ -1425,20 +1061,6 @@ fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
         "read",
         &io.output.display().to_string(),
     )
-}
-
-fn parse_methods(methods: Option<Vec<String>>) -> anyhow::Result<Vec<poulaine::fill::Method>> {
-    match methods {
-        None => Ok(poulaine::fill::Method::ALL.to_vec()),
-        Some(names) => names
-            .iter()
-            .map(|n| {
-                poulaine::fill::Method::parse(n).ok_or_else(|| {
-                    anyhow::anyhow!("--methods: unknown method {n:?} (spline, rigid, pattern, pca)")
-                })
-            })
-            .collect(),
-    }
 }
 
 fn commit_summary(o: &poulaine::db::CommitOutcome) -> String {
@@ -1601,81 +1223,6 @@ fn run_db(what: DbCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The `extract` options from its arguments.
-fn extract_options(
-    hip: HipArg,
-    vertical: Option<VerticalArg>,
-    events: Option<EventsArg>,
-    subjects: Option<&std::path::Path>,
-    direction: Option<&str>,
-    treadmill: Option<&str>,
-) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
-    use poulaine::gait::treadmill::Belt;
-    let detect_treadmill = treadmill.map(str::trim) != Some("none");
-    let treadmill = treadmill
-        .filter(|t| t.trim() != "none")
-        .map(|t| match t.trim() {
-            "auto" => Ok(Belt::Auto),
-            v => match v.parse::<f64>() {
-                Ok(x) if x.is_finite() && x > 0.0 && x < 20.0 => Ok(Belt::Speed(x)),
-                _ => anyhow::bail!(
-                    "--treadmill: {v:?} is neither a belt speed in m/s (0 to 20), auto nor none"
-                ),
-            },
-        })
-        .transpose()?;
-    let direction = direction
-        .map(|d| {
-            let (sign, axis) = match d.trim().to_ascii_lowercase().as_str() {
-                "+x" | "x" => (1.0, 0),
-                "-x" => (-1.0, 0),
-                "+y" | "y" => (1.0, 1),
-                "-y" => (-1.0, 1),
-                "+z" | "z" => (1.0, 2),
-                "-z" => (-1.0, 2),
-                other => {
-                    anyhow::bail!("--direction: {other:?} is not one of +x, -x, +y, -y, +z, -z")
-                }
-            };
-            let mut v = nalgebra::Vector3::zeros();
-            v[axis] = sign;
-            Ok(v)
-        })
-        .transpose()?;
-    let subjects = subjects
-        .map(|p| {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                anyhow::anyhow!("{}: cannot read the subject sheet: {e}", p.display())
-            })?;
-            poulaine::gait::subjects::SubjectSheet::parse(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
-        })
-        .transpose()?;
-    use poulaine::gait::extract::{EventSource, ExtractOptions};
-    use poulaine::gait::frame::Vertical;
-    Ok(ExtractOptions {
-        hip: match hip {
-            HipArg::Harrington => poulaine::gait::centres::HipMethod::Harrington,
-            HipArg::Davis => poulaine::gait::centres::HipMethod::Davis,
-            HipArg::Markers => poulaine::gait::centres::HipMethod::Markers,
-        },
-        vertical: vertical.map(|v| match v {
-            VerticalArg::Z => Vertical { axis: 2, sign: 1 },
-            VerticalArg::Y => Vertical { axis: 1, sign: 1 },
-        }),
-        events: match events {
-            None => EventSource::Default,
-            Some(EventsArg::File) => EventSource::File,
-            Some(EventsArg::Auto) => EventSource::Auto,
-        },
-        subjects,
-        direction,
-        treadmill,
-        detect_treadmill,
-        max_turn_deg: poulaine::gait::cycles::MAX_TURN_DEG,
-    })
-}
-
 fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyhow::Result<()> {
     use poulaine::gait::extract::{ExtractTables, extract_file};
     let (output, set) = (&io.output, load_markerset(&io.markerset)?);
@@ -1716,76 +1263,4 @@ fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyh
         "extracted",
         &output.display().to_string(),
     )
-}
-
-/// A finite number (clap's `f64` takes `nan` and `inf`, which no option
-/// means).
-fn finite(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("{text:?} is not a finite number")),
-        Err(_) => Err(format!("{text:?} is not a number")),
-    }
-}
-
-/// A finite number within `range`, `what` naming its unit in the error.
-fn within(text: &str, range: std::ops::RangeInclusive<f64>, what: &str) -> Result<f64, String> {
-    let v = finite(text)?;
-    if range.contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!(
-            "{v:?} is outside {} to {} {what}",
-            range.start(),
-            range.end()
-        ))
-    }
-}
-
-/// A turn's largest angle, degrees.
-fn turn_degrees(text: &str) -> Result<f64, String> {
-    within(text, 0.0..=180.0, "degrees")
-}
-
-/// Measurement noise, mm.
-fn noise_mm(text: &str) -> Result<f64, String> {
-    within(text, 0.0..=100.0, "mm")
-}
-
-/// A capture's frame rate, Hz.
-fn rate_hz(text: &str) -> Result<f64, String> {
-    within(text, 1.0..=10_000.0, "Hz")
-}
-
-/// The longest gap filled, s (0: none).
-fn gap_seconds(text: &str) -> Result<f64, String> {
-    within(text, 0.0..=3_600.0, "s")
-}
-
-/// A benchmark's minimum time per file, s.
-fn bench_seconds(text: &str) -> Result<f64, String> {
-    let v = within(text, 0.0..=3_600.0, "s")?;
-    if v > 0.0 {
-        Ok(v)
-    } else {
-        Err("0 s: give a positive time".into())
-    }
-}
-
-/// Whether `a` and `b` name the same file (existing or not: the
-/// folders are compared resolved, so `./x.c3d` and `dir/../x.c3d` match).
-fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    let resolve = |p: &std::path::Path| {
-        p.canonicalize().ok().or_else(|| {
-            let parent = match p.parent() {
-                Some(d) if !d.as_os_str().is_empty() => d,
-                _ => std::path::Path::new("."),
-            };
-            Some(parent.canonicalize().ok()?.join(p.file_name()?))
-        })
-    };
-    match (resolve(a), resolve(b)) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
-    }
 }
