@@ -5,16 +5,13 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use poulaine::{bench, c3d, inspect};
+use poulaine::bench;
 
 mod cli;
 
-use cli::args::{
-    BuildArgs, ExtractArgs, MethodArg, SkeletonArg, StorageArg, TableIo, VerticalArg, WalkArgs,
-};
+use cli::args::{BuildArgs, ExtractArgs, MethodArg, TableIo, WalkArgs};
 use cli::common::{
-    bench_seconds, c3d_inputs, emit, emitln, finite, gap_seconds, kept_going, load_markerset,
-    noise_mm, parse_methods, rate_hz, same_file, split_failures,
+    bench_seconds, c3d_inputs, emit, emitln, finite, kept_going, load_markerset, split_failures,
 };
 
 #[derive(Parser)]
@@ -31,99 +28,15 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Summarise a C3D file: frames, rate, labels, events, per-marker validity.
-    Inspect {
-        /// The C3D file.
-        file: PathBuf,
-        /// Print one JSON object instead of the readable summary.
-        #[arg(long)]
-        json: bool,
-    },
+    Inspect(cli::inspect::Args),
     /// Read a C3D file and write it back as standard Intel C3D.
-    Convert {
-        /// The C3D file to read.
-        input: PathBuf,
-        /// Where to write (appears whole or not at all).
-        output: PathBuf,
-        /// Storage of the output file (default: that of the input).
-        #[arg(long, value_enum)]
-        storage: Option<StorageArg>,
-    },
+    Convert(cli::convert::Args),
     /// Write synthetic walking captures with exact ground truth: DIR/<subject>_<walk>.c3d
     /// and DIR/truth/<subject>_<walk>.json. The same arguments give the same bytes.
-    Fixtures {
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
-        /// Number of subjects.
-        #[arg(long, default_value_t = 10)]
-        subjects: usize,
-        /// Walks per subject.
-        #[arg(long, default_value_t = 2)]
-        walks: usize,
-        /// Seed of every random draw.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Occlude markers (gaps of realistic lengths, the hidden samples invalid).
-        #[arg(long)]
-        gaps: bool,
-        /// Standard deviation of the measurement noise on each coordinate, mm.
-        #[arg(long, value_parser = noise_mm, default_value_t = 0.5)]
-        noise: f64,
-        /// C3D storage.
-        #[arg(long, value_enum, default_value_t = StorageArg::Float)]
-        storage: StorageArg,
-        /// Body kind the skeletons are drawn from.
-        #[arg(long, value_enum, default_value_t = SkeletonArg::Adult)]
-        skeleton: SkeletonArg,
-        /// Frame rate, Hz.
-        #[arg(long, value_parser = rate_hz, default_value_t = 100.0)]
-        rate: f64,
-        /// Complete gait cycles of each leg per trial.
-        #[arg(long, default_value_t = 2)]
-        cycles: usize,
-        /// Direction of travel in degrees from +x (default: walks alternate +x and -x).
-        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
-        heading: Option<f64>,
-        /// The lab's vertical axis.
-        #[arg(long, value_enum, default_value_t = VerticalArg::Z)]
-        vertical: VerticalArg,
-        /// Write labels without the Vicon `Subject:` prefix.
-        #[arg(long)]
-        no_prefix: bool,
-        /// Add medial knee and ankle markers (LKNM, LMED, RKNM, RMED).
-        #[arg(long)]
-        medial: bool,
-        /// Walk on a treadmill: the belt runs at the walk's mean speed and the pelvis stays
-        /// in place (`extract --treadmill auto` gives the overground walk back).
-        #[arg(long)]
-        treadmill: bool,
-    },
+    Fixtures(cli::fixtures::Args),
     /// Reconstruct occluded markers: a cascade of spline, rigid-body, pattern and PCA fills,
     /// chosen per gap by the error each makes on this trial. Measured samples are never changed.
-    Fill {
-        /// A C3D file, or a folder of them (filled in parallel).
-        input: PathBuf,
-        /// The filled C3D file, or the output folder (appears whole or not at all).
-        #[arg(short = 'o', long = "out")]
-        output: PathBuf,
-        /// Write the gap report as JSON here (a folder: one report per file).
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Longest gap filled, s.
-        #[arg(long, value_parser = gap_seconds, default_value_t = 2.0)]
-        max_gap: f64,
-        /// Methods allowed, comma-separated, from spline,rigid,pattern,pca.
-        #[arg(long, value_delimiter = ',')]
-        methods: Option<Vec<String>>,
-        /// Hide measured stretches (0.1, 0.25, 0.5, 1, 2 s), fill them with each method and
-        /// print the mean and p90 error per length and method.
-        #[arg(long)]
-        self_test: bool,
-        /// Marker set whose segments give the rigid-body donors: plug-in-gait (built in) or a
-        /// JSON file (see markersets/). Without it, rigid groups are found from the data.
-        #[arg(long)]
-        markerset: Option<String>,
-    },
+    Fill(cli::fill::Args),
     /// Captures as tables: OUT_DIR/trials.parquet, markers.parquet (long format, mm) and
     /// events.parquet, for polars, pandas or DuckDB. Folders are read recursively, in parallel.
     Ingest {
@@ -447,109 +360,10 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Inspect { file, json } => {
-            let c = c3d::read_file(&file)?;
-            let s = inspect::summarise(&c);
-            if json {
-                emitln!("{}", serde_json::to_string(&s)?);
-            } else {
-                emit!("{}", inspect::render_text(&file.display().to_string(), &s));
-            }
-        }
-        Command::Convert {
-            input,
-            output,
-            storage,
-        } => {
-            let c = c3d::read_file(&input)?;
-            for w in &c.warnings {
-                eprintln!("warning: {}: {w}", input.display());
-            }
-            let storage = storage.map_or(c.storage, StorageArg::storage);
-            c3d::write_file(&c, &output, storage)?;
-        }
-        Command::Fixtures {
-            out,
-            subjects,
-            walks,
-            seed,
-            gaps,
-            noise,
-            storage,
-            skeleton,
-            rate,
-            cycles,
-            heading,
-            vertical,
-            no_prefix,
-            medial,
-            treadmill,
-        } => {
-            use poulaine::fixtures::{capture, database, skeleton::Kind};
-            anyhow::ensure!(
-                subjects >= 1 && walks >= 1,
-                "--subjects and --walks must be at least 1"
-            );
-            anyhow::ensure!(
-                rate.is_finite() && (1.0..=10_000.0).contains(&rate),
-                "--rate must be between 1 and 10000 Hz"
-            );
-            anyhow::ensure!(
-                noise.is_finite() && (0.0..=50.0).contains(&noise),
-                "--noise must be between 0 and 50 mm"
-            );
-            anyhow::ensure!(
-                (1..=50).contains(&cycles),
-                "--cycles must be between 1 and 50"
-            );
-            anyhow::ensure!(subjects * walks <= 10_000, "at most 10000 trials");
-            let o = database::DatabaseOptions {
-                subjects,
-                walks,
-                seed,
-                kind: match skeleton {
-                    SkeletonArg::Adult => Kind::Adult,
-                    SkeletonArg::Child => Kind::Child,
-                    SkeletonArg::Australopithecus => Kind::Australopithecus,
-                },
-                heading_deg: heading,
-                capture: capture::CaptureOptions {
-                    rate,
-                    cycles,
-                    noise_mm: noise,
-                    gaps,
-                    heading_deg: 0.0,
-                    vertical: match vertical {
-                        VerticalArg::Z => capture::Vertical::Z,
-                        VerticalArg::Y => capture::Vertical::Y,
-                    },
-                    prefix: !no_prefix,
-                    medial,
-                    storage: storage.storage(),
-                    treadmill,
-                },
-            };
-            let trials = database::generate(&o)?;
-            database::write(&out, &trials)?;
-            emitln!("{} trials written to {}", trials.len(), out.display());
-        }
-        Command::Fill {
-            input,
-            output,
-            report,
-            max_gap,
-            methods,
-            self_test,
-            markerset,
-        } => run_fill(
-            &input,
-            &output,
-            report.as_deref(),
-            max_gap,
-            methods,
-            self_test,
-            markerset.as_deref(),
-        )?,
+        Command::Inspect(a) => cli::inspect::run(a)?,
+        Command::Convert(a) => cli::convert::run(a)?,
+        Command::Fixtures(a) => cli::fixtures::run(a)?,
+        Command::Fill(a) => cli::fill::run(a)?,
         Command::Ingest { io } => run_ingest(&io)?,
         Command::Extract { io, x } => run_extract(&io, x.options()?)?,
         Command::Db { what } => run_db(what)?,
@@ -947,99 +761,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
-    }
-    Ok(())
-}
-
-fn run_fill(
-    input: &std::path::Path,
-    output: &std::path::Path,
-    report: Option<&std::path::Path>,
-    max_gap: f64,
-    methods: Option<Vec<String>>,
-    self_test: bool,
-    markerset: Option<&str>,
-) -> anyhow::Result<()> {
-    use poulaine::fill::{FillOptions, file, markerset::MarkerSet, report as fill_report};
-    let set = markerset
-        .map(MarkerSet::load)
-        .transpose()
-        .map_err(|e| anyhow::anyhow!("--markerset: {e}"))?;
-    anyhow::ensure!(
-        max_gap.is_finite() && max_gap >= 0.0,
-        "--max-gap must be a non-negative number of seconds"
-    );
-    let methods = parse_methods(methods)?;
-    let o = FillOptions {
-        max_gap_s: max_gap,
-        methods,
-        ..FillOptions::default()
-    };
-    let write_report =
-        |path: &std::path::Path, r: &fill_report::FillReport| -> anyhow::Result<()> {
-            let mut json = serde_json::to_string_pretty(r)?;
-            json.push('\n');
-            poulaine::atomic::write_atomic(path, json.as_bytes())
-                .map_err(|e| anyhow::anyhow!("{}: cannot write the report: {e}", path.display()))
-        };
-    if input.is_dir() {
-        let job = file::FolderJob::new(input, output, report).map_err(anyhow::Error::msg)?;
-        std::fs::create_dir_all(output)
-            .map_err(|e| anyhow::anyhow!("{}: cannot create the folder: {e}", output.display()))?;
-        let bar = indicatif::ProgressBar::new(job.files.len() as u64);
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let results =
-            file::fill_folder(&job, &o, self_test, set.as_ref(), threads, &|_| bar.inc(1));
-        bar.finish_and_clear();
-        let mut failed = 0;
-        let mut texts = Vec::new();
-        for (rel, r) in job.files.iter().zip(results) {
-            match r {
-                Ok(rep) => {
-                    if let Some(dir) = report {
-                        let path = file::FolderJob::report_path(dir, rel);
-                        if let Some(parent) = path.parent() {
-                            std::fs::create_dir_all(parent).map_err(|e| {
-                                anyhow::anyhow!(
-                                    "{}: cannot create the folder: {e}",
-                                    parent.display()
-                                )
-                            })?;
-                        }
-                        write_report(&path, &rep)?;
-                    }
-                    texts.push(fill_report::render_text(&rep));
-                }
-                Err(e) => {
-                    failed += 1;
-                    eprintln!("poulaine: {e}");
-                }
-            }
-        }
-        emit!("{}", texts.concat());
-        anyhow::ensure!(
-            failed == 0,
-            "{failed} of {} files could not be filled",
-            job.files.len()
-        );
-    } else {
-        if let Some(r) = report {
-            for (other, what) in [
-                (input, "the capture being filled"),
-                (output, "the filled capture (-o)"),
-            ] {
-                anyhow::ensure!(
-                    !same_file(r, other),
-                    "--report {}: that is {what}; the report is JSON and would replace it (give a .json path)",
-                    r.display()
-                );
-            }
-        }
-        let rep = file::fill_file(input, output, &o, self_test, set.as_ref())?;
-        if let Some(r) = report {
-            write_report(r, &rep)?;
-        }
-        emit!("{}", fill_report::render_text(&rep));
     }
     Ok(())
 }

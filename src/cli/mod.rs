@@ -10,3 +10,7 @@
 
 pub mod args;
 pub mod common;
+pub mod convert;
+pub mod fill;
+pub mod fixtures;
+pub mod inspect;
