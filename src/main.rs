@@ -9,10 +9,8 @@ use poulaine::bench;
 
 mod cli;
 
-use cli::args::{BuildArgs, ExtractArgs, MethodArg, TableIo, WalkArgs};
-use cli::common::{
-    bench_seconds, c3d_inputs, emit, emitln, finite, kept_going, load_markerset, split_failures,
-};
+use cli::args::{BuildArgs, MethodArg, WalkArgs};
+use cli::common::{bench_seconds, emit, emitln, finite, load_markerset};
 
 #[derive(Parser)]
 #[command(
@@ -39,22 +37,14 @@ enum Command {
     Fill(cli::fill::Args),
     /// Captures as tables: OUT_DIR/trials.parquet, markers.parquet (long format, mm) and
     /// events.parquet, for polars, pandas or DuckDB. Folders are read recursively, in parallel.
-    Ingest {
-        #[command(flatten)]
-        io: TableIo,
-    },
+    Ingest(cli::ingest::Args),
     /// Poulaines per gait cycle: OUT_DIR/trials.parquet (provenance), cycles.parquet (P1..P4,
     /// walk parameters) and poulaines.parquet (the ankle joint centre in the mid-hip frame F).
-    Extract {
-        #[command(flatten)]
-        io: TableIo,
-        #[command(flatten)]
-        x: ExtractArgs,
-    },
+    Extract(cli::extract::Args),
     /// The versioned walk database.
     Db {
         #[command(subcommand)]
-        what: DbCommand,
+        what: cli::db::Command,
     },
     /// Synthesise a walk for a skeleton and locomotor hypotheses: a poulaine interpolated from
     /// the database, timed by its speed profile, solved by 11-DOF inverse kinematics.
@@ -142,80 +132,6 @@ enum Command {
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
-    },
-}
-
-#[derive(Subcommand)]
-enum DbCommand {
-    /// Create an empty database (version 0).
-    Init {
-        /// The database folder.
-        db: PathBuf,
-    },
-    /// Fit the Coons models and the speed profile of extracted walks and commit them as
-    /// version N+1. Captures already in the database (same sha256) are skipped.
-    Commit {
-        /// The database folder.
-        db: PathBuf,
-        /// Folders written by `poulaine extract`.
-        #[arg(long = "from", required = true, num_args = 1..)]
-        from: Vec<PathBuf>,
-        /// What this version is.
-        #[arg(long, short = 'm')]
-        message: Option<String>,
-    },
-    /// Captures to a new version in one go: read, fill, extract, fit, commit, in parallel.
-    /// Creates the database when it does not exist; captures already in it are skipped, and a
-    /// build that adds nothing makes no version.
-    Build {
-        /// The database folder.
-        db: PathBuf,
-        /// C3D files or folders (searched recursively).
-        #[arg(required = true)]
-        paths: Vec<PathBuf>,
-        /// What this version is.
-        #[arg(long, short = 'm')]
-        message: Option<String>,
-        #[command(flatten)]
-        b: BuildArgs,
-    },
-    /// One line per version, newest first.
-    Log {
-        /// The database folder.
-        db: PathBuf,
-    },
-    /// What a version holds: tables, fit and speed-profile errors, settings.
-    Show {
-        /// The database folder.
-        db: PathBuf,
-        /// The version (default: current).
-        #[arg(long)]
-        version: Option<u32>,
-        /// Print one JSON object.
-        #[arg(long)]
-        json: bool,
-    },
-    /// Check every version, every object's sha256 and every table's schema.
-    Verify {
-        /// The database folder.
-        db: PathBuf,
-    },
-    /// Make the latest version that reads back whole current again, when CURRENT was
-    /// lost or points where no manifest is (nothing else is changed).
-    Repair {
-        /// The database folder.
-        db: PathBuf,
-    },
-    /// Write a version's tables as plain Parquet files, OUT/<table>.parquet.
-    Export {
-        /// The database folder.
-        db: PathBuf,
-        /// The version (default: current).
-        #[arg(long)]
-        version: Option<u32>,
-        /// Output folder.
-        #[arg(short = 'o', long = "out")]
-        out: PathBuf,
     },
 }
 
@@ -364,9 +280,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Convert(a) => cli::convert::run(a)?,
         Command::Fixtures(a) => cli::fixtures::run(a)?,
         Command::Fill(a) => cli::fill::run(a)?,
-        Command::Ingest { io } => run_ingest(&io)?,
-        Command::Extract { io, x } => run_extract(&io, x.options()?)?,
-        Command::Db { what } => run_db(what)?,
+        Command::Ingest(a) => cli::ingest::run(a)?,
+        Command::Extract(a) => cli::extract::run(a)?,
+        Command::Db { what } => cli::db::run(what)?,
         Command::Pipeline { inputs, output, b } => {
             let (markerset, fill, extract, mut settings) = b.resolve()?;
             settings["pipeline"] = serde_json::json!(true);
@@ -763,225 +679,4 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-fn run_ingest(io: &TableIo) -> anyhow::Result<()> {
-    let set = load_markerset(&io.markerset)?;
-    let files = c3d_inputs(&io.inputs)?;
-    let bar = indicatif::ProgressBar::new(files.len() as u64);
-    let parts =
-        poulaine::ingest::ingest_each(&files, &set, poulaine::parallel::threads(), &|| bar.inc(1));
-    bar.finish_and_clear();
-    let (good, failed) = split_failures(parts, &files, io.keep_going, "read")?;
-    let read = good.len();
-    poulaine::ingest::write_tables(&io.output, good, "ingest")?;
-    emitln!("{read} captures ingested into {}", io.output.display());
-    kept_going(
-        failed.len(),
-        &files,
-        "read",
-        &io.output.display().to_string(),
-    )
-}
-
-fn commit_summary(o: &poulaine::db::CommitOutcome) -> String {
-    // Every capture is accounted for: those without walks on stderr (and in
-    // the manifest's sources), with why.
-    for (path, why) in &o.no_walks {
-        eprintln!("warning: {path}: no walk: {why}");
-    }
-    let mut s = String::new();
-    for n in &o.notes {
-        s.push_str(&format!("note: {n}\n"));
-    }
-    match o.version {
-        None => s.push_str("nothing new: no version made\n"),
-        Some(v) => {
-            let mean = o.fit_rms_mm.iter().sum::<f64>() / o.fit_rms_mm.len().max(1) as f64;
-            s.push_str(&format!(
-                "v{v:04}: +{} trials, {} subjects, {} walks (Coons fit RMS mean {mean:.2} mm); {} objects written, {} shared\n",
-                o.trials_added,
-                o.subjects.len(),
-                o.walks_added,
-                o.objects_written,
-                o.objects_reused
-            ));
-        }
-    }
-    s
-}
-
-fn run_db(what: DbCommand) -> anyhow::Result<()> {
-    use poulaine::db::{self, Db};
-    match what {
-        DbCommand::Init { db } => {
-            db::init(&db)?;
-            emitln!("{}: empty database, v0000", db.display());
-        }
-        DbCommand::Commit { db, from, message } => {
-            let store = Db::at(&db);
-            anyhow::ensure!(
-                store.exists(),
-                "{}: not a poulaine database (make one with `poulaine db init`)",
-                db.display()
-            );
-            let mut input = db::Extracted::empty();
-            for dir in &from {
-                for note in input.append(db::Extracted::read_dir(dir)?)? {
-                    eprintln!("note: {note}");
-                }
-            }
-            let settings = serde_json::json!({
-                "from": from.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-            });
-            let o = db::commit(
-                &store,
-                input,
-                message.as_deref().unwrap_or(""),
-                settings,
-                poulaine::parallel::threads(),
-            )?;
-            emit!("{}", commit_summary(&o));
-        }
-        DbCommand::Build {
-            db,
-            paths,
-            message,
-            b,
-        } => {
-            let keep_going = b.keep_going;
-            let (set, fill, extract, settings) = b.resolve()?;
-            let files = c3d_inputs(&paths)?;
-            let bar = indicatif::ProgressBar::new(files.len() as u64);
-            let o = db::build::build(
-                &db,
-                &files,
-                &set,
-                &fill,
-                &extract,
-                message.as_deref().unwrap_or(""),
-                settings,
-                poulaine::parallel::threads(),
-                keep_going,
-                &|_, _, _| Ok(()),
-                &|| bar.inc(1),
-            )?;
-            bar.finish_and_clear();
-            for (_, why) in &o.failed {
-                eprintln!("poulaine: {why}");
-            }
-            if o.created {
-                emitln!("{}: new database", db.display());
-            }
-            emit!("{}", commit_summary(&o.commit));
-            emitln!(
-                "{} captures read, {} gaps filled, {} left; read {:.2} s, fill {:.2} s, extract {:.2} s (summed over threads), fit and commit {:.2} s",
-                o.captures,
-                o.gaps_filled,
-                o.gaps_left,
-                o.seconds[0],
-                o.seconds[1],
-                o.seconds[2],
-                o.seconds[3]
-            );
-            let place = o
-                .commit
-                .version
-                .map_or("no new version".to_string(), |v| format!("v{v:04}"));
-            kept_going(
-                o.failed.len(),
-                &files,
-                poulaine::db::build::BUILD_WORDS.verb,
-                &place,
-            )?;
-        }
-        DbCommand::Log { db } => {
-            for line in db::log(&Db::at(&db))? {
-                emitln!("{line}");
-            }
-        }
-        DbCommand::Show { db, version, json } => {
-            let s = db::show(&Db::at(&db), version)?;
-            if json {
-                emitln!("{}", serde_json::to_string_pretty(&s)?);
-            } else {
-                emit!("{}", db::render_show(&s));
-            }
-        }
-        DbCommand::Verify { db } => {
-            let r = db::verify(&Db::at(&db))?;
-            for n in &r.notes {
-                emitln!("note: {n}");
-            }
-            for p in &r.problems {
-                eprintln!("problem: {p}");
-            }
-            anyhow::ensure!(
-                r.problems.is_empty(),
-                "{}: {} problems in {} versions",
-                db.display(),
-                r.problems.len(),
-                r.versions
-            );
-            emitln!(
-                "{}: {} versions and {} objects verified, no problem",
-                db.display(),
-                r.versions,
-                r.objects
-            );
-        }
-        DbCommand::Repair { db } => {
-            for line in db::repair::repair(&Db::at(&db))? {
-                emitln!("{line}");
-            }
-        }
-        DbCommand::Export { db, version, out } => {
-            for line in db::export(&Db::at(&db), version, &out)? {
-                emitln!("{line}");
-            }
-        }
-    }
-    Ok(())
-}
-
-fn run_extract(io: &TableIo, o: poulaine::gait::extract::ExtractOptions) -> anyhow::Result<()> {
-    use poulaine::gait::extract::{ExtractTables, extract_file};
-    let (output, set) = (&io.output, load_markerset(&io.markerset)?);
-    let files = c3d_inputs(&io.inputs)?;
-    let bar = indicatif::ProgressBar::new(files.len() as u64);
-    let parts = poulaine::parallel::map(
-        &files,
-        poulaine::parallel::threads(),
-        &|path: &PathBuf| {
-            let mut t = ExtractTables::default();
-            extract_file(path, &set, &o, &mut t).map(|()| t)
-        },
-        &|| bar.inc(1),
-    );
-    bar.finish_and_clear();
-    let (good, failed) = split_failures(parts, &files, io.keep_going, "extracted")?;
-    let read = good.len();
-    let mut all = ExtractTables::default();
-    for part in good {
-        all.append(part);
-    }
-    for w in &all.warnings {
-        eprintln!("warning: {w}");
-    }
-    for (_, path, why) in &all.no_walks {
-        eprintln!("warning: {path}: no walk: {why}");
-    }
-    eprintln!("note: marker sets: {}", all.markersets_used());
-    let cycles = all.cycle_count();
-    poulaine::tables::write_all(output, &all.tables(), "extract")?;
-    emitln!(
-        "{read} captures, {cycles} cycles extracted into {}",
-        output.display()
-    );
-    kept_going(
-        failed.len(),
-        &files,
-        "extracted",
-        &output.display().to_string(),
-    )
 }

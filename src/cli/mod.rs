@@ -11,6 +11,9 @@
 pub mod args;
 pub mod common;
 pub mod convert;
+pub mod db;
+pub mod extract;
 pub mod fill;
 pub mod fixtures;
+pub mod ingest;
 pub mod inspect;
