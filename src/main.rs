@@ -9,8 +9,7 @@ use poulaine::bench;
 
 mod cli;
 
-use cli::args::{BuildArgs, MethodArg, WalkArgs};
-use cli::common::{bench_seconds, emit, emitln, finite, load_markerset};
+use cli::common::{bench_seconds, emit, emitln, load_markerset};
 
 #[derive(Parser)]
 #[command(
@@ -48,81 +47,17 @@ enum Command {
     },
     /// Synthesise a walk for a skeleton and locomotor hypotheses: a poulaine interpolated from
     /// the database, timed by its speed profile, solved by 11-DOF inverse kinematics.
-    Synth {
-        #[command(flatten)]
-        walk: WalkArgs,
-        /// Step length, mm.
-        #[arg(long, value_parser = finite)]
-        step_length: f64,
-        /// Step width, mm.
-        #[arg(long, value_parser = finite)]
-        step_width: f64,
-        /// Cycles to synthesise.
-        #[arg(long, default_value_t = 1)]
-        cycles: usize,
-        /// Output folder.
-        #[arg(short = 'o', long = "out")]
-        output: PathBuf,
-    },
+    Synth(cli::synth::Args),
     /// Synthesise every hypothesis of a grid of step lengths and widths, in parallel:
     /// OUT_DIR/sweep.parquet, sweep.csv and heat maps of C3 and C1.
-    Sweep {
-        #[command(flatten)]
-        walk: WalkArgs,
-        /// Step lengths, mm: A:B:N (N values from A to B) or one value.
-        #[arg(long)]
-        step_length: String,
-        /// Step widths, mm: A:B:N or one value.
-        #[arg(long)]
-        step_width: String,
-        /// Output folder.
-        #[arg(short = 'o', long = "out")]
-        output: PathBuf,
-    },
+    Sweep(cli::sweep::Args),
     /// Leave one walk out: synthesise every stored walk from its own skeleton and parameters
     /// with it removed from the database, and compare with what was captured.
-    Validate {
-        /// The database.
-        db: PathBuf,
-        /// nearest, knn, or both (default).
-        #[arg(long, value_enum)]
-        method: Option<MethodArg>,
-        /// k of knn.
-        #[arg(long, default_value_t = 4)]
-        k: usize,
-        /// Leave the walk's whole subject out, not only the walk.
-        #[arg(long)]
-        leave_subject_out: bool,
-        /// Skip the joint angles (no inverse kinematics; faster).
-        #[arg(long)]
-        no_angles: bool,
-        /// Validate at most this many walks.
-        #[arg(long)]
-        limit: Option<usize>,
-        /// Keep each walk in the database: not a validation, the method's floor (the model,
-        /// the timing and the inverse kinematics with an exact interpolation).
-        #[arg(long, conflicts_with = "leave_subject_out")]
-        keep_walk: bool,
-        /// Synthetic walkers: solve with the walker's own hip width and mean posture as the
-        /// rest posture (from its truth file) instead of the species file's.
-        #[arg(long)]
-        rest_from_truth: bool,
-        /// Print one JSON object: `walks` and `summary`.
-        #[arg(long)]
-        json: bool,
-    },
+    Validate(cli::validate::Args),
     /// The main job: fill, extract and build a database from captures (default: the embedded
     /// fixtures/walks-gapped), validate it, synthesise the paper's subject 3 and an
     /// Australopithecus-like skeleton, sweep a small grid, and write OUT_DIR/report.md.
-    Pipeline {
-        /// C3D files or folders (default: fixtures/walks-gapped).
-        inputs: Vec<PathBuf>,
-        /// Output folder.
-        #[arg(short = 'o', long = "out")]
-        output: PathBuf,
-        #[command(flatten)]
-        b: BuildArgs,
-    },
+    Pipeline(cli::pipeline::Args),
     /// Figures.
     Plot {
         #[command(subcommand)]
@@ -283,221 +218,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Ingest(a) => cli::ingest::run(a)?,
         Command::Extract(a) => cli::extract::run(a)?,
         Command::Db { what } => cli::db::run(what)?,
-        Command::Pipeline { inputs, output, b } => {
-            let (markerset, fill, extract, mut settings) = b.resolve()?;
-            settings["pipeline"] = serde_json::json!(true);
-            let options = poulaine::pipeline::Options {
-                markerset,
-                fill,
-                extract,
-                keep_going: b.keep_going,
-                settings,
-            };
-            let root = std::env::current_dir()?;
-            let inputs = if inputs.is_empty() {
-                let d = root.join("fixtures/walks-gapped");
-                anyhow::ensure!(
-                    d.is_dir(),
-                    "{}: no such folder (run the pipeline from the poulaine checkout, or name captures)",
-                    d.display()
-                );
-                vec![d]
-            } else {
-                inputs
-            };
-            let t = std::time::Instant::now();
-            // A bar per stage (drawn only on a terminal), and a line per
-            // stage on stderr for logs.
-            let current: std::sync::Mutex<
-                Option<(indicatif::ProgressBar, std::time::Instant, String)>,
-            > = std::sync::Mutex::new(None);
-            let finish =
-                |slot: &mut Option<(indicatif::ProgressBar, std::time::Instant, String)>| {
-                    if let Some((bar, start, name)) = slot.take() {
-                        bar.finish_and_clear();
-                        eprintln!(
-                            "[{:6.1} s] {name}: done in {:.1} s",
-                            t.elapsed().as_secs_f64(),
-                            start.elapsed().as_secs_f64()
-                        );
-                    }
-                };
-            let style = indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:30}] {pos}/{len} {elapsed}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> ");
-            let outcome = poulaine::pipeline::run(&inputs, &output, &options, &|p| {
-                let Ok(mut slot) = current.lock() else { return };
-                match p {
-                    poulaine::pipeline::Progress::Stage(name, steps) => {
-                        finish(&mut slot);
-                        eprintln!("[{:6.1} s] {name}", t.elapsed().as_secs_f64());
-                        let bar = indicatif::ProgressBar::new(steps.max(1));
-                        bar.set_style(style.clone());
-                        bar.set_prefix(name.to_string());
-                        *slot = Some((bar, std::time::Instant::now(), name.to_string()));
-                    }
-                    poulaine::pipeline::Progress::Step => {
-                        if let Some((bar, _, _)) = slot.as_ref() {
-                            bar.inc(1);
-                        }
-                    }
-                }
-            });
-            if let Ok(mut slot) = current.lock() {
-                finish(&mut slot);
-            }
-            let outcome = outcome?;
-            for line in &outcome.summary {
-                emitln!("{line}");
-            }
-            emitln!(
-                "report: {} and {} ({:.1} s)",
-                outcome.report.display(),
-                outcome.html.display(),
-                t.elapsed().as_secs_f64()
-            );
-            for (path, why) in &outcome.failed {
-                eprintln!("poulaine: {}: {why}", path.display());
-            }
-            anyhow::ensure!(
-                outcome.failed.is_empty(),
-                "{} captures could not be built; the report lists them and holds the others",
-                outcome.failed.len()
-            );
-        }
-        Command::Sweep {
-            walk,
-            step_length,
-            step_width,
-            output,
-        } => {
-            use poulaine::synth::sweep;
-            let lengths = sweep::parse_range(&step_length)
-                .map_err(|e| anyhow::anyhow!("--step-length: {e}"))?;
-            let widths = sweep::parse_range(&step_width)
-                .map_err(|e| anyhow::anyhow!("--step-width: {e}"))?;
-            // The grid's corners are checked as synth checks one request:
-            // a grid of impossible values is refused before any work.
-            for (l, w) in [
-                (
-                    lengths.iter().copied().fold(f64::NAN, f64::min),
-                    widths.iter().copied().fold(f64::NAN, f64::min),
-                ),
-                (
-                    lengths.iter().copied().fold(f64::NAN, f64::max),
-                    widths.iter().copied().fold(f64::NAN, f64::max),
-                ),
-            ] {
-                walk.request(l, w, 1)?.check()?;
-            }
-            let base = walk.request(lengths[0], widths[0], 1)?;
-            let prepared = poulaine::synth::prepare(&poulaine::db::Db::at(&walk.db))?;
-            let bar = indicatif::ProgressBar::new((lengths.len() * widths.len()) as u64);
-            let t = std::time::Instant::now();
-            let rows = sweep::sweep(
-                &prepared,
-                &base,
-                &lengths,
-                &widths,
-                poulaine::parallel::threads(),
-                &|| bar.inc(1),
-            );
-            let seconds = t.elapsed().as_secs_f64();
-            bar.finish_and_clear();
-            sweep::write_sweep(&output, &rows, &lengths, &widths).map_err(anyhow::Error::msg)?;
-            let failed = rows.iter().filter(|r| r.error.is_some()).count();
-            let reachable = rows.iter().filter(|r| r.reachable).count();
-            emitln!(
-                "{} hypotheses in {seconds:.2} s into {}: {reachable} reachable, {failed} failed",
-                rows.len(),
-                output.display()
-            );
-        }
-        Command::Validate {
-            db,
-            method,
-            k,
-            leave_subject_out,
-            no_angles,
-            limit,
-            keep_walk,
-            rest_from_truth,
-            json,
-        } => {
-            use poulaine::synth::interpolate::Method;
-            anyhow::ensure!(
-                k >= 1 || matches!(method, Some(MethodArg::Nearest)),
-                "--k must be at least 1 (the k nearest walks blended), not 0"
-            );
-            let methods = match method {
-                Some(MethodArg::Nearest) => vec![Method::Nearest],
-                Some(MethodArg::Knn) => vec![Method::Knn(k)],
-                None => vec![Method::Nearest, Method::Knn(k)],
-            };
-            let store = poulaine::db::Db::at(&db);
-            let o = poulaine::validate::ValidateOptions {
-                leave_subject_out,
-                angles: !no_angles,
-                limit,
-                keep_walk,
-                rest_from_truth,
-            };
-            let bar = indicatif::ProgressBar::no_length();
-            let v = poulaine::validate::validate(
-                &store,
-                &methods,
-                &o,
-                poulaine::parallel::threads(),
-                &|| bar.inc(1),
-            )?;
-            bar.finish_and_clear();
-            for l in &v.left_out {
-                eprintln!(
-                    "note: walk {} left out of {}: {}",
-                    l.walk, l.method, l.reason
-                );
-            }
-            anyhow::ensure!(
-                !v.walks.is_empty(),
-                "{}: no walk could be validated",
-                db.display()
-            );
-            if json {
-                emitln!("{}", serde_json::to_string_pretty(&v)?);
-            } else {
-                emit!("{}", poulaine::validate::render(&v));
-            }
-        }
-        Command::Synth {
-            walk,
-            step_length,
-            step_width,
-            cycles,
-            output,
-        } => {
-            let request = walk.request(step_length, step_width, cycles)?;
-            let store = poulaine::db::Db::at(&walk.db);
-            let m = poulaine::synth::synthesise(&store, &request, &output)?;
-            for w in m["warnings"].as_array().into_iter().flatten() {
-                eprintln!("warning: {}", w.as_str().unwrap_or(""));
-            }
-            emitln!(
-                "{} frames ({} a cycle at {:.1} Hz) into {}: ankle error max {:.2e} mm, limits respected: {}, C1 {:.3e} rad/s3, C2 {:.4} rad, C3 {:.2} J/kg/s (Willems {:.2}), solved in {:.1} ms",
-                m["frames"],
-                m["frames_per_cycle"],
-                m["rate_hz"].as_f64().unwrap_or(0.0),
-                output.display(),
-                m["ankle_error_max_mm"].as_f64().unwrap_or(f64::NAN),
-                m["limits_respected"],
-                m["c1"].as_f64().unwrap_or(f64::NAN),
-                m["c2"].as_f64().unwrap_or(f64::NAN),
-                m["c3"].as_f64().unwrap_or(f64::NAN),
-                m["c3_willems"].as_f64().unwrap_or(f64::NAN),
-                m["solve_ms"].as_f64().unwrap_or(f64::NAN)
-            );
-        }
+        Command::Pipeline(a) => cli::pipeline::run(a)?,
+        Command::Sweep(a) => cli::sweep::run(a)?,
+        Command::Validate(a) => cli::validate::run(a)?,
+        Command::Synth(a) => cli::synth::run(a)?,
         Command::Plot {
             what:
                 PlotCommand::Profile {

@@ -17,3 +17,7 @@ pub mod fill;
 pub mod fixtures;
 pub mod ingest;
 pub mod inspect;
+pub mod pipeline;
+pub mod sweep;
+pub mod synth;
+pub mod validate;

@@ -1,0 +1,98 @@
+//! `poulaine validate`: the method measured by leaving one walk (or one
+//! subject) out of the database and synthesising it back.
+
+use std::path::PathBuf;
+
+use poulaine::synth::interpolate::Method;
+
+use super::args::MethodArg;
+use super::common::{emit, emitln};
+
+/// The arguments of `validate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The database.
+    db: PathBuf,
+    /// nearest, knn, or both (default).
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
+    /// k of knn.
+    #[arg(long, default_value_t = 4)]
+    k: usize,
+    /// Leave the walk's whole subject out, not only the walk.
+    #[arg(long)]
+    leave_subject_out: bool,
+    /// Skip the joint angles (no inverse kinematics; faster).
+    #[arg(long)]
+    no_angles: bool,
+    /// Validate at most this many walks.
+    #[arg(long)]
+    limit: Option<usize>,
+    /// Keep each walk in the database: not a validation, the method's floor (the model,
+    /// the timing and the inverse kinematics with an exact interpolation).
+    #[arg(long, conflicts_with = "leave_subject_out")]
+    keep_walk: bool,
+    /// Synthetic walkers: solve with the walker's own hip width and mean posture as the
+    /// rest posture (from its truth file) instead of the species file's.
+    #[arg(long)]
+    rest_from_truth: bool,
+    /// Print one JSON object: `walks` and `summary`.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Validates the walks with each method asked for and prints the table (or
+/// one JSON object); no walk validated at all is the error.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let Args {
+        db,
+        method,
+        k,
+        leave_subject_out,
+        no_angles,
+        limit,
+        keep_walk,
+        rest_from_truth,
+        json,
+    } = args;
+    anyhow::ensure!(
+        k >= 1 || matches!(method, Some(MethodArg::Nearest)),
+        "--k must be at least 1 (the k nearest walks blended), not 0"
+    );
+    let methods = match method {
+        Some(MethodArg::Nearest) => vec![Method::Nearest],
+        Some(MethodArg::Knn) => vec![Method::Knn(k)],
+        None => vec![Method::Nearest, Method::Knn(k)],
+    };
+    let store = poulaine::db::Db::at(&db);
+    let o = poulaine::validate::ValidateOptions {
+        leave_subject_out,
+        angles: !no_angles,
+        limit,
+        keep_walk,
+        rest_from_truth,
+    };
+    let bar = indicatif::ProgressBar::no_length();
+    let v =
+        poulaine::validate::validate(&store, &methods, &o, poulaine::parallel::threads(), &|| {
+            bar.inc(1)
+        })?;
+    bar.finish_and_clear();
+    for l in &v.left_out {
+        eprintln!(
+            "note: walk {} left out of {}: {}",
+            l.walk, l.method, l.reason
+        );
+    }
+    anyhow::ensure!(
+        !v.walks.is_empty(),
+        "{}: no walk could be validated",
+        db.display()
+    );
+    if json {
+        emitln!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        emit!("{}", poulaine::validate::render(&v));
+    }
+    Ok(())
+}
