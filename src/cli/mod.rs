@@ -9,6 +9,7 @@
 //! knows nothing of the command line.
 
 pub mod args;
+pub mod bench;
 pub mod common;
 pub mod convert;
 pub mod db;
@@ -18,6 +19,7 @@ pub mod fixtures;
 pub mod ingest;
 pub mod inspect;
 pub mod pipeline;
+pub mod plot;
 pub mod sweep;
 pub mod synth;
 pub mod validate;

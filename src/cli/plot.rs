@@ -1,0 +1,118 @@
+//! `poulaine plot`: the paper's figures, drawn from a database or from an
+//! extract folder, as SVG or PNG.
+
+use std::path::PathBuf;
+
+use super::common::emitln;
+
+/// The subcommands of `plot`, one per figure.
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// The mean dimensionless speed profile and its polynomial (the paper's Figure 5), with
+    /// the per-segment profiles, from a database.
+    Profile {
+        /// The database folder.
+        db: PathBuf,
+        /// The version (default: current).
+        #[arg(long)]
+        version: Option<u32>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
+    /// A captured poulaine against its Coons model (the paper's Figure 7), from a database.
+    Fit {
+        /// The database folder.
+        db: PathBuf,
+        /// The walk id (walks.walk, e.g. 3fa2b1c0d9e8f7a6-L0).
+        #[arg(long)]
+        walk: String,
+        /// The version (default: current).
+        #[arg(long)]
+        version: Option<u32>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
+    /// A walk's captured poulaine against its Coons model at the same instants, without and
+    /// with speed control by the database's mean profile (the paper's Figures 8 and 9).
+    Timing {
+        /// The database folder.
+        db: PathBuf,
+        /// The walk id (default: the first walk with a step length).
+        #[arg(long)]
+        walk: Option<String>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
+    /// The poulaines of a trial in the x-z and x-y planes of F, with P1..P4 marked (the
+    /// paper's Figures 3, 4 and 7), from an extract folder.
+    Poulaine {
+        /// A folder written by `poulaine extract`.
+        dir: PathBuf,
+        /// The trial id (default: the first in cycles.parquet).
+        #[arg(long)]
+        trial: Option<String>,
+        /// The figure: .svg or .png (appears whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
+}
+
+/// Draws the figure asked for and says on stdout what it shows and where.
+pub fn run(what: Command) -> anyhow::Result<()> {
+    match what {
+        Command::Profile {
+            db,
+            version,
+            output,
+        } => {
+            let db = poulaine::db::Db::at(&db);
+            let n = poulaine::plot::profile::draw_profile(&db, version, &output)?;
+            emitln!(
+                "the speed profile over {n} walks drawn in {}",
+                output.display()
+            );
+        }
+        Command::Fit {
+            db,
+            walk,
+            version,
+            output,
+        } => {
+            let db = poulaine::db::Db::at(&db);
+            let rms = poulaine::plot::fit::draw_fit(&db, version, &walk, &output)?;
+            emitln!(
+                "walk {walk} and its model ({rms:.2} mm RMS) drawn in {}",
+                output.display()
+            );
+        }
+        Command::Timing { db, walk, output } => {
+            let db = poulaine::db::Db::at(&db);
+            let c = poulaine::validate::timing_comparison(&db, walk.as_deref())?;
+            poulaine::plot::timing::draw_timing(&c, &output)?;
+            emitln!(
+                "walk {}: {:.1} mm RMS without speed control, {:.1} mm timed by the speed profile; drawn in {}",
+                c.walk,
+                c.rms_mm[0],
+                c.rms_mm[1],
+                output.display()
+            );
+        }
+        Command::Poulaine { dir, trial, output } => {
+            let (trial, cycles) = poulaine::plot::poulaine::load(&dir, trial.as_deref())?;
+            poulaine::plot::poulaine::draw(
+                &cycles,
+                &format!("Poulaines of trial {trial}"),
+                &output,
+            )?;
+            emitln!(
+                "{} cycles of trial {trial} drawn in {}",
+                cycles.len(),
+                output.display()
+            );
+        }
+    }
+    Ok(())
+}
