@@ -42,6 +42,19 @@ impl Storage {
     }
 }
 
+/// `--storage float|int` on the command line, by its [`Storage::name`]:
+/// written by hand to list float first, the storage `fixtures` writes by
+/// default, and without a help line per value.
+impl clap::ValueEnum for Storage {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Storage::Float, Storage::Int]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.name()))
+    }
+}
+
 /// Residual stored for an invalid sample.
 pub const INVALID_RESIDUAL: f32 = -1.0;
 

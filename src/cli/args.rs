@@ -6,6 +6,12 @@
 use std::path::PathBuf;
 
 use clap::ValueEnum;
+use poulaine::gait::centres::HipMethod;
+use poulaine::gait::extract::{EventSource, ExtractOptions};
+use poulaine::gait::frame::Vertical;
+use poulaine::gait::treadmill::Belt;
+use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
+use poulaine::synth::{Pace, Request};
 
 use super::common::{finite, gap_seconds, load_markerset, parse_methods, turn_degrees};
 
@@ -46,8 +52,8 @@ pub struct WalkArgs {
     #[arg(long, value_parser = finite)]
     speed: Option<f64>,
     /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
-    #[arg(long, value_enum, default_value_t = MethodArg::Nearest)]
-    method: MethodArg,
+    #[arg(long, value_enum, default_value_t = Method::Nearest)]
+    method: Method,
     /// k of --method knn.
     #[arg(long, default_value_t = 4)]
     k: usize,
@@ -65,15 +71,13 @@ impl WalkArgs {
         step_length: f64,
         step_width: f64,
         cycles: usize,
-    ) -> anyhow::Result<poulaine::synth::Request> {
-        use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
-        use poulaine::synth::{Pace, Request};
+    ) -> anyhow::Result<Request> {
         anyhow::ensure!(
             (1..=100).contains(&cycles),
             "--cycles must be between 1 and 100, not {cycles}"
         );
         anyhow::ensure!(
-            self.k >= 1 || matches!(self.method, MethodArg::Nearest),
+            self.k >= 1 || matches!(self.method, Method::Nearest),
             "--k must be at least 1"
         );
         let posture = match (&self.posture_angles, self.posture_distance) {
@@ -108,8 +112,8 @@ impl WalkArgs {
                 _ => Pace::FromDatabase,
             },
             method: match self.method {
-                MethodArg::Nearest => Method::Nearest,
-                MethodArg::Knn => Method::Knn(self.k),
+                Method::Nearest => Method::Nearest,
+                Method::Knn(_) => Method::Knn(self.k),
             },
             cycles,
             rate: 100.0,
@@ -174,15 +178,15 @@ impl BuildArgs {
 pub struct ExtractArgs {
     /// Hip joint centres: Harrington 2007 from the pelvis markers, Davis 1991 from leg
     /// length, or markers in the file.
-    #[arg(long, value_enum, default_value_t = HipArg::Harrington)]
-    hip: HipArg,
+    #[arg(long, value_enum, default_value_t = HipMethod::Harrington)]
+    hip: HipMethod,
     /// Force the lab's vertical axis (default: found from the data).
     #[arg(long, value_enum)]
-    vertical: Option<VerticalArg>,
+    vertical: Option<Vertical>,
     /// Foot events: the file's, or detected from the kinematics (default: the file's when
     /// it has them).
     #[arg(long, value_enum)]
-    events: Option<EventsArg>,
+    events: Option<EventSource>,
     /// Subject sheet (CSV: subject, knee_width_l_mm, ..., marker_diameter_mm) overriding
     /// the captures' PROCESSING values.
     #[arg(long)]
@@ -209,7 +213,7 @@ pub struct ExtractArgs {
 impl ExtractArgs {
     /// The extraction's options: the library's from the parsed arguments,
     /// the subject sheet read and parsed.
-    pub fn options(&self) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
+    pub fn options(&self) -> anyhow::Result<ExtractOptions> {
         let mut o = extract_options(
             self.hip,
             self.vertical,
@@ -222,12 +226,13 @@ impl ExtractArgs {
         Ok(o)
     }
 
-    /// The settings recorded in a database manifest.
+    /// The settings recorded in a database manifest: the options as given
+    /// (the values by their command-line names).
     pub fn settings(&self) -> serde_json::Value {
         serde_json::json!({
-            "hip": format!("{:?}", self.hip).to_lowercase(),
-            "vertical": self.vertical.map(|v| format!("{:?}", v).to_lowercase()),
-            "events": self.events.map_or("default".to_string(), |e| format!("{:?}", e).to_lowercase()),
+            "hip": value_name(self.hip),
+            "vertical": self.vertical.map(value_name),
+            "events": self.events.map_or("default".to_string(), value_name),
             "subjects": self.subjects.as_ref().map(|p| p.display().to_string()),
             // What the sheet holds decides the walks, not where it lies.
             "subjects_sha256": self.subjects.as_ref().and_then(|p| std::fs::read(p).ok()).map(|b| poulaine::ingest::sha256_hex(&b)),
@@ -261,14 +266,13 @@ pub struct TableIo {
 
 /// The `extract` options from its arguments.
 fn extract_options(
-    hip: HipArg,
-    vertical: Option<VerticalArg>,
-    events: Option<EventsArg>,
+    hip: HipMethod,
+    vertical: Option<Vertical>,
+    events: Option<EventSource>,
     subjects: Option<&std::path::Path>,
     direction: Option<&str>,
     treadmill: Option<&str>,
-) -> anyhow::Result<poulaine::gait::extract::ExtractOptions> {
-    use poulaine::gait::treadmill::Belt;
+) -> anyhow::Result<ExtractOptions> {
     let detect_treadmill = treadmill.map(str::trim) != Some("none");
     let treadmill = treadmill
         .filter(|t| t.trim() != "none")
@@ -309,23 +313,10 @@ fn extract_options(
                 .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
         })
         .transpose()?;
-    use poulaine::gait::extract::{EventSource, ExtractOptions};
-    use poulaine::gait::frame::Vertical;
     Ok(ExtractOptions {
-        hip: match hip {
-            HipArg::Harrington => poulaine::gait::centres::HipMethod::Harrington,
-            HipArg::Davis => poulaine::gait::centres::HipMethod::Davis,
-            HipArg::Markers => poulaine::gait::centres::HipMethod::Markers,
-        },
-        vertical: vertical.map(|v| match v {
-            VerticalArg::Z => Vertical { axis: 2, sign: 1 },
-            VerticalArg::Y => Vertical { axis: 1, sign: 1 },
-        }),
-        events: match events {
-            None => EventSource::Default,
-            Some(EventsArg::File) => EventSource::File,
-            Some(EventsArg::Auto) => EventSource::Auto,
-        },
+        hip,
+        vertical,
+        events: events.unwrap_or(EventSource::Default),
         subjects,
         direction,
         treadmill,
@@ -334,56 +325,10 @@ fn extract_options(
     })
 }
 
-/// `--storage`: the C3D storage written.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum StorageArg {
-    Float,
-    Int,
-}
-
-impl StorageArg {
-    /// The library's storage.
-    pub fn storage(self) -> poulaine::c3d::Storage {
-        match self {
-            StorageArg::Float => poulaine::c3d::Storage::Float,
-            StorageArg::Int => poulaine::c3d::Storage::Int,
-        }
-    }
-}
-
-/// `fixtures --skeleton`: the body kind drawn.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum SkeletonArg {
-    Adult,
-    Child,
-    Australopithecus,
-}
-
-/// `--method`: how a synthesis interpolates the database.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum MethodArg {
-    Nearest,
-    Knn,
-}
-
-/// `--vertical`: the lab's vertical axis.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum VerticalArg {
-    Z,
-    Y,
-}
-
-/// `extract --hip`: how the hip joint centres are found.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum HipArg {
-    Harrington,
-    Davis,
-    Markers,
-}
-
-/// `extract --events`: where the foot events come from.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum EventsArg {
-    File,
-    Auto,
+/// The name a value is given by on the command line (`harrington`, `z`,
+/// `file`...): what the manifest records of an option.
+fn value_name<T: ValueEnum>(v: T) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
 }

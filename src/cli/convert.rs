@@ -3,9 +3,7 @@
 
 use std::path::PathBuf;
 
-use poulaine::c3d;
-
-use super::args::StorageArg;
+use poulaine::c3d::{self, Storage};
 
 /// The arguments of `convert`.
 #[derive(clap::Args)]
@@ -16,7 +14,7 @@ pub struct Args {
     output: PathBuf,
     /// Storage of the output file (default: that of the input).
     #[arg(long, value_enum)]
-    storage: Option<StorageArg>,
+    storage: Option<Storage>,
 }
 
 /// Reads `input`, prints its warnings on stderr and writes `output` in the
@@ -31,7 +29,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for w in &c.warnings {
         eprintln!("warning: {}: {w}", input.display());
     }
-    let storage = storage.map_or(c.storage, StorageArg::storage);
+    let storage = storage.unwrap_or(c.storage);
     c3d::write_file(&c, &output, storage)?;
     Ok(())
 }

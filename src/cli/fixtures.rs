@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
+use poulaine::c3d::Storage;
 use poulaine::fixtures::{capture, database, skeleton::Kind};
 
-use super::args::{SkeletonArg, StorageArg, VerticalArg};
 use super::common::{emitln, finite, noise_mm, rate_hz};
 
 /// The arguments of `fixtures`: how many walkers and walks, and how they
@@ -31,11 +31,11 @@ pub struct Args {
     #[arg(long, value_parser = noise_mm, default_value_t = 0.5)]
     noise: f64,
     /// C3D storage.
-    #[arg(long, value_enum, default_value_t = StorageArg::Float)]
-    storage: StorageArg,
+    #[arg(long, value_enum, default_value_t = Storage::Float)]
+    storage: Storage,
     /// Body kind the skeletons are drawn from.
-    #[arg(long, value_enum, default_value_t = SkeletonArg::Adult)]
-    skeleton: SkeletonArg,
+    #[arg(long, value_enum, default_value_t = Kind::Adult)]
+    skeleton: Kind,
     /// Frame rate, Hz.
     #[arg(long, value_parser = rate_hz, default_value_t = 100.0)]
     rate: f64,
@@ -46,8 +46,8 @@ pub struct Args {
     #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     heading: Option<f64>,
     /// The lab's vertical axis.
-    #[arg(long, value_enum, default_value_t = VerticalArg::Z)]
-    vertical: VerticalArg,
+    #[arg(long, value_enum, default_value_t = capture::Vertical::Z)]
+    vertical: capture::Vertical,
     /// Write labels without the Vicon `Subject:` prefix.
     #[arg(long)]
     no_prefix: bool,
@@ -101,11 +101,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         subjects,
         walks,
         seed,
-        kind: match skeleton {
-            SkeletonArg::Adult => Kind::Adult,
-            SkeletonArg::Child => Kind::Child,
-            SkeletonArg::Australopithecus => Kind::Australopithecus,
-        },
+        kind: skeleton,
         heading_deg: heading,
         capture: capture::CaptureOptions {
             rate,
@@ -113,13 +109,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             noise_mm: noise,
             gaps,
             heading_deg: 0.0,
-            vertical: match vertical {
-                VerticalArg::Z => capture::Vertical::Z,
-                VerticalArg::Y => capture::Vertical::Y,
-            },
+            vertical,
             prefix: !no_prefix,
             medial,
-            storage: storage.storage(),
+            storage,
             treadmill,
         },
     };

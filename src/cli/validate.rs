@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use poulaine::synth::interpolate::Method;
 
-use super::args::MethodArg;
 use super::common::{emit, emitln};
 
 /// The arguments of `validate`.
@@ -15,7 +14,7 @@ pub struct Args {
     db: PathBuf,
     /// nearest, knn, or both (default).
     #[arg(long, value_enum)]
-    method: Option<MethodArg>,
+    method: Option<Method>,
     /// k of knn.
     #[arg(long, default_value_t = 4)]
     k: usize,
@@ -56,12 +55,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         json,
     } = args;
     anyhow::ensure!(
-        k >= 1 || matches!(method, Some(MethodArg::Nearest)),
+        k >= 1 || matches!(method, Some(Method::Nearest)),
         "--k must be at least 1 (the k nearest walks blended), not 0"
     );
     let methods = match method {
-        Some(MethodArg::Nearest) => vec![Method::Nearest],
-        Some(MethodArg::Knn) => vec![Method::Knn(k)],
+        Some(Method::Nearest) => vec![Method::Nearest],
+        Some(Method::Knn(_)) => vec![Method::Knn(k)],
         None => vec![Method::Nearest, Method::Knn(k)],
     };
     let store = poulaine::db::Db::at(&db);

@@ -26,13 +26,18 @@ use super::V3;
 use super::input::GaitInput;
 
 /// How the hip joint centre is found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+// The command line's `--hip`; `help = None`: the variants' docs are the
+// library's, and `--help` lists the values on one line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum HipMethod {
     /// Harrington et al. 2007 regression.
+    #[value(help = None::<&str>)]
     Harrington,
     /// Davis et al. 1991 (the original Plug-in Gait hip), from leg length.
+    #[value(help = None::<&str>)]
     Davis,
     /// Hip joint centres already in the file.
+    #[value(help = None::<&str>)]
     Markers,
 }
 

@@ -13,13 +13,19 @@ use crate::markerset::MarkerSet;
 use crate::tables::{Table, Values};
 
 /// Where the foot events come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+// The command line's `--events file|auto` (`Default`: the option left out);
+// `help = None`: the variants' docs are the library's, and `--help` lists
+// the values on one line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum EventSource {
     /// The file's, or detected when it has none.
+    #[value(skip)]
     Default,
     /// The file's only.
+    #[value(help = None::<&str>)]
     File,
     /// Detected from the kinematics.
+    #[value(help = None::<&str>)]
     Auto,
 }
 

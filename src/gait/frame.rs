@@ -40,6 +40,22 @@ impl Vertical {
     }
 }
 
+/// `--vertical z|y` on the command line: the two verticals labs use, up
+/// positive (written by hand: a struct, not an enum).
+impl clap::ValueEnum for Vertical {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Vertical { axis: 2, sign: 1 }, Vertical { axis: 1, sign: 1 }]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        match (self.axis, self.sign) {
+            (2, 1) => Some(clap::builder::PossibleValue::new("z")),
+            (1, 1) => Some(clap::builder::PossibleValue::new("y")),
+            _ => None,
+        }
+    }
+}
+
 /// The vertical found from the pelvis markers' height over the ankles
 /// (None without both).
 pub fn find_vertical(g: &GaitInput) -> Option<Vertical> {

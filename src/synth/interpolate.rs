@@ -157,6 +157,22 @@ pub enum Method {
     Knn(usize),
 }
 
+/// `--method nearest|knn` on the command line (written by hand: `Knn`
+/// holds its k). `knn` parses as `Knn(4)`; the commands put their `--k`
+/// (4 by default) in its place.
+impl clap::ValueEnum for Method {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Method::Nearest, Method::Knn(4)]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(match self {
+            Method::Nearest => "nearest",
+            Method::Knn(_) => "knn",
+        }))
+    }
+}
+
 /// The skeleton and the locomotor hypotheses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hypotheses {
