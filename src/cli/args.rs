@@ -143,17 +143,23 @@ pub struct BuildArgs {
     x: ExtractArgs,
 }
 
+/// What [`BuildArgs::resolve`] makes of the arguments: what a build needs,
+/// and what its manifest records of them.
+pub struct Build {
+    /// The marker set (or `auto`, chosen per capture).
+    pub markerset: poulaine::markerset::MarkerSet,
+    /// The fill's options.
+    pub fill: poulaine::fill::cascade::FillOptions,
+    /// The extraction's options.
+    pub extract: ExtractOptions,
+    /// The settings the manifest records, as the store takes them (JSON).
+    pub settings: serde_json::Value,
+}
+
 impl BuildArgs {
     /// The marker set, the fill's and the extraction's options, and the
     /// settings a manifest records.
-    pub fn resolve(
-        &self,
-    ) -> anyhow::Result<(
-        poulaine::markerset::MarkerSet,
-        poulaine::fill::cascade::FillOptions,
-        poulaine::gait::extract::ExtractOptions,
-        serde_json::Value,
-    )> {
+    pub fn resolve(&self) -> anyhow::Result<Build> {
         let set = load_markerset(&self.markerset)?;
         let methods = parse_methods(self.methods.clone())?;
         let fill = poulaine::fill::cascade::FillOptions {
@@ -169,7 +175,12 @@ impl BuildArgs {
             },
             "extract": self.x.settings(),
         });
-        Ok((set, fill, self.x.options()?, settings))
+        Ok(Build {
+            markerset: set,
+            fill,
+            extract: self.x.options()?,
+            settings,
+        })
     }
 }
 
@@ -228,7 +239,7 @@ impl ExtractArgs {
 
     /// The settings recorded in a database manifest: the options as given
     /// (the values by their command-line names).
-    pub fn settings(&self) -> serde_json::Value {
+    fn settings(&self) -> serde_json::Value {
         serde_json::json!({
             "hip": value_name(self.hip),
             "vertical": self.vertical.map(value_name),

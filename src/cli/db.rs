@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use poulaine::db::{self, Db};
 
-use super::args::BuildArgs;
+use super::args::{Build, BuildArgs};
 use super::common::{c3d_inputs, emit, emitln, kept_going};
 
 /// The subcommands of `db`: make, grow, read, check, mend and export a
@@ -155,7 +155,12 @@ pub fn run(what: Command) -> anyhow::Result<()> {
             b,
         } => {
             let keep_going = b.keep_going;
-            let (set, fill, extract, settings) = b.resolve()?;
+            let Build {
+                markerset: set,
+                fill,
+                extract,
+                settings,
+            } = b.resolve()?;
             let files = c3d_inputs(&paths)?;
             let bar = indicatif::ProgressBar::new(files.len() as u64);
             let o = db::build::build(

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::args::BuildArgs;
+use super::args::{Build, BuildArgs};
 use super::common::emitln;
 
 /// The arguments of `pipeline`: the captures, the output folder and how
@@ -26,7 +26,12 @@ pub struct Args {
 /// written.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let Args { inputs, output, b } = args;
-    let (markerset, fill, extract, mut settings) = b.resolve()?;
+    let Build {
+        markerset,
+        fill,
+        extract,
+        mut settings,
+    } = b.resolve()?;
     settings["pipeline"] = serde_json::json!(true);
     let options = poulaine::pipeline::Options {
         markerset,
