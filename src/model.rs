@@ -1,7 +1,7 @@
 //! The modelling stage, between extract and the store: each extracted
 //! walk's Coons model (its loop closed, tangents fitted by least squares
 //! with parameter correction) and its dimensionless speed curves
-//! ([`model_walk`], [`model_walks`]), then the tables over all walks of a
+//! ([`model_walk`], [`model_extracted`]), then the tables over all walks of a
 //! version: the speed profiles ([`speed_profile_table`]) and the subjects
 //! ([`subjects_table`]). Plain data in and out: typed rows
 //! ([`crate::tables::rows`]) and [`WalkModel`]s; the store only stores
