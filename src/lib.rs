@@ -26,6 +26,8 @@ pub mod pipeline;
 pub mod plot;
 pub mod profile;
 pub mod report;
+pub mod rng;
+pub mod rotation;
 pub mod synth;
 pub mod tables;
 pub mod validate;

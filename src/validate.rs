@@ -194,7 +194,7 @@ fn truth_file(source: &Path) -> Option<serde_json::Value> {
 /// differ by a third of the rotation). The hip angles are relative to the
 /// pelvis's orientation, which is the same, so they stay.
 fn pelvis_in_chain_order(mut a: [f64; 7]) -> [f64; 7] {
-    use crate::fixtures::gait::{rot_x, rot_y, rot_z};
+    use crate::rotation::{rot_x, rot_y, rot_z};
     let r = rot_y(a[0].to_radians()) * rot_x(a[1].to_radians()) * rot_z(a[2].to_radians());
     // Rz(c)·Rx(b)·Ry(a): r[(2, 1)] = sin b, r[(2, 0)] = −cos b sin a,
     // r[(2, 2)] = cos b cos a, r[(0, 1)] = −sin c cos b, r[(1, 1)] = cos c cos b.
@@ -683,7 +683,7 @@ pub fn render(v: &Validation) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixtures::gait::{rot_x, rot_y, rot_z};
+    use crate::rotation::{rot_x, rot_y, rot_z};
 
     #[test]
     fn the_walkers_pelvis_angles_are_re_expressed_in_the_chains_sequence() {

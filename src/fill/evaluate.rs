@@ -12,7 +12,7 @@ use serde::Serialize;
 use super::cascade::{FillOptions, fill};
 use super::markers::Markers;
 use super::{Gap, Method};
-use crate::fixtures::rng::Rng;
+use crate::rng::Rng;
 
 /// Gap lengths of the evaluation, s.
 pub const LENGTHS_S: [f64; 5] = [0.1, 0.25, 0.5, 1.0, 2.0];

@@ -18,6 +18,7 @@ pub mod markers;
 pub use crate::markerset;
 pub mod pattern;
 pub mod pca;
+pub mod probes;
 pub mod report;
 pub mod rigid;
 pub mod self_test;

@@ -734,7 +734,7 @@ impl KdTree {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixtures::rng::Rng;
+    use crate::rng::Rng;
 
     #[test]
     fn ridge_regression_is_the_shrunk_regression_on_every_component() {

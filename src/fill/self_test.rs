@@ -6,10 +6,8 @@
 use serde::Serialize;
 
 use super::Method;
-use super::cascade::probe_error;
-use super::gaps::Gap;
 use super::markers::Markers;
-use crate::fixtures::rng::Rng;
+use super::probes::{probe_error, stretches};
 
 /// Gap lengths of the self-test, s.
 pub const LENGTHS_S: [f64; 5] = [0.1, 0.25, 0.5, 1.0, 2.0];
@@ -29,31 +27,6 @@ pub struct SelfTestRow {
     pub mean_mm: f64,
     /// 90th percentile of the RMSE, mm.
     pub p90_mm: f64,
-}
-
-/// Up to `per_length` stretches of each length, one per marker in turn at
-/// a seeded random place, at least 10 frames from either end, where the
-/// marker is measured with two frames to spare.
-pub fn stretches(m: &Markers, len: usize, per_length: usize, seed: u64) -> Vec<Gap> {
-    let mut rng = Rng::new(seed ^ len as u64);
-    let mut out = Vec::new();
-    if m.frames < len + 24 || m.count == 0 {
-        return out;
-    }
-    let mut attempts = 0;
-    while out.len() < per_length && attempts < 50 * per_length {
-        attempts += 1;
-        let marker = rng.below(m.count);
-        let first = 10 + rng.below(m.frames - len - 20);
-        if m.valid_over(marker, first - 2..first + len + 2) {
-            out.push(Gap {
-                marker,
-                first,
-                last: first + len - 1,
-            });
-        }
-    }
-    out
 }
 
 /// The self-test table of `methods` on `m`.
