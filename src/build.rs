@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::c3d::C3d;
-use crate::db::commit::{CommitOutcome, Extracted, commit};
+use crate::db::commit::{CommitOutcome, commit};
 use crate::db::{Db, DbError};
 use crate::fill::cascade::FillOptions;
 use crate::fill::file::fill_capture;
@@ -215,7 +215,7 @@ pub fn build(
     out.created = created;
     let t3 = Instant::now();
     let skipped = std::mem::take(&mut out.commit.notes);
-    let modelled = crate::model::model_extracted(extracted(all)?, threads);
+    let modelled = crate::model::model_extracted(all.into_extracted(), threads);
     let mut c = commit(&db, modelled, message, settings.clone())?;
     out.seconds = [
         nanos[0].load(Ordering::Relaxed) as f64 * 1e-9,
@@ -229,21 +229,4 @@ pub fn build(
     c.notes = notes;
     out.commit = c;
     Ok(out)
-}
-
-/// Extract's tables as typed rows: its rows, why the captures without
-/// walks gave none, and the marker set each was read by.
-fn extracted(mut e: ExtractTables) -> Result<Extracted, DbError> {
-    use crate::tables::rows::{CycleRow, PoulaineRow, TrialRow};
-    let no_walks = std::mem::take(&mut e.no_walks);
-    let markersets = std::mem::take(&mut e.markersets);
-    let [trials, cycles, poulaines] = e.tables().map(crate::tables::Frame::from);
-    let bad = |e: crate::tables::ReadError| DbError::Input(e.to_string());
-    Ok(Extracted {
-        trials: TrialRow::decode(&trials).map_err(bad)?,
-        cycles: CycleRow::decode(&cycles).map_err(bad)?,
-        poulaines: PoulaineRow::decode(&poulaines).map_err(bad)?,
-        no_walks: no_walks.into_iter().map(|(t, _, why)| (t, why)).collect(),
-        markersets: markersets.into_iter().collect(),
-    })
 }

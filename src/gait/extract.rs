@@ -10,7 +10,8 @@ use super::frame::{Vertical, find_vertical};
 use super::gait_input;
 use super::input::{LIMB_ROLES, PELVIS_ROLES};
 use crate::markerset::MarkerSet;
-use crate::tables::{Table, Values};
+use crate::tables::Table;
+use crate::tables::rows::{CycleRow, PoulaineRow};
 
 /// Where the foot events come from.
 // The command line's `--events file|auto` (`Default`: the option left out);
@@ -105,45 +106,6 @@ pub struct ExtractTables {
     pub no_walks: Vec<(String, String, String)>,
     /// Each capture's trial id and the marker set its labels were read by.
     pub markersets: Vec<(String, String)>,
-}
-
-/// One row of `cycles` (see its schema).
-#[derive(Clone, Debug)]
-struct CycleRow {
-    trial: String,
-    subject: Option<String>,
-    side: &'static str,
-    cycle: i64,
-    first: i64,
-    last: i64,
-    duration: f64,
-    point_frames: [i64; 4],
-    points: [[f64; 3]; 4],
-    step_length: Option<f64>,
-    step_width: f64,
-    step_width_clinical: Option<f64>,
-    posture: f64,
-    hip: Option<f64>,
-    knee: f64,
-    femur: f64,
-    tibia: f64,
-    speed: f64,
-    cadence: f64,
-    foot_off: i64,
-    events: String,
-}
-
-/// One row of `poulaines`.
-#[derive(Clone, Debug)]
-struct PoulaineRow {
-    trial: String,
-    side: &'static str,
-    cycle: i64,
-    sample: i64,
-    t_norm: f64,
-    t_s: f64,
-    xyz: [f64; 3],
-    filled: bool,
 }
 
 /// What [`analyse`] found in a capture.
@@ -479,42 +441,61 @@ pub fn extract_capture(
     });
     for cy in cycles {
         let side = super::SIDES[cy.side];
+        let point = |k: usize| {
+            let v = cy.poulaine[cy.points[k] - cy.first];
+            [v.x, v.y, v.z]
+        };
+        let frame = |k: usize| cy.points[k] as i64 + ff;
+        let (p1, p2, p3, p4) = (point(0), point(1), point(2), point(3));
         out.cycles.push(CycleRow {
             trial: id.clone(),
             subject: subject.clone(),
-            side,
+            side: side.to_string(),
             cycle: cy.index as i64,
-            first: cy.first as i64 + ff,
-            last: cy.next as i64 - 1 + ff,
-            duration: cy.duration_s,
-            point_frames: cy.points.map(|p| p as i64 + ff),
-            points: cy.points.map(|p| {
-                let v = cy.poulaine[p - cy.first];
-                [v.x, v.y, v.z]
-            }),
-            step_length: cy.step_length,
-            step_width: cy.step_width,
-            step_width_clinical: cy.step_width_clinical,
-            posture: cy.posture,
-            hip: cy.hip_p3_deg,
-            knee: cy.knee_p3_deg,
-            femur: cy.femur,
-            tibia: cy.tibia,
-            speed: cy.speed_m_s,
-            cadence: cy.cadence,
-            foot_off: cy.foot_off as i64 + ff,
+            first_frame: cy.first as i64 + ff,
+            last_frame: cy.next as i64 - 1 + ff,
+            duration_s: cy.duration_s,
+            p1_frame: frame(0),
+            p1_x_mm: p1[0],
+            p1_y_mm: p1[1],
+            p1_z_mm: p1[2],
+            p2_frame: frame(1),
+            p2_x_mm: p2[0],
+            p2_y_mm: p2[1],
+            p2_z_mm: p2[2],
+            p3_frame: frame(2),
+            p3_x_mm: p3[0],
+            p3_y_mm: p3[1],
+            p3_z_mm: p3[2],
+            p4_frame: frame(3),
+            p4_x_mm: p4[0],
+            p4_y_mm: p4[1],
+            p4_z_mm: p4[2],
+            step_length_mm: cy.step_length,
+            step_width_mm: cy.step_width,
+            step_width_clinical_mm: cy.step_width_clinical,
+            posture_mm: cy.posture,
+            hip_angle_p3_deg: cy.hip_p3_deg,
+            knee_angle_p3_deg: cy.knee_p3_deg,
+            femur_mm: cy.femur,
+            tibia_mm: cy.tibia,
+            speed_m_s: cy.speed_m_s,
+            cadence_steps_min: cy.cadence,
+            foot_off_frame: cy.foot_off as i64 + ff,
             events: events_said(source, cy.detected),
         });
         let n = cy.poulaine.len();
         for (i, v) in cy.poulaine.iter().enumerate() {
             out.poulaines.push(PoulaineRow {
                 trial: id.clone(),
-                side,
+                side: side.to_string(),
                 cycle: cy.index as i64,
                 sample: i as i64,
                 t_norm: i as f64 / n as f64,
                 t_s: i as f64 / g.rate,
-                xyz: [v.x, v.y, v.z],
+                x_mm: v.x,
+                y_mm: v.y,
+                z_mm: v.z,
                 filled: filled[cy.side][cy.first + i],
             });
         }
@@ -568,79 +549,26 @@ impl ExtractTables {
 
     /// The `trials`, `cycles` and `poulaines` tables.
     pub fn tables(self) -> [Table; 3] {
-        let c = &self.cycles;
-        let s = |f: &dyn Fn(&CycleRow) -> String| Values::Str(c.iter().map(f).collect());
-        let i = |f: &dyn Fn(&CycleRow) -> i64| Values::I64(c.iter().map(f).collect());
-        let x = |f: &dyn Fn(&CycleRow) -> f64| Values::F64(c.iter().map(f).collect());
-        let ox = |f: &dyn Fn(&CycleRow) -> Option<f64>| Values::OptF64(c.iter().map(f).collect());
-        let mut cols: Vec<(&'static str, Values)> = vec![
-            ("trial", s(&|r| r.trial.clone())),
-            (
-                "subject",
-                Values::OptStr(c.iter().map(|r| r.subject.clone()).collect()),
-            ),
-            ("side", s(&|r| r.side.to_string())),
-            ("cycle", i(&|r| r.cycle)),
-            ("first_frame", i(&|r| r.first)),
-            ("last_frame", i(&|r| r.last)),
-            ("duration_s", x(&|r| r.duration)),
-        ];
-        const NAMES: [[&str; 4]; 4] = [
-            ["p1_frame", "p1_x_mm", "p1_y_mm", "p1_z_mm"],
-            ["p2_frame", "p2_x_mm", "p2_y_mm", "p2_z_mm"],
-            ["p3_frame", "p3_x_mm", "p3_y_mm", "p3_z_mm"],
-            ["p4_frame", "p4_x_mm", "p4_y_mm", "p4_z_mm"],
-        ];
-        for (k, names) in NAMES.iter().enumerate() {
-            cols.push((names[0], i(&|r| r.point_frames[k])));
-            for a in 0..3 {
-                cols.push((names[a + 1], x(&|r| r.points[k][a])));
-            }
-        }
-        cols.extend([
-            ("step_length_mm", ox(&|r| r.step_length)),
-            ("step_width_mm", x(&|r| r.step_width)),
-            ("step_width_clinical_mm", ox(&|r| r.step_width_clinical)),
-            ("posture_mm", x(&|r| r.posture)),
-            ("hip_angle_p3_deg", ox(&|r| r.hip)),
-            ("knee_angle_p3_deg", x(&|r| r.knee)),
-            ("femur_mm", x(&|r| r.femur)),
-            ("tibia_mm", x(&|r| r.tibia)),
-            ("speed_m_s", x(&|r| r.speed)),
-            ("cadence_steps_min", x(&|r| r.cadence)),
-            ("foot_off_frame", i(&|r| r.foot_off)),
-            ("events", s(&|r| r.events.to_string())),
-        ]);
-        let p = &self.poulaines;
-        let pf = |f: &dyn Fn(&PoulaineRow) -> f64| Values::F64(p.iter().map(f).collect());
-        let pi = |f: &dyn Fn(&PoulaineRow) -> i64| Values::I64(p.iter().map(f).collect());
         [
             self.trials.table(),
-            Table {
-                name: "cycles",
-                columns: cols,
-            },
-            Table {
-                name: "poulaines",
-                columns: vec![
-                    (
-                        "trial",
-                        Values::Str(p.iter().map(|r| r.trial.clone()).collect()),
-                    ),
-                    (
-                        "side",
-                        Values::Str(p.iter().map(|r| r.side.to_string()).collect()),
-                    ),
-                    ("cycle", pi(&|r| r.cycle)),
-                    ("sample", pi(&|r| r.sample)),
-                    ("t_norm", pf(&|r| r.t_norm)),
-                    ("t_s", pf(&|r| r.t_s)),
-                    ("x_mm", pf(&|r| r.xyz[0])),
-                    ("y_mm", pf(&|r| r.xyz[1])),
-                    ("z_mm", pf(&|r| r.xyz[2])),
-                    ("filled", Values::Bool(p.iter().map(|r| r.filled).collect())),
-                ],
-            },
+            CycleRow::encode(self.cycles),
+            PoulaineRow::encode(self.poulaines),
         ]
+    }
+
+    /// The rows as the modelling stage takes them, with why the captures
+    /// without walks gave none and the marker set each was read by.
+    pub fn into_extracted(self) -> crate::tables::extracted::Extracted {
+        crate::tables::extracted::Extracted {
+            trials: self.trials.0,
+            cycles: self.cycles,
+            poulaines: self.poulaines,
+            no_walks: self
+                .no_walks
+                .into_iter()
+                .map(|(t, _, why)| (t, why))
+                .collect(),
+            markersets: self.markersets.into_iter().collect(),
+        }
     }
 }

@@ -6,25 +6,14 @@
 
 use std::path::Path;
 
-use super::{Table, Values};
+use super::Table;
+use super::rows::TrialRow;
 use crate::c3d;
 use crate::capture::trial_id;
 
-/// Columns of `trials`.
+/// Rows of `trials`, as ingest and extract add them.
 #[derive(Clone, Debug, Default)]
-pub struct TrialRows {
-    trial: Vec<String>,
-    path: Vec<String>,
-    sha256: Vec<String>,
-    subject: Vec<Option<String>>,
-    rate: Vec<f64>,
-    frames: Vec<i64>,
-    first_frame: Vec<i64>,
-    units: Vec<Option<String>>,
-    vertical: Vec<Option<String>>,
-    markers: Vec<i64>,
-    processing: [Vec<Option<f64>>; 10],
-}
+pub struct TrialRows(pub Vec<TrialRow>);
 
 impl TrialRows {
     /// Adds the trial of capture `c` read from `path` (its `sha256`, its
@@ -37,73 +26,43 @@ impl TrialRows {
         vertical: Option<String>,
         markers: usize,
     ) {
-        let t = self;
-        t.trial.push(trial_id(&sha));
-        t.path.push(path.display().to_string());
-        t.sha256.push(sha);
-        t.subject.push(c.subject());
-        t.rate.push(c.rate);
-        t.frames.push(c.points.frames as i64);
-        t.first_frame.push(i64::from(c.first_frame));
-        t.units.push(c.units.clone());
-        t.vertical.push(vertical);
-        t.markers.push(markers as i64);
-        for (col, name) in t.processing.iter_mut().zip(PROCESSING) {
-            col.push(
-                c.parameters
-                    .get("PROCESSING", name)
-                    .and_then(|p| p.as_f64()),
-            );
-        }
+        let p: [Option<f64>; 10] = PROCESSING.map(|name| {
+            c.parameters
+                .get("PROCESSING", name)
+                .and_then(|p| p.as_f64())
+        });
+        self.0.push(TrialRow {
+            trial: trial_id(&sha),
+            path: path.display().to_string(),
+            sha256: sha,
+            subject: c.subject(),
+            rate_hz: c.rate,
+            frames: c.points.frames as i64,
+            first_frame: i64::from(c.first_frame),
+            units: c.units.clone(),
+            vertical,
+            markers: markers as i64,
+            bodymass_kg: p[0],
+            height_mm: p[1],
+            leg_length_l_mm: p[2],
+            leg_length_r_mm: p[3],
+            knee_width_l_mm: p[4],
+            knee_width_r_mm: p[5],
+            ankle_width_l_mm: p[6],
+            ankle_width_r_mm: p[7],
+            inter_asis_mm: p[8],
+            marker_diameter_mm: p[9],
+        });
     }
 
     /// Appends the rows of `u`.
     pub fn append(&mut self, u: TrialRows) {
-        let t = self;
-        t.trial.extend(u.trial);
-        t.path.extend(u.path);
-        t.sha256.extend(u.sha256);
-        t.subject.extend(u.subject);
-        t.rate.extend(u.rate);
-        t.frames.extend(u.frames);
-        t.first_frame.extend(u.first_frame);
-        t.units.extend(u.units);
-        t.vertical.extend(u.vertical);
-        t.markers.extend(u.markers);
-        for (a, b) in t.processing.iter_mut().zip(u.processing) {
-            a.extend(b);
-        }
+        self.0.extend(u.0);
     }
 
     /// The `trials` table.
     pub fn table(self) -> Table {
-        let t = self;
-        let [bm, h, ll, rl, lk, rk, la, ra, asis, md] = t.processing;
-        Table {
-            name: "trials",
-            columns: vec![
-                ("trial", Values::Str(t.trial)),
-                ("path", Values::Str(t.path)),
-                ("sha256", Values::Str(t.sha256)),
-                ("subject", Values::OptStr(t.subject)),
-                ("rate_hz", Values::F64(t.rate)),
-                ("frames", Values::I64(t.frames)),
-                ("first_frame", Values::I64(t.first_frame)),
-                ("units", Values::OptStr(t.units)),
-                ("vertical", Values::OptStr(t.vertical)),
-                ("markers", Values::I64(t.markers)),
-                ("bodymass_kg", Values::OptF64(bm)),
-                ("height_mm", Values::OptF64(h)),
-                ("leg_length_l_mm", Values::OptF64(ll)),
-                ("leg_length_r_mm", Values::OptF64(rl)),
-                ("knee_width_l_mm", Values::OptF64(lk)),
-                ("knee_width_r_mm", Values::OptF64(rk)),
-                ("ankle_width_l_mm", Values::OptF64(la)),
-                ("ankle_width_r_mm", Values::OptF64(ra)),
-                ("inter_asis_mm", Values::OptF64(asis)),
-                ("marker_diameter_mm", Values::OptF64(md)),
-            ],
-        }
+        TrialRow::encode(self.0)
     }
 }
 
