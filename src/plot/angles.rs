@@ -6,6 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use super::PlotError;
 use crate::synth::ik::DOF_NAMES;
 use crate::synth::walk::Walk;
 
@@ -21,18 +22,17 @@ pub fn draw_synthesis(
     out: &Path,
     walk: &Walk,
     species: &crate::synth::species::Species,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     for ext in ["svg", "png"] {
-        let p = out.join(format!("angles.{ext}"));
-        draw_angles(walk, &p).map_err(|m| format!("{}: {m}", p.display()))?;
-        let p = out.join(format!("norms.{ext}"));
-        draw_norms(walk, species, &p).map_err(|m| format!("{}: {m}", p.display()))?;
+        draw_angles(walk, &out.join(format!("angles.{ext}")))?;
+        draw_norms(walk, species, &out.join(format!("norms.{ext}")))?;
     }
     Ok(())
 }
 
-/// Draws the angles of `walk` (degrees against time) into `path`.
-pub fn draw_angles(walk: &Walk, path: &Path) -> Result<(), String> {
+/// Draws the angles of `walk` (degrees against time) into `path`; the
+/// error names it.
+pub fn draw_angles(walk: &Walk, path: &Path) -> Result<(), PlotError> {
     super::save(path, (1100, 1000), &Angles { walk })
 }
 
@@ -40,8 +40,7 @@ impl super::Figure for Angles<'_> {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
+    ) -> Result<(), super::DrawError> {
         let root = super::titled_page(root, "Synthesised joint angles", 20)?;
         let panels = root.split_evenly((3, 1));
         let groups: [(&str, Vec<usize>); 3] = [
@@ -71,15 +70,13 @@ impl super::Figure for Angles<'_> {
                 .margin(10)
                 .x_label_area_size(35)
                 .y_label_area_size(55)
-                .build_cartesian_2d(0.0..t_end.max(1e-3), (lo - pad)..(hi + pad))
-                .map_err(|x| e(&x))?;
+                .build_cartesian_2d(0.0..t_end.max(1e-3), (lo - pad)..(hi + pad))?;
             chart
                 .configure_mesh()
                 .x_desc("time (s)")
                 .y_desc(*name)
                 .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(|x| e(&x))?;
+                .draw()?;
             for (c, &k) in dofs.iter().enumerate() {
                 let colour = colours[c % colours.len()];
                 chart
@@ -89,8 +86,7 @@ impl super::Figure for Angles<'_> {
                             .enumerate()
                             .map(|(i, q)| (i as f64 / w.rate, q[k].to_degrees())),
                         colour.stroke_width(2),
-                    ))
-                    .map_err(|x| e(&x))?
+                    ))?
                     .label(DOF_NAMES[k])
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
@@ -108,12 +104,13 @@ struct Norms<'a> {
 }
 
 /// Draws each DOF of `walk` against the normative range of `species`
-/// (the paper's Figure 11), one panel per DOF, into `path`.
+/// (the paper's Figure 11), one panel per DOF, into `path`; the error
+/// names it.
 pub fn draw_norms(
     walk: &Walk,
     species: &crate::synth::species::Species,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     super::save(path, (1200, 1000), &Norms { walk, species })
 }
 
@@ -121,8 +118,7 @@ impl super::Figure for Norms<'_> {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
+    ) -> Result<(), super::DrawError> {
         let curves = self.species.normative_curves.as_ref();
         let title = match curves {
             Some(c) => format!(
@@ -179,36 +175,28 @@ impl super::Figure for Norms<'_> {
                 .caption(DOF_NAMES[k], ("sans-serif", 14))
                 .x_label_area_size(25)
                 .y_label_area_size(40)
-                .build_cartesian_2d(0.0..100.0, (lo - pad)..(hi + pad))
-                .map_err(|x| e(&x))?;
+                .build_cartesian_2d(0.0..100.0, (lo - pad)..(hi + pad))?;
             chart
                 .configure_mesh()
                 .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|x| e(&x))?;
+                .draw()?;
             let outline: Vec<(f64, f64)> = grid
                 .iter()
                 .zip(&band)
                 .map(|(x, b)| (*x, b[1]))
                 .chain(grid.iter().zip(&band).rev().map(|(x, b)| (*x, b[0])))
                 .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(outline, grey.filled())))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(std::iter::once(Polygon::new(outline, grey.filled())))?;
             if let Some(c) = curves {
-                chart
-                    .draw_series(LineSeries::new(
-                        grid.iter().map(|&x| (x, c.mean_at(k, x + shift))),
-                        RGBColor(120, 120, 120).stroke_width(1),
-                    ))
-                    .map_err(|x| e(&x))?;
+                chart.draw_series(LineSeries::new(
+                    grid.iter().map(|&x| (x, c.mean_at(k, x + shift))),
+                    RGBColor(120, 120, 120).stroke_width(1),
+                ))?;
             }
-            chart
-                .draw_series(LineSeries::new(
-                    pts.iter().copied(),
-                    RGBColor(214, 39, 40).stroke_width(2),
-                ))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(LineSeries::new(
+                pts.iter().copied(),
+                RGBColor(214, 39, 40).stroke_width(2),
+            ))?;
         }
         Ok(())
     }

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::poulaine::PlotError;
+use super::PlotError;
 use crate::curve::{HermiteLoop, close_cycle};
 use crate::db::Db;
 
@@ -24,11 +24,13 @@ pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Resul
     let ids = models.str("walk").map_err(col)?;
     let Some(i) = ids.iter().position(|w| w == walk) else {
         let some: Vec<&str> = ids.iter().take(3).map(String::as_str).collect();
-        return Err(PlotError::Empty(format!(
-            "{}: version {v} has no walk {walk:?} (walks look like {})",
-            db.root.display(),
-            some.join(", ")
-        )));
+        return Err(PlotError::nothing(
+            &db.root,
+            format!(
+                "version {v} has no walk {walk:?} (walks look like {})",
+                some.join(", ")
+            ),
+        ));
     };
     let f = |name: &str| models.f64s(name).map(|c| c[i]).map_err(col);
     let model = crate::db::model::loop_of(&models, i).map_err(col)?;
@@ -51,10 +53,7 @@ pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Resul
             closed.gap_mm
         ),
     };
-    super::save(path, (1200, 560), &fig).map_err(|message| PlotError::Draw {
-        path: path.display().to_string(),
-        message,
-    })?;
+    super::save(path, (1200, 560), &fig)?;
     Ok(rms)
 }
 
@@ -62,8 +61,7 @@ impl super::Figure for Fit {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
+    ) -> Result<(), super::DrawError> {
         let root = super::titled_page(root, &self.title, 18)?;
         let curve = self.model.polyline(60);
         let all: Vec<[f64; 3]> = self.samples.iter().chain(&curve).copied().collect();
@@ -75,8 +73,7 @@ impl super::Figure for Fit {
                     self.samples
                         .iter()
                         .map(|p| Circle::new((p[0], p[axis]), 2, captured.filled())),
-                )
-                .map_err(|x| e(&x))?
+                )?
                 .label("captured")
                 .legend(move |(x, y)| Circle::new((x + 10, y), 3, captured.filled()));
             let colour = RGBColor(214, 39, 40);
@@ -86,24 +83,19 @@ impl super::Figure for Fit {
                 .draw_series(LineSeries::new(
                     closed.iter().map(|p| (p[0], p[axis])),
                     colour.stroke_width(2),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label("Coons model")
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
             for (k, p) in self.model.points.iter().enumerate() {
                 let at = (p[0], p[axis]);
-                chart
-                    .draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))
-                    .map_err(|x| e(&x))?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("P{}", k + 1),
-                        at,
-                        ("sans-serif", 14),
-                    )))
-                    .map_err(|x| e(&x))?;
+                chart.draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))?;
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("P{}", k + 1),
+                    at,
+                    ("sans-serif", 14),
+                )))?;
             }
             super::legend(&mut chart, 13)?;
         }

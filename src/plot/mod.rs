@@ -29,18 +29,107 @@ pub fn register_fonts() {
     });
 }
 
+/// Why a figure could not be drawn: every variant names the file (the
+/// figure, or the table or database it is drawn from) and says what went
+/// wrong.
+///
+/// A cause (an I/O or plotters error) is part of the message and not a
+/// [`std::error::Error::source`]: callers print these errors both alone
+/// (`{e}`) and as a chain, and either way the cause shows once.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// A table of an extract folder could not be read.
+    #[error("{path}: {message}")]
+    Read {
+        /// The table's file.
+        path: String,
+        /// What failed, the cause's text included.
+        message: String,
+    },
+    /// A database version or one of its tables could not be read (the
+    /// database's error names it).
+    #[error(transparent)]
+    Db(#[from] crate::db::DbError),
+    /// A table read from a database lacks a column the figure needs.
+    #[error("{path}: {error}")]
+    Table {
+        /// The database.
+        path: String,
+        /// Which table and column.
+        error: crate::tables::ReadError,
+    },
+    /// Nothing to draw.
+    #[error("{path}: {what}")]
+    Nothing {
+        /// The figure, or the table or database that has nothing.
+        path: String,
+        /// What is missing.
+        what: String,
+    },
+    /// The figure's file name ends in neither `.svg` nor `.png`, the two
+    /// formats it can be drawn in.
+    #[error("{path}: the figure's name must end in .svg or .png")]
+    Extension {
+        /// The figure.
+        path: String,
+    },
+    /// Drawing or writing the figure's temporary file failed.
+    #[error("{path}: {cause}")]
+    Draw {
+        /// The figure.
+        path: String,
+        /// What plotters reported.
+        cause: DrawError,
+    },
+    /// The drawn figure could not be renamed into place.
+    #[error("{path}: cannot rename the drawn figure into place: {io}")]
+    Rename {
+        /// The figure.
+        path: String,
+        /// The rename's error.
+        io: std::io::Error,
+    },
+}
+
+impl PlotError {
+    /// [`PlotError::Nothing`] for `path` (a figure, table or database).
+    pub(crate) fn nothing(path: &Path, what: impl Into<String>) -> PlotError {
+        PlotError::Nothing {
+            path: path.display().to_string(),
+            what: what.into(),
+        }
+    }
+}
+
+/// What plotters reported while a [`Figure`] was drawn, in its words (the
+/// backend's I/O error included): the error of [`Figure::render`], which
+/// does not know the file; [`save`] names it in [`PlotError::Draw`].
+/// Plotters' errors are generic over the backend, so their text is kept.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(pub String);
+
+impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
+    for DrawError
+{
+    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> DrawError {
+        DrawError(e.to_string())
+    }
+}
+
 /// A figure that draws itself on any backend.
 pub trait Figure {
     /// Draws on `root`.
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String>;
+    ) -> Result<(), DrawError>;
 }
 
 /// Draws `figure` (`size` pixels) into `path`, SVG or PNG by extension,
-/// through a temporary file renamed into place.
-pub fn save(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), String> {
+/// through a temporary file renamed into place (removed on failure). The
+/// error names `path`.
+pub fn save(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), PlotError> {
     register_fonts();
     let ext = path
         .extension()
@@ -49,28 +138,35 @@ pub fn save(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), S
     // The temporary file keeps the extension: the PNG encoder reads it.
     let tmp = crate::atomic::temporary_path(path)
         .with_extension(format!("tmp.{}", ext.as_deref().unwrap_or("")));
-    let result = match ext.as_deref() {
+    let drawn = match ext.as_deref() {
         Some("svg") => {
             let root = SVGBackend::new(&tmp, size).into_drawing_area();
-            figure
-                .render(&root)
-                .and_then(|()| root.present().map_err(|e| e.to_string()))
+            figure.render(&root).and_then(|()| Ok(root.present()?))
         }
         Some("png") => {
             let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            figure
-                .render(&root)
-                .and_then(|()| root.present().map_err(|e| e.to_string()))
+            figure.render(&root).and_then(|()| Ok(root.present()?))
         }
-        _ => return Err("the figure's name must end in .svg or .png".into()),
+        _ => {
+            return Err(PlotError::Extension {
+                path: path.display().to_string(),
+            });
+        }
     };
-    match result.and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string())) {
-        Ok(()) => Ok(()),
-        Err(m) => {
-            std::fs::remove_file(&tmp).ok();
-            Err(m)
-        }
+    let result = match drawn {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|io| PlotError::Rename {
+            path: path.display().to_string(),
+            io,
+        }),
+        Err(cause) => Err(PlotError::Draw {
+            path: path.display().to_string(),
+            cause,
+        }),
+    };
+    if result.is_err() {
+        std::fs::remove_file(&tmp).ok();
     }
+    result
 }
 
 /// `root` cleared to white with `title` on top (`size` pt): the area
@@ -79,10 +175,9 @@ pub(crate) fn titled_page<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     size: u32,
-) -> Result<DrawingArea<DB, plotters::coord::Shift>, String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    root.titled(title, ("sans-serif", size))
-        .map_err(|e| e.to_string())
+) -> Result<DrawingArea<DB, plotters::coord::Shift>, DrawError> {
+    root.fill(&WHITE)?;
+    Ok(root.titled(title, ("sans-serif", size))?)
 }
 
 /// The tables `names` of `version` (default: current) of the database
@@ -92,33 +187,29 @@ pub(crate) fn db_tables<const N: usize>(
     db: &crate::db::Db,
     version: Option<u32>,
     names: [&str; N],
-) -> Result<(u32, [crate::tables::Frame; N]), poulaine::PlotError> {
-    let read = |e: crate::db::DbError| poulaine::PlotError::Read {
-        path: db.root.display().to_string(),
-        message: e.to_string(),
-    };
+) -> Result<(u32, [crate::tables::Frame; N]), PlotError> {
     let v = match version {
         Some(v) => v,
-        None => db.current().map_err(read)?,
+        None => db.current()?,
     };
-    let m = db.manifest(v).map_err(read)?;
+    let m = db.manifest(v)?;
     let mut tables = Vec::with_capacity(N);
     for n in names {
-        tables.push(crate::db::read_table(db, &m, n).map_err(read)?);
+        tables.push(crate::db::read_table(db, &m, n)?);
     }
     let tables: [crate::tables::Frame; N] = tables
         .try_into()
-        .map_err(|_| poulaine::PlotError::Empty("a table was not read".into()))?;
+        .map_err(|_| PlotError::nothing(&db.root, "a table was not read"))?;
     Ok((v, tables))
 }
 
 /// A table's column error in `db` as a figure's error naming it.
 pub(crate) fn column_error(
     db: &crate::db::Db,
-) -> impl Fn(crate::tables::ReadError) -> poulaine::PlotError + Copy + '_ {
-    |e| poulaine::PlotError::Read {
+) -> impl Fn(crate::tables::ReadError) -> PlotError + Copy + '_ {
+    |error| PlotError::Table {
         path: db.root.display().to_string(),
-        message: e.to_string(),
+        error,
     }
 }
 
@@ -126,14 +217,13 @@ pub(crate) fn column_error(
 pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     size: u32,
-) -> Result<(), String> {
-    chart
+) -> Result<(), DrawError> {
+    Ok(chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font(("sans-serif", size))
-        .draw()
-        .map_err(|e| e.to_string())
+        .draw()?)
 }
 
 /// The two planes of F a poulaine is drawn in: the ordinate's axis of F
@@ -150,7 +240,7 @@ pub(crate) fn plane_chart<'a, DB: DrawingBackend + 'a>(
     points: &[[f64; 3]],
     axis: usize,
     y_desc: &str,
-) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, DrawError> {
     let range = |k: usize| {
         let finite = points.iter().map(|p| p[k]).filter(|v| v.is_finite());
         let lo = finite.clone().fold(f64::INFINITY, f64::min);
@@ -162,14 +252,85 @@ pub(crate) fn plane_chart<'a, DB: DrawingBackend + 'a>(
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(range(0), range(axis))
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(range(0), range(axis))?;
     chart
         .configure_mesh()
         .x_desc("x (mm), direction of travel")
         .y_desc(y_desc)
         .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     Ok(chart)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A white page.
+    struct Blank;
+
+    impl Figure for Blank {
+        fn render<DB: DrawingBackend>(
+            &self,
+            root: &DrawingArea<DB, plotters::coord::Shift>,
+        ) -> Result<(), DrawError> {
+            titled_page(root, "blank", 12).map(|_| ())
+        }
+    }
+
+    /// `e` as `poulaine` prints it: its message, then each source's.
+    fn chain(e: &dyn std::error::Error) -> String {
+        let mut s = e.to_string();
+        let mut next = e.source();
+        while let Some(c) = next {
+            s.push_str(&format!(": {c}"));
+            next = c.source();
+        }
+        s
+    }
+
+    #[test]
+    fn errors_name_the_figure_and_give_their_cause_once() {
+        let dir = std::env::temp_dir().join(format!("poulaine-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let pdf = dir.join("a.pdf");
+        let e = save(&pdf, (50, 50), &Blank).unwrap_err();
+        assert!(matches!(e, PlotError::Extension { .. }), "{e:?}");
+        assert_eq!(
+            chain(&e),
+            format!(
+                "{}: the figure's name must end in .svg or .png",
+                pdf.display()
+            )
+        );
+        assert!(!pdf.exists());
+
+        // The folder is missing: drawing the temporary file fails.
+        let lost = dir.join("missing").join("b.svg");
+        let os = std::fs::write(&lost, b"").unwrap_err().to_string();
+        let e = save(&lost, (50, 50), &Blank).unwrap_err();
+        assert!(matches!(e, PlotError::Draw { .. }), "{e:?}");
+        let text = chain(&e);
+        assert!(text.starts_with(&format!("{}: ", lost.display())), "{text}");
+        assert_eq!(text.matches(&os).count(), 1, "{text}");
+
+        // A folder where the figure goes: drawn, but not renamed into place.
+        let taken = dir.join("c.svg");
+        std::fs::create_dir_all(taken.join("inside")).unwrap();
+        let e = save(&taken, (50, 50), &Blank).unwrap_err();
+        assert!(matches!(e, PlotError::Rename { .. }), "{e:?}");
+        let text = chain(&e);
+        assert!(
+            text.starts_with(&format!("{}: cannot rename", taken.display())),
+            "{text}"
+        );
+        assert_eq!(text.matches("os error").count(), 1, "{text}");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "the temporary file is removed: {left:?}");
+
+        let ok = dir.join("d.png");
+        save(&ok, (50, 50), &Blank).unwrap();
+        assert!(ok.is_file());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

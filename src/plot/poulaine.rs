@@ -21,29 +21,10 @@ pub struct PlotCycle {
     pub points: [[f64; 3]; 4],
 }
 
-/// Why a figure could not be drawn.
-#[derive(Debug, thiserror::Error)]
-pub enum PlotError {
-    /// A table could not be read.
-    #[error("{path}: {message}")]
-    Read {
-        /// The file.
-        path: String,
-        /// What failed.
-        message: String,
-    },
-    /// Nothing to draw.
-    #[error("{0}")]
-    Empty(String),
-    /// Drawing or writing failed.
-    #[error("{path}: {message}")]
-    Draw {
-        /// The figure.
-        path: String,
-        /// What failed.
-        message: String,
-    },
-}
+/// The figures' error, also at this module's path where it was first
+/// defined.
+#[doc(no_inline)]
+pub use super::PlotError;
 
 fn read(path: &Path) -> Result<DataFrame, PlotError> {
     let err = |m: String| PlotError::Read {
@@ -93,10 +74,7 @@ pub fn load(dir: &Path, trial: Option<&str>) -> Result<(String, Vec<PlotCycle>),
         .map(str::to_string)
         .or_else(|| trials.first().cloned())
     else {
-        return Err(PlotError::Empty(format!(
-            "{}: no cycle to draw",
-            cycles_path.display()
-        )));
+        return Err(PlotError::nothing(&cycles_path, "no cycle to draw"));
     };
     let sides = strs(&c, "side", &cycles_path)?;
     let indices = ints(&c, "cycle", &cycles_path)?;
@@ -123,10 +101,10 @@ pub fn load(dir: &Path, trial: Option<&str>) -> Result<(String, Vec<PlotCycle>),
         );
     }
     if out.is_empty() {
-        return Err(PlotError::Empty(format!(
-            "{}: no cycle of trial {chosen}",
-            cycles_path.display()
-        )));
+        return Err(PlotError::nothing(
+            &cycles_path,
+            format!("no cycle of trial {chosen}"),
+        ));
     }
     let pt = strs(&p, "trial", &poulaines_path)?;
     let ps = strs(&p, "side", &poulaines_path)?;
@@ -196,19 +174,14 @@ pub fn from_db(
 /// Draws `cycles` into `path` (.svg or .png, by extension), written to a
 /// temporary file and renamed into place.
 pub fn draw(cycles: &[PlotCycle], title: &str, path: &Path) -> Result<(), PlotError> {
-    super::register_fonts();
-    let err = |m: String| PlotError::Draw {
-        path: path.display().to_string(),
-        message: m,
-    };
     let finite = |c: &PlotCycle| c.samples.iter().any(|p| p.iter().all(|x| x.is_finite()));
     if !cycles.iter().any(finite) {
-        return Err(PlotError::Empty(format!(
-            "{}: the poulaines have no samples to draw",
-            path.display()
-        )));
+        return Err(PlotError::nothing(
+            path,
+            "the poulaines have no samples to draw",
+        ));
     }
-    super::save(path, (1200, 560), &Poulaines { cycles, title }).map_err(err)
+    super::save(path, (1200, 560), &Poulaines { cycles, title })
 }
 
 struct Poulaines<'a> {
@@ -220,7 +193,7 @@ impl super::Figure for Poulaines<'_> {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
+    ) -> Result<(), super::DrawError> {
         render(root, self.cycles, self.title)
     }
 }
@@ -229,8 +202,7 @@ fn render<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     cycles: &[PlotCycle],
     title: &str,
-) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+) -> Result<(), super::DrawError> {
     let root = super::titled_page(root, title, 22)?;
     let panels = root.split_evenly((1, 2));
     let all: Vec<[f64; 3]> = cycles
@@ -250,24 +222,19 @@ fn render<DB: DrawingBackend>(
                 .draw_series(LineSeries::new(
                     cy.samples.iter().map(|p| (p[0], p[axis])),
                     colour.stroke_width(2),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label(format!("{} cycle {}", cy.side, cy.cycle))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
             for (k, p) in cy.points.iter().enumerate() {
                 let at = (p[0], p[axis]);
-                chart
-                    .draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))
-                    .map_err(|x| e(&x))?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("P{}", k + 1),
-                        at,
-                        ("sans-serif", 14),
-                    )))
-                    .map_err(|x| e(&x))?;
+                chart.draw_series(std::iter::once(Circle::new(at, 5, colour.filled())))?;
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("P{}", k + 1),
+                    at,
+                    ("sans-serif", 14),
+                )))?;
             }
         }
         super::legend(&mut chart, 13)?;

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::poulaine::PlotError;
+use super::PlotError;
 use crate::db::Db;
 
 struct Profile {
@@ -26,10 +26,10 @@ pub fn draw_profile(db: &Db, version: Option<u32>, path: &Path) -> Result<usize,
     let names = t.str("profile").map_err(col)?;
     let row = |name: &str| names.iter().position(|n| n == name);
     let Some(i) = row("cycle") else {
-        return Err(PlotError::Empty(format!(
-            "{}: version {v} has no walks, so no speed profile",
-            db.root.display()
-        )));
+        return Err(PlotError::nothing(
+            &db.root,
+            format!("version {v} has no walks, so no speed profile"),
+        ));
     };
     let list = |c: &str, i: usize| t.lists(c).map(|l| l[i].clone()).map_err(col);
     let walks = t
@@ -59,10 +59,7 @@ pub fn draw_profile(db: &Db, version: Option<u32>, path: &Path) -> Result<usize,
         segments: seg_row.map(|k| list("polynomial", k)).transpose()?,
         title,
     };
-    super::save(path, (1100, 600), &fig).map_err(|message| PlotError::Draw {
-        path: path.display().to_string(),
-        message,
-    })?;
+    super::save(path, (1100, 600), &fig)?;
     Ok(walks)
 }
 
@@ -70,8 +67,7 @@ impl super::Figure for Profile {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
+    ) -> Result<(), super::DrawError> {
         let root = super::titled_page(root, &self.title, 18)?;
         let hi = self
             .mean
@@ -86,26 +82,22 @@ impl super::Figure for Profile {
             .margin(14)
             .x_label_area_size(40)
             .y_label_area_size(55)
-            .build_cartesian_2d(0.0..1.0, 0.0..hi.max(1.0))
-            .map_err(|x| e(&x))?;
+            .build_cartesian_2d(0.0..1.0, 0.0..hi.max(1.0))?;
         chart
             .configure_mesh()
             .x_desc("t* = t / T, from P1")
             .y_desc("v* = v T / S")
             .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|x| e(&x))?;
+            .draw()?;
         let grey = RGBColor(150, 150, 150);
         for sign in [1.0, -1.0] {
-            chart
-                .draw_series(LineSeries::new(
-                    self.grid
-                        .iter()
-                        .zip(self.mean.iter().zip(&self.sd))
-                        .map(|(&t, (m, s))| (t, m + sign * s)),
-                    grey.stroke_width(1),
-                ))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(LineSeries::new(
+                self.grid
+                    .iter()
+                    .zip(self.mean.iter().zip(&self.sd))
+                    .map(|(&t, (m, s))| (t, m + sign * s)),
+                grey.stroke_width(1),
+            ))?;
         }
         let series: [(&str, &[f64], RGBColor, u32); 2] = [
             ("mean over the walks (± 1 SD in grey)", &self.mean, BLACK, 2),
@@ -121,8 +113,7 @@ impl super::Figure for Profile {
                 .draw_series(LineSeries::new(
                     self.grid.iter().copied().zip(ys.iter().copied()),
                     colour.stroke_width(w),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label(label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
@@ -134,8 +125,7 @@ impl super::Figure for Profile {
                 .draw_series(LineSeries::new(
                     self.grid.iter().copied().zip(s.iter().copied()),
                     colour.stroke_width(1),
-                ))
-                .map_err(|x| e(&x))?
+                ))?
                 .label("four per-segment profiles, mean spans")
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))

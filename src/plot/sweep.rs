@@ -6,6 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use super::PlotError;
 use crate::synth::sweep::SweepRow;
 
 struct Heat<'a> {
@@ -17,7 +18,7 @@ struct Heat<'a> {
 }
 
 /// Draws criterion `criterion` (0 C1, 1 C2, 2 C3, 3 Willems) of `rows`
-/// into `path`.
+/// into `path`; the error names it.
 pub fn draw_heat_map(
     rows: &[SweepRow],
     lengths: &[f64],
@@ -25,7 +26,7 @@ pub fn draw_heat_map(
     criterion: usize,
     title: &str,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     super::save(
         path,
         (900, 700),
@@ -56,9 +57,8 @@ impl super::Figure for Heat<'_> {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
+    ) -> Result<(), super::DrawError> {
+        root.fill(&WHITE)?;
         let values: Vec<f64> = self
             .rows
             .iter()
@@ -71,21 +71,19 @@ impl super::Figure for Heat<'_> {
             "{} over the hypotheses ({:.3} to {:.3})",
             self.title, lo, hi
         );
-        let root = root.titled(&title, ("sans-serif", 18)).map_err(|x| e(&x))?;
+        let root = root.titled(&title, ("sans-serif", 18))?;
         let (xl, yl) = (edges(self.lengths), edges(self.widths));
         let mut chart = ChartBuilder::on(&root)
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d(xl[0]..xl[xl.len() - 1], yl[0]..yl[yl.len() - 1])
-            .map_err(|x| e(&x))?;
+            .build_cartesian_2d(xl[0]..xl[xl.len() - 1], yl[0]..yl[yl.len() - 1])?;
         chart
             .configure_mesh()
             .x_desc("step length (mm)")
             .y_desc("step width (mm)")
             .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|x| e(&x))?;
+            .draw()?;
         for r in self.rows {
             let i = self
                 .lengths
@@ -105,12 +103,10 @@ impl super::Figure for Heat<'_> {
                 Some(v) if v.is_finite() => RGBColor(140, 60, 140),
                 _ => RGBColor(190, 190, 190),
             };
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(xl[i], yl[j]), (xl[i + 1], yl[j + 1])],
-                    colour.filled(),
-                )))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(xl[i], yl[j]), (xl[i + 1], yl[j + 1])],
+                colour.filled(),
+            )))?;
         }
         Ok(())
     }
@@ -124,7 +120,7 @@ pub fn draw_heat_maps(
     rows: &[SweepRow],
     lengths: &[f64],
     widths: &[f64],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     for (k, name, unit) in [(2usize, "c3", "J/(kg s)"), (0, "c1", "rad/s^3")] {
         for ext in ["svg", "png"] {
             let p = dir.join(format!("sweep_{name}.{ext}"));
@@ -135,8 +131,7 @@ pub fn draw_heat_maps(
                 k,
                 &format!("{} ({unit})", name.to_uppercase()),
                 &p,
-            )
-            .map_err(|m| format!("{}: {m}", p.display()))?;
+            )?;
         }
     }
     Ok(())

@@ -8,30 +8,25 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::poulaine::PlotError;
+use super::PlotError;
 use crate::validate::TimingComparison;
 
-/// Draws `c` into `path` (.svg or .png).
+/// Draws `c` into `path` (.svg or .png); the error names it.
 pub fn draw_timing(c: &TimingComparison, path: &Path) -> Result<(), PlotError> {
     if c.captured.is_empty() {
-        return Err(PlotError::Empty(format!(
-            "{}: walk {} has no samples",
-            path.display(),
-            c.walk
-        )));
+        return Err(PlotError::nothing(
+            path,
+            format!("walk {} has no samples", c.walk),
+        ));
     }
-    super::save(path, (1200, 520), c).map_err(|message| PlotError::Draw {
-        path: path.display().to_string(),
-        message,
-    })
+    super::save(path, (1200, 520), c)
 }
 
 impl super::Figure for TimingComparison {
     fn render<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
-        let e = |x: &dyn std::fmt::Display| x.to_string();
+    ) -> Result<(), super::DrawError> {
         let root = super::titled_page(
             root,
             &format!(
@@ -56,24 +51,19 @@ impl super::Figure for TimingComparison {
             ),
         ];
         for (area, (model, name, rms)) in root.split_evenly((1, 2)).iter().zip(panels) {
-            let area = area
-                .titled(&format!("{name}: {rms:.1} mm RMS"), ("sans-serif", 15))
-                .map_err(|x| e(&x))?;
+            let area = area.titled(&format!("{name}: {rms:.1} mm RMS"), ("sans-serif", 15))?;
             let mut chart = super::plane_chart(&area, &all, 2, "z (mm), sagittal plane")?;
             let grey = RGBColor(150, 150, 150);
-            chart
-                .draw_series(self.captured.iter().zip(model.iter()).map(|(a, b)| {
-                    PathElement::new(vec![(a[0], a[2]), (b[0], b[2])], grey.stroke_width(1))
-                }))
-                .map_err(|x| e(&x))?;
+            chart.draw_series(self.captured.iter().zip(model.iter()).map(|(a, b)| {
+                PathElement::new(vec![(a[0], a[2]), (b[0], b[2])], grey.stroke_width(1))
+            }))?;
             let captured = RGBColor(40, 40, 40);
             chart
                 .draw_series(
                     self.captured
                         .iter()
                         .map(|p| TriangleMarker::new((p[0], p[2]), 4, captured.filled())),
-                )
-                .map_err(|x| e(&x))?
+                )?
                 .label("captured")
                 .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 4, captured.filled()));
             let colour = RGBColor(214, 39, 40);
@@ -82,8 +72,7 @@ impl super::Figure for TimingComparison {
                     model
                         .iter()
                         .map(|p| Circle::new((p[0], p[2]), 3, colour.filled())),
-                )
-                .map_err(|x| e(&x))?
+                )?
                 .label("model")
                 .legend(move |(x, y)| Circle::new((x + 10, y), 3, colour.filled()));
             super::legend(&mut chart, 13)?;
