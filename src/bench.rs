@@ -388,13 +388,14 @@ pub struct SweepBench {
 /// (femur 479 mm, tibia 458 mm, hip/knee 22.2°/−45.5°, human species,
 /// 100 Hz, one cycle, the database's own pace), step lengths 500 to 1200
 /// mm in `lengths` steps and widths 60 to 160 mm in `widths` steps, on
-/// `threads` threads.
+/// `threads` threads. Fails only if the built-in human species does not
+/// load.
 pub fn bench_sweep(
     prepared: &crate::synth::Prepared,
     lengths: usize,
     widths: usize,
     threads: usize,
-) -> Result<SweepBench, String> {
+) -> Result<SweepBench, crate::synth::species::SpeciesError> {
     use crate::synth::sweep::linspace;
     use crate::synth::{Request, species::Species};
     let (ls, ws) = (

@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use super::ik::{DOF, DOF_NAMES, Q};
+use super::species::FieldError;
 
 /// The curve names: the pelvis's three DOF, then one per leg DOF (the
 /// right leg uses the left's curve half a cycle later).
@@ -60,24 +61,32 @@ pub fn curve_of(k: usize) -> (&'static str, f64) {
 
 impl NormativeCurves {
     /// Checks every curve is present with increasing key points in
-    /// [0, 100) and a positive SD.
-    pub fn check(&self) -> Result<(), String> {
+    /// [0, 100) and a positive SD; the error names the field (its path in
+    /// the species file).
+    pub fn check(&self) -> Result<(), FieldError> {
         if !(self.band_sd.is_finite() && self.band_sd > 0.0) {
-            return Err("normative_curves.band_sd must be a positive number".into());
+            return Err(FieldError::invalid(
+                "normative_curves.band_sd",
+                "must be a positive number",
+            ));
         }
         for c in CURVES {
+            let mean = format!("normative_curves.mean_deg.{c}");
             let pts = self
                 .mean_deg
                 .get(c)
-                .ok_or_else(|| format!("normative_curves.mean_deg has no {c}"))?;
+                .ok_or_else(|| FieldError::missing("normative_curves.mean_deg", c))?;
             if pts.len() < 2 {
-                return Err(format!("normative_curves.mean_deg.{c}: at least 2 points"));
+                return Err(FieldError::invalid(mean, "at least 2 points"));
             }
             for w in pts.windows(2) {
                 if w[0][0].partial_cmp(&w[1][0]) != Some(std::cmp::Ordering::Less) {
-                    return Err(format!(
-                        "normative_curves.mean_deg.{c}: the percentages must increase ({} then {})",
-                        w[0][0], w[1][0]
+                    return Err(FieldError::invalid(
+                        mean,
+                        format!(
+                            "the percentages must increase ({} then {})",
+                            w[0][0], w[1][0]
+                        ),
                     ));
                 }
             }
@@ -85,16 +94,20 @@ impl NormativeCurves {
                 .iter()
                 .any(|p| !(0.0..100.0).contains(&p[0]) || !p[1].is_finite())
             {
-                return Err(format!(
-                    "normative_curves.mean_deg.{c}: percentages in [0, 100), finite means"
+                return Err(FieldError::invalid(
+                    mean,
+                    "percentages in [0, 100), finite means",
                 ));
             }
             let sd = self
                 .sd_deg
                 .get(c)
-                .ok_or_else(|| format!("normative_curves.sd_deg has no {c}"))?;
+                .ok_or_else(|| FieldError::missing("normative_curves.sd_deg", c))?;
             if !(sd.is_finite() && *sd > 0.0) {
-                return Err(format!("normative_curves.sd_deg.{c} must be positive"));
+                return Err(FieldError::invalid(
+                    format!("normative_curves.sd_deg.{c}"),
+                    "must be positive",
+                ));
             }
         }
         Ok(())

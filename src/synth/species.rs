@@ -34,6 +34,83 @@ pub struct Species {
     pub normative_curves: Option<super::norms::NormativeCurves>,
 }
 
+/// Why a species file cannot be used: each variant names the file (its
+/// path, or `built-in human` for an embedded one).
+///
+/// The cause (an I/O or JSON error) is part of the message and not a
+/// [`std::error::Error::source`]: callers print the error alone (`{e}`,
+/// after `--species: `) as well as through a chain, and either way the
+/// cause shows once.
+#[derive(Debug, thiserror::Error)]
+pub enum SpeciesError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {io}")]
+    Read {
+        /// The file.
+        file: String,
+        /// The read's error.
+        io: std::io::Error,
+    },
+    /// The file is not JSON of a species file's shape (the JSON error
+    /// gives the line and column).
+    #[error("{file}: not a species file: {json}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// Where and why parsing stopped.
+        json: serde_json::Error,
+    },
+    /// A field is missing or holds a value the synthesis cannot use.
+    #[error("{file}: {error}")]
+    Field {
+        /// The file.
+        file: String,
+        /// Which field, and what is wrong with it.
+        error: FieldError,
+    },
+}
+
+/// A field of a species file that is missing or out of range, named by
+/// its path in the file (`rest_deg.knee_angle_r`,
+/// `normative_curves.band_sd`), so that the user knows what to edit.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum FieldError {
+    /// A table of the file lacks an entry.
+    #[error("{field} has no {key}")]
+    Missing {
+        /// The table (`limits_deg`).
+        field: String,
+        /// The entry it lacks (a DOF or curve name).
+        key: String,
+    },
+    /// A value is out of its range, or values out of order.
+    #[error("{field}: {problem}")]
+    Invalid {
+        /// The field (`limits_deg.knee_angle_l`).
+        field: String,
+        /// What is wrong, and the values.
+        problem: String,
+    },
+}
+
+impl FieldError {
+    /// [`FieldError::Missing`]: `field` has no `key`.
+    pub(crate) fn missing(field: &str, key: &str) -> FieldError {
+        FieldError::Missing {
+            field: field.into(),
+            key: key.into(),
+        }
+    }
+
+    /// [`FieldError::Invalid`]: `field` is wrong as `problem` says.
+    pub(crate) fn invalid(field: impl Into<String>, problem: impl Into<String>) -> FieldError {
+        FieldError::Invalid {
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+}
+
 /// The built-in human file.
 const HUMAN: &str = include_str!("../../species/human.json");
 
@@ -44,54 +121,74 @@ impl Species {
     /// `human` or `hominin-template` (built in) or the JSON file at
     /// `name`, checked: every DOF
     /// present, lower < upper, the rest posture within the limits, weights
-    /// and mass positive numbers.
-    pub fn load(name: &str) -> Result<Species, String> {
-        let (text, source) = if name == "human" {
+    /// and mass positive numbers. The error names the file and the field.
+    pub fn load(name: &str) -> Result<Species, SpeciesError> {
+        let (text, file) = if name == "human" {
             (HUMAN.to_string(), "built-in human".to_string())
         } else if name == "hominin-template" {
             (HOMININ.to_string(), "built-in hominin-template".to_string())
         } else {
             (
-                std::fs::read_to_string(name).map_err(|e| format!("{name}: cannot read: {e}"))?,
+                std::fs::read_to_string(name).map_err(|io| SpeciesError::Read {
+                    file: name.to_string(),
+                    io,
+                })?,
                 name.to_string(),
             )
         };
-        let s: Species = serde_json::from_str(&text)
-            .map_err(|e| format!("{source}: not a species file: {e}"))?;
-        s.check().map_err(|e| format!("{source}: {e}"))?;
-        Ok(s)
+        let s: Species = match serde_json::from_str(&text) {
+            Ok(s) => s,
+            Err(json) => return Err(SpeciesError::Parse { file, json }),
+        };
+        match s.check() {
+            Ok(()) => Ok(s),
+            Err(error) => Err(SpeciesError::Field { file, error }),
+        }
     }
 
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), FieldError> {
         if !(self.body_mass_kg.is_finite() && self.body_mass_kg > 0.0) {
-            return Err("body_mass_kg must be a positive number".into());
+            return Err(FieldError::invalid(
+                "body_mass_kg",
+                "must be a positive number",
+            ));
         }
         if self.alpha.iter().any(|a| !a.is_finite() || *a < 0.0) {
-            return Err("alpha must be three non-negative numbers".into());
+            return Err(FieldError::invalid(
+                "alpha",
+                "must be three non-negative numbers",
+            ));
         }
         for n in DOF_NAMES {
             let [l, u] = *self
                 .limits_deg
                 .get(n)
-                .ok_or_else(|| format!("limits_deg has no {n}"))?;
+                .ok_or_else(|| FieldError::missing("limits_deg", n))?;
             if l.partial_cmp(&u) != Some(std::cmp::Ordering::Less) {
-                return Err(format!("limits_deg.{n}: lower {l} is not below upper {u}"));
+                return Err(FieldError::invalid(
+                    format!("limits_deg.{n}"),
+                    format!("lower {l} is not below upper {u}"),
+                ));
             }
             let r = *self
                 .rest_deg
                 .get(n)
-                .ok_or_else(|| format!("rest_deg has no {n}"))?;
+                .ok_or_else(|| FieldError::missing("rest_deg", n))?;
             if !(l..=u).contains(&r) {
-                return Err(format!(
-                    "rest_deg.{n} = {r} is outside its limits [{l}, {u}]"
+                return Err(FieldError::invalid(
+                    format!("rest_deg.{n}"),
+                    format!("{r} is outside its limits [{l}, {u}]"),
                 ));
             }
             let [a, b] = *self
                 .normative_ranges_deg
                 .get(n)
-                .ok_or_else(|| format!("normative_ranges_deg has no {n}"))?;
+                .ok_or_else(|| FieldError::missing("normative_ranges_deg", n))?;
             if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
-                return Err(format!("normative_ranges_deg.{n}: {a} is not below {b}"));
+                return Err(FieldError::invalid(
+                    format!("normative_ranges_deg.{n}"),
+                    format!("{a} is not below {b}"),
+                ));
             }
         }
         if let Some(c) = &self.normative_curves {
@@ -166,14 +263,55 @@ mod tests {
         std::fs::write(&bad, text).unwrap();
         let e = Species::load(bad.to_str().unwrap()).unwrap_err();
         assert!(
-            e.contains("rest_deg.knee_angle_r") && e.contains("outside"),
+            matches!(&e, SpeciesError::Field { file, error: FieldError::Invalid { field, .. } }
+                if file == bad.to_str().unwrap() && field == "rest_deg.knee_angle_r"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: rest_deg.knee_angle_r: 10 is outside its limits [-140, 0]",
+                bad.display()
+            )
+        );
+        // A file that is not JSON: serde's line and column, once.
+        std::fs::write(&bad, "{\"name\": ").unwrap();
+        let e = Species::load(bad.to_str().unwrap()).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.starts_with(&format!("{}: not a species file: ", bad.display()))
+                && text.matches("line 1 column").count() == 1,
+            "{text}"
+        );
+        assert!(std::error::Error::source(&e).is_none());
+        std::fs::remove_dir_all(&dir).ok();
+        let e = Species::load("/nonexistent/x.json").unwrap_err();
+        assert!(
+            matches!(&e, SpeciesError::Read { io, .. } if io.kind() == std::io::ErrorKind::NotFound)
+        );
+        assert!(
+            e.to_string()
+                .starts_with("/nonexistent/x.json: cannot read: "),
             "{e}"
         );
-        std::fs::remove_dir_all(&dir).ok();
-        assert!(
-            Species::load("/nonexistent/x.json")
-                .unwrap_err()
-                .contains("cannot read")
+    }
+
+    #[test]
+    fn a_missing_or_bad_normative_curve_names_its_field() {
+        let mut h = Species::load("human").unwrap();
+        let Some(c) = h.normative_curves.as_mut() else {
+            panic!("the human file has normative curves");
+        };
+        c.sd_deg.remove("knee_angle");
+        assert_eq!(
+            h.check(),
+            Err(FieldError::missing("normative_curves.sd_deg", "knee_angle"))
+        );
+        let mut h = Species::load("human").unwrap();
+        h.body_mass_kg = -1.0;
+        assert_eq!(
+            h.check().unwrap_err().to_string(),
+            "body_mass_kg: must be a positive number"
         );
     }
 }
