@@ -3,7 +3,7 @@
 //! built in (the file is embedded at compile time).
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
@@ -19,6 +19,43 @@ pub struct MarkerSet {
     /// Role → the labels that carry it, first match wins (case-insensitive).
     #[serde(default)]
     pub roles: BTreeMap<String, Vec<String>>,
+}
+
+/// Why a marker set cannot be loaded: each variant names the file (or the
+/// built-in set).
+///
+/// The cause (an I/O or JSON error) is part of the message and not a
+/// [`std::error::Error::source`]: callers print the error alone (`{e}`,
+/// after `--markerset: `) as well as through a chain, and either way the
+/// cause shows once.
+#[derive(Debug, thiserror::Error)]
+pub enum MarkerSetError {
+    /// A built-in set does not parse: a defect of the build, which the
+    /// unit tests catch.
+    #[error("built-in {name}: {json}")]
+    BuiltIn {
+        /// The set's name in [`BUILT_IN`].
+        name: &'static str,
+        /// Where and why parsing stopped.
+        json: serde_json::Error,
+    },
+    /// The file could not be read.
+    #[error("{}: cannot read the marker set: {io}", file.display())]
+    Read {
+        /// The file.
+        file: PathBuf,
+        /// The read's error.
+        io: std::io::Error,
+    },
+    /// The file is not JSON of a marker set's shape (the JSON error gives
+    /// the line and column).
+    #[error("{}: not a marker set ({json})", file.display())]
+    Parse {
+        /// The file.
+        file: PathBuf,
+        /// Where and why parsing stopped.
+        json: serde_json::Error,
+    },
 }
 
 /// The built-in Plug-in Gait lower-body set (with the CGM 2.x extras).
@@ -67,8 +104,8 @@ impl MarkerSet {
 
     /// `auto` (the set chosen per capture, [`MarkerSet::for_labels`]), a
     /// built-in set by name ([`BUILT_IN`]; `pig` for Plug-in Gait), or a
-    /// JSON file of the same shape.
-    pub fn load(name_or_file: &str) -> Result<MarkerSet, String> {
+    /// JSON file of the same shape. The error names the file.
+    pub fn load(name_or_file: &str) -> Result<MarkerSet, MarkerSetError> {
         if name_or_file.eq_ignore_ascii_case(AUTO) {
             return Ok(MarkerSet {
                 name: AUTO.into(),
@@ -83,13 +120,18 @@ impl MarkerSet {
             .iter()
             .find(|(n, _)| n.eq_ignore_ascii_case(name_or_file))
         {
-            return serde_json::from_str(text).map_err(|e| format!("built-in {name}: {e}"));
+            return serde_json::from_str(text)
+                .map_err(|json| MarkerSetError::BuiltIn { name, json });
         }
-        let path = Path::new(name_or_file);
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: cannot read the marker set: {e}", path.display()))?;
-        serde_json::from_str(&text)
-            .map_err(|e| format!("{}: not a marker set ({e})", path.display()))
+        let file = Path::new(name_or_file);
+        let text = std::fs::read_to_string(file).map_err(|io| MarkerSetError::Read {
+            file: file.to_path_buf(),
+            io,
+        })?;
+        serde_json::from_str(&text).map_err(|json| MarkerSetError::Parse {
+            file: file.to_path_buf(),
+            json,
+        })
     }
 
     /// Whether this is the `auto` set (chosen per capture).
@@ -211,5 +253,37 @@ mod tests {
         assert_eq!(q.find_role("LASI", &labels), Some(1));
         assert_eq!(q.find_role("SACR", &labels), Some(0));
         assert_eq!(q.find_role("LANK", &labels), None);
+        for (name, _) in BUILT_IN {
+            MarkerSet::load(name).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_file_that_does_not_load_is_named_with_its_cause_once() {
+        let dir = std::env::temp_dir().join(format!("poulaine-markerset-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let missing = dir.join("missing.json");
+        let e = MarkerSet::load(missing.to_str().unwrap()).unwrap_err();
+        let os = std::fs::read(&missing).unwrap_err().to_string();
+        assert_eq!(
+            e.to_string(),
+            format!("{}: cannot read the marker set: {os}", missing.display())
+        );
+        assert!(std::error::Error::source(&e).is_none());
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, "{\"name\": \"x\"}").unwrap();
+        let e = MarkerSet::load(bad.to_str().unwrap()).unwrap_err();
+        assert!(
+            matches!(&e, MarkerSetError::Parse { file, .. } if *file == bad),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: not a marker set (missing field `segments` at line 1 column 13)",
+                bad.display()
+            )
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
