@@ -9,6 +9,7 @@
 //! order; an empty cell keeps the capture's value.
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use super::input::Anthropometry;
 
@@ -34,6 +35,119 @@ pub fn column_range(column: &str) -> std::ops::RangeInclusive<f64> {
         "leg_length_l_mm" | "leg_length_r_mm" => 200.0..=1500.0,
         _ => 2.0..=40.0,
     }
+}
+
+/// Why a subject sheet's text is refused: the line (counted from 1, as an
+/// editor or a spreadsheet numbers them) and, for a cell, its column.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SheetError {
+    /// No header row.
+    #[error("empty: a header row (subject, ...) is needed")]
+    Empty,
+    /// The header's first cell is not `subject`.
+    #[error(
+        "line 1: the first column must be `subject`, not {found:?} (columns are separated by commas, semicolons or tabs)"
+    )]
+    FirstColumn {
+        /// The header's first cell.
+        found: String,
+    },
+    /// The header names a column not in [`COLUMNS`].
+    #[error("line 1: unknown column {name:?} (known: {})", COLUMNS.join(", "))]
+    UnknownColumn {
+        /// The column's name.
+        name: String,
+    },
+    /// A row with more or fewer cells than the header.
+    #[error("line {line}: {cells} cells, the header has {header}")]
+    Cells {
+        /// The line.
+        line: usize,
+        /// Its cells.
+        cells: usize,
+        /// The header's.
+        header: usize,
+    },
+    /// A cell that is not a number.
+    #[error("line {line}, {column}: {cell:?} is not a number")]
+    NotANumber {
+        /// The line.
+        line: usize,
+        /// The column.
+        column: &'static str,
+        /// The cell.
+        cell: String,
+    },
+    /// A length that is zero, negative or not finite.
+    #[error("line {line}, {column}: {value} must be a positive length in mm")]
+    NotPositive {
+        /// The line.
+        line: usize,
+        /// The column.
+        column: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A length outside its column's [`column_range`]: another unit, or a
+    /// typo.
+    #[error(
+        "line {line}, {column}: {value:?} mm is outside {} to {} mm{}",
+        column_range(column).start(),
+        column_range(column).end(),
+        metres_hint(*value, column)
+    )]
+    OutOfRange {
+        /// The line.
+        line: usize,
+        /// The column.
+        column: &'static str,
+        /// The value, mm.
+        value: f64,
+    },
+    /// A subject with a second row.
+    #[error("line {line}: subject {subject:?} appears twice")]
+    Duplicate {
+        /// The second row's line.
+        line: usize,
+        /// The subject.
+        subject: String,
+    },
+}
+
+/// The hint for a `value` below `column`'s range that would be in it in
+/// metres, or nothing.
+fn metres_hint(value: f64, column: &str) -> &'static str {
+    let start = *column_range(column).start();
+    if value < start && value * 1000.0 >= start {
+        " (the sheet's lengths are in mm, not m)"
+    } else {
+        ""
+    }
+}
+
+/// Why a subject sheet file cannot be used: the file, and what failed.
+///
+/// The cause is part of the message and not a
+/// [`std::error::Error::source`], so that it shows once whether the error
+/// is printed alone or as a chain.
+#[derive(Debug, thiserror::Error)]
+pub enum SheetFileError {
+    /// The file could not be read.
+    #[error("{}: cannot read the subject sheet: {io}", file.display())]
+    Read {
+        /// The file.
+        file: PathBuf,
+        /// The read's error.
+        io: std::io::Error,
+    },
+    /// The file's text is refused.
+    #[error("{}: {error}", file.display())]
+    Parse {
+        /// The file.
+        file: PathBuf,
+        /// The line and column, and what is wrong.
+        error: SheetError,
+    },
 }
 
 /// The cells of one line of a sheet split at `delimiter`: surrounding
@@ -74,14 +188,14 @@ impl SubjectSheet {
     /// semicolon-separated with decimal commas (a European Excel's
     /// "CSV"), or tab-separated; a UTF-8 byte-order mark ignored; cells
     /// in double quotes unquoted. Errors name the line and column.
-    pub fn parse(text: &str) -> Result<SubjectSheet, String> {
+    pub fn parse(text: &str) -> Result<SubjectSheet, SheetError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text
             .lines()
             .enumerate()
             .filter(|(_, l)| !l.trim().is_empty());
         let Some((_, header)) = lines.next() else {
-            return Err("empty: a header row (subject, ...) is needed".into());
+            return Err(SheetError::Empty);
         };
         // The header names no column with a comma, a semicolon or a tab
         // in it: whichever of them it holds separates the cells.
@@ -91,31 +205,27 @@ impl SubjectSheet {
             .unwrap_or(',');
         let names = cells(header, delimiter);
         if names.first().map(|n| n.eq_ignore_ascii_case("subject")) != Some(true) {
-            return Err(format!(
-                "line 1: the first column must be `subject`, not {:?} (columns are separated by commas, semicolons or tabs)",
-                names.first().map(String::as_str).unwrap_or_default()
-            ));
+            return Err(SheetError::FirstColumn {
+                found: names.first().cloned().unwrap_or_default(),
+            });
         }
         let mut columns = Vec::new();
         for n in &names[1..] {
             let Some(c) = COLUMNS.iter().find(|c| c.eq_ignore_ascii_case(n)) else {
-                return Err(format!(
-                    "line 1: unknown column {n:?} (known: {})",
-                    COLUMNS.join(", ")
-                ));
+                return Err(SheetError::UnknownColumn { name: n.clone() });
             };
             columns.push(*c);
         }
         let mut rows = BTreeMap::new();
         for (i, line) in lines {
             let cells = cells(line, delimiter);
+            let line = i + 1;
             if cells.len() != names.len() {
-                return Err(format!(
-                    "line {}: {} cells, the header has {}",
-                    i + 1,
-                    cells.len(),
-                    names.len()
-                ));
+                return Err(SheetError::Cells {
+                    line,
+                    cells: cells.len(),
+                    header: names.len(),
+                });
             }
             let mut values = BTreeMap::new();
             for (c, cell) in columns.iter().zip(&cells[1..]) {
@@ -128,40 +238,48 @@ impl SubjectSheet {
                 } else {
                     cell.replace(',', ".")
                 };
-                let v: f64 = number
-                    .parse()
-                    .map_err(|_| format!("line {}, {c}: {cell:?} is not a number", i + 1))?;
+                let v: f64 = number.parse().map_err(|_| SheetError::NotANumber {
+                    line,
+                    column: c,
+                    cell: cell.clone(),
+                })?;
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(format!(
-                        "line {}, {c}: {v} must be a positive length in mm",
-                        i + 1
-                    ));
+                    return Err(SheetError::NotPositive {
+                        line,
+                        column: c,
+                        value: v,
+                    });
                 }
-                let range = column_range(c);
-                if !range.contains(&v) {
-                    return Err(format!(
-                        "line {}, {c}: {v:?} mm is outside {} to {} mm{}",
-                        i + 1,
-                        range.start(),
-                        range.end(),
-                        if v < *range.start() && v * 1000.0 >= *range.start() {
-                            " (the sheet's lengths are in mm, not m)"
-                        } else {
-                            ""
-                        }
-                    ));
+                if !column_range(c).contains(&v) {
+                    return Err(SheetError::OutOfRange {
+                        line,
+                        column: c,
+                        value: v,
+                    });
                 }
                 values.insert(*c, v);
             }
             if rows.insert(cells[0].clone(), values).is_some() {
-                return Err(format!(
-                    "line {}: subject {:?} appears twice",
-                    i + 1,
-                    cells[0]
-                ));
+                return Err(SheetError::Duplicate {
+                    line,
+                    subject: cells[0].clone(),
+                });
             }
         }
         Ok(SubjectSheet { rows })
+    }
+
+    /// Reads and parses ([`SubjectSheet::parse`]) the sheet at `file`;
+    /// the error names the file, and the line and column.
+    pub fn read(file: &Path) -> Result<SubjectSheet, SheetFileError> {
+        let text = std::fs::read_to_string(file).map_err(|io| SheetFileError::Read {
+            file: file.to_path_buf(),
+            io,
+        })?;
+        SubjectSheet::parse(&text).map_err(|error| SheetFileError::Parse {
+            file: file.to_path_buf(),
+            error,
+        })
     }
 
     /// Applies `subject`'s row to `body`; false when the sheet has no row
@@ -207,22 +325,44 @@ mod tests {
         assert!(s.apply("S02", &mut b));
         assert_eq!(b.marker_diameter, 9.5);
         assert!(!s.apply("S03", &mut b));
-        assert!(
+        assert_eq!(
             SubjectSheet::parse("subject,height\nS01,3")
                 .unwrap_err()
-                .contains("height")
+                .to_string(),
+            format!(
+                "line 1: unknown column \"height\" (known: {})",
+                COLUMNS.join(", ")
+            )
         );
-        assert!(
+        assert_eq!(
             SubjectSheet::parse("subject,knee_width_l_mm\nS01,abc")
                 .unwrap_err()
-                .contains("line 2")
+                .to_string(),
+            "line 2, knee_width_l_mm: \"abc\" is not a number"
         );
-        assert!(
+        assert_eq!(
             SubjectSheet::parse("subject,knee_width_l_mm\nS01,-3")
                 .unwrap_err()
-                .contains("positive")
+                .to_string(),
+            "line 2, knee_width_l_mm: -3 must be a positive length in mm"
         );
-        assert!(SubjectSheet::parse("").is_err());
+        assert_eq!(SubjectSheet::parse("").unwrap_err(), SheetError::Empty);
+        assert_eq!(
+            SubjectSheet::parse("name\nS01").unwrap_err().to_string(),
+            "line 1: the first column must be `subject`, not \"name\" (columns are separated by commas, semicolons or tabs)"
+        );
+        assert_eq!(
+            SubjectSheet::parse("subject\nS01\n\nS01")
+                .unwrap_err()
+                .to_string(),
+            "line 4: subject \"S01\" appears twice"
+        );
+        assert_eq!(
+            SubjectSheet::parse("subject,knee_width_l_mm\nS01,1,2")
+                .unwrap_err()
+                .to_string(),
+            "line 2: 3 cells, the header has 2"
+        );
     }
 
     #[test]
@@ -240,11 +380,40 @@ mod tests {
         assert_eq!(b.knee_width[1], Some(99.0));
         // 0.105 (metres) and 1e6 are refused, naming the line and column.
         let e = SubjectSheet::parse("subject,knee_width_l_mm\nS01,0.105").unwrap_err();
-        assert!(
-            e.contains("line 2") && e.contains("knee_width_l_mm") && e.contains("not m"),
-            "{e}"
+        assert_eq!(
+            e.to_string(),
+            "line 2, knee_width_l_mm: 0.105 mm is outside 40 to 250 mm (the sheet's lengths are in mm, not m)"
         );
         let e = SubjectSheet::parse("subject,leg_length_l_mm\nS01,1e6").unwrap_err();
-        assert!(e.contains("outside"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "line 2, leg_length_l_mm: 1000000.0 mm is outside 200 to 1500 mm"
+        );
+    }
+
+    #[test]
+    fn a_sheet_file_is_named_with_the_line_and_its_cause_once() {
+        let dir = std::env::temp_dir().join(format!("poulaine-sheet-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let missing = dir.join("missing.csv");
+        let os = std::fs::read(&missing).unwrap_err().to_string();
+        let e = SubjectSheet::read(&missing).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("{}: cannot read the subject sheet: {os}", missing.display())
+        );
+        assert!(std::error::Error::source(&e).is_none());
+        let bad = dir.join("bad.csv");
+        std::fs::write(&bad, "subject,knee_width_l_mm\nS01,abc\n").unwrap();
+        assert_eq!(
+            SubjectSheet::read(&bad).unwrap_err().to_string(),
+            format!(
+                "{}: line 2, knee_width_l_mm: \"abc\" is not a number",
+                bad.display()
+            )
+        );
+        std::fs::write(&bad, "subject,knee_width_l_mm\nS01,101\n").unwrap();
+        assert!(SubjectSheet::read(&bad).is_ok());
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
