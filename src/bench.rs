@@ -45,7 +45,12 @@ pub fn bench_read(paths: &[&Path], min_seconds: f64) -> c3d::Result<ReadBenchmar
         let first = c3d::read_file(path)?;
         drop(first);
         let bytes = std::fs::metadata(path)
-            .map_err(|e| c3d::Error::io(path, "cannot stat", e))?
+            // The cause in the message only: as the error's source too, a
+            // chain would print it twice.
+            .map_err(|e| {
+                c3d::Error::in_section(c3d::Section::File, format!("cannot stat: {e}"))
+                    .with_path(path)
+            })?
             .len();
         let start = Instant::now();
         let mut n = 0u64;

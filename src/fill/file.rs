@@ -67,6 +67,38 @@ pub fn fill_capture(
     report
 }
 
+/// Why a folder cannot be filled: each variant names the folder.
+///
+/// The cause is part of the message and not a
+/// [`std::error::Error::source`], so that it shows once whether the error
+/// is printed alone or as a chain.
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    /// The output folder is the input folder.
+    #[error(
+        "{}: the output folder is the input folder; the captures would be replaced by their filled copies",
+        output.display()
+    )]
+    SameFolder {
+        /// The output folder.
+        output: PathBuf,
+    },
+    /// The input folder could not be listed.
+    #[error("{}: cannot list the folder: {io}", input.display())]
+    List {
+        /// The input folder.
+        input: PathBuf,
+        /// The listing's error.
+        io: std::io::Error,
+    },
+    /// No capture in the input folder.
+    #[error("{}: no .c3d file in this folder or below it", input.display())]
+    NoCaptures {
+        /// The input folder.
+        input: PathBuf,
+    },
+}
+
 /// A folder to fill: its captures, found below it recursively, and where
 /// each one's filled copy and report go (the same path below the output
 /// and report folders), as a lab's Project/Subject/Session tree expects.
@@ -86,23 +118,23 @@ impl FolderJob {
     /// second run does not fill the first one's copies. Refuses an output
     /// folder that is the input itself (the captures would be replaced) and
     /// a folder without captures.
-    pub fn new(input: &Path, output: &Path, report: Option<&Path>) -> Result<Self, String> {
+    pub fn new(input: &Path, output: &Path, report: Option<&Path>) -> Result<Self, FolderError> {
         let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
         if same(input, output) {
-            return Err(format!(
-                "{}: the output folder is the input folder; the captures would be replaced by their filled copies",
-                output.display()
-            ));
+            return Err(FolderError::SameFolder {
+                output: output.to_path_buf(),
+            });
         }
         let mut exclude = vec![output];
         exclude.extend(report);
-        let files = crate::capture::c3d_below(input, &exclude)
-            .map_err(|e| format!("{}: cannot list the folder: {e}", input.display()))?;
+        let files = crate::capture::c3d_below(input, &exclude).map_err(|io| FolderError::List {
+            input: input.to_path_buf(),
+            io,
+        })?;
         if files.is_empty() {
-            return Err(format!(
-                "{}: no .c3d file in this folder or below it",
-                input.display()
-            ));
+            return Err(FolderError::NoCaptures {
+                input: input.to_path_buf(),
+            });
         }
         Ok(FolderJob {
             input: input.to_path_buf(),
@@ -120,7 +152,9 @@ impl FolderJob {
 
 /// Fills every capture of `job` on `threads` threads, calling `progress`
 /// after each file (with its input path); one result per file, in the
-/// job's order. The output's subfolders are created as needed.
+/// job's order. The output's subfolders are created as needed; a folder
+/// that cannot be is its file's error, naming it with the cause in the
+/// message (not also as its source, which would print it twice).
 pub fn fill_folder(
     job: &FolderJob,
     o: &FillOptions,
@@ -136,7 +170,11 @@ pub fn fill_folder(
             let input = job.input.join(rel);
             let output = job.output.join(rel);
             let r = match output.parent().map(std::fs::create_dir_all) {
-                Some(Err(e)) => Err(c3d::Error::io(&output, "cannot create its folder", e)),
+                Some(Err(e)) => Err(c3d::Error::in_section(
+                    c3d::Section::File,
+                    format!("cannot create its folder: {e}"),
+                )
+                .with_path(&output)),
                 _ => fill_file(&input, &output, o, with_self_test, set),
             };
             progress(&input);
