@@ -183,3 +183,36 @@ pub fn fill_folder(
         &|| {},
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_folder_that_cannot_be_filled_is_named_with_its_cause_once() {
+        let dir = std::env::temp_dir().join(format!("poulaine-fill-folder-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let missing = dir.join("missing");
+        let os = std::fs::read_dir(&missing).unwrap_err().to_string();
+        let e = FolderJob::new(&missing, &dir.join("out"), None).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!("{}: cannot list the folder: {os}", missing.display())
+        );
+        assert!(std::error::Error::source(&e).is_none());
+        let e = FolderJob::new(&dir, &dir.join("out"), None).unwrap_err();
+        assert!(
+            matches!(&e, FolderError::NoCaptures { input } if *input == dir),
+            "{e:?}"
+        );
+        let e = FolderJob::new(&dir, &dir, None).unwrap_err();
+        assert!(
+            e.to_string().starts_with(&format!(
+                "{}: the output folder is the input folder",
+                dir.display()
+            )),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

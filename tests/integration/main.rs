@@ -12,6 +12,7 @@ mod analog_and_long;
 mod cli;
 mod corpus;
 mod db;
+mod errors;
 mod fill;
 mod fixtures;
 mod gait;
