@@ -45,7 +45,12 @@ pub fn bench_read(paths: &[&Path], min_seconds: f64) -> c3d::Result<ReadBenchmar
         let first = c3d::read_file(path)?;
         drop(first);
         let bytes = std::fs::metadata(path)
-            .map_err(|e| c3d::Error::io(path, "cannot stat", e))?
+            // The cause in the message only: as the error's source too, a
+            // chain would print it twice.
+            .map_err(|e| {
+                c3d::Error::in_section(c3d::Section::File, format!("cannot stat: {e}"))
+                    .with_path(path)
+            })?
             .len();
         let start = Instant::now();
         let mut n = 0u64;
@@ -388,13 +393,14 @@ pub struct SweepBench {
 /// (femur 479 mm, tibia 458 mm, hip/knee 22.2°/−45.5°, human species,
 /// 100 Hz, one cycle, the database's own pace), step lengths 500 to 1200
 /// mm in `lengths` steps and widths 60 to 160 mm in `widths` steps, on
-/// `threads` threads.
+/// `threads` threads. Fails only if the built-in human species does not
+/// load.
 pub fn bench_sweep(
     prepared: &crate::synth::Prepared,
     lengths: usize,
     widths: usize,
     threads: usize,
-) -> Result<SweepBench, String> {
+) -> Result<SweepBench, crate::synth::species::SpeciesError> {
     use crate::synth::sweep::linspace;
     use crate::synth::{Request, species::Species};
     let (ls, ws) = (
