@@ -47,8 +47,10 @@ pub struct Error {
     pub offset: Option<u64>,
     /// What is wrong, in words.
     pub message: String,
-    /// An underlying I/O error, if any.
-    #[source]
+    /// An underlying I/O error, if any. Its text is already in `message`
+    /// (every caller prints it, some with the error chain, some without),
+    /// so it is kept for its kind, not given as the error's source: a
+    /// source would print the same cause twice.
     pub io: Option<std::io::Error>,
 }
 

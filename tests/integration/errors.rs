@@ -139,3 +139,25 @@ fn a_subject_sheet_that_does_not_load_is_named_with_its_line_or_cause_once() {
     );
     assert!(!out.join("extract").exists());
 }
+
+/// A capture that cannot be read, through the commands that read one: the
+/// file named once, the operating system's words once (they were printed
+/// twice, as the C3D error's message and again as its source).
+#[test]
+fn a_capture_that_cannot_be_read_is_named_with_its_cause_once() {
+    let out = tmp("errors-capture");
+    std::fs::create_dir_all(&out).unwrap();
+    let missing = out.join("missing.c3d");
+    let cause = os_error(&missing);
+    once(&poulaine(&["inspect", s(&missing)]), &missing, &cause);
+    once(
+        &poulaine(&["fill", s(&missing), "-o", s(&out.join("filled.c3d"))]),
+        &missing,
+        &cause,
+    );
+    once(
+        &poulaine(&["extract", s(&missing), "-o", s(&out.join("x"))]),
+        &missing,
+        &cause,
+    );
+}
