@@ -91,20 +91,21 @@ pub fn run(
     out: &Path,
     options: &Options,
     progress: &(dyn Fn(Progress<'_>) + Sync),
-) -> anyhow::Result<Outcome> {
+) -> Result<Outcome, PipelineError> {
     // The output may lie inside an input folder (`pipeline captures -o
     // captures/report`): its filled copies are not captures of a second run.
     let files = crate::capture::expand(inputs, &[out])
-        .map_err(|e| anyhow::anyhow!("cannot list the captures: {e}"))?;
-    anyhow::ensure!(
-        !files.is_empty(),
-        "no C3D capture in {}: nothing to build a database from",
-        inputs
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+        .map_err(|e| PipelineError::Input(format!("cannot list the captures: {e}")))?;
+    if files.is_empty() {
+        return Err(PipelineError::Input(format!(
+            "no C3D capture in {}: nothing to build a database from",
+            inputs
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     std::fs::create_dir_all(out).map_err(|e| create_error(out, e))?;
     let t0 = std::time::Instant::now();
     let step = || progress(Progress::Step);
@@ -181,7 +182,7 @@ pub fn run(
         b.failed.iter().map(|(p, _)| p.as_path()).collect();
     let mut kept = kept
         .into_inner()
-        .map_err(|_| anyhow::anyhow!("a filling thread failed"))?;
+        .map_err(|_| PipelineError::Input("a filling thread failed".into()))?;
     // Captures the database had already (a second run into this folder)
     // were skipped by the build: filled here, for `filled/` and the table.
     let mut reports = Vec::with_capacity(files.len());
@@ -206,9 +207,9 @@ pub fn run(
     let mut rows = Vec::new();
     let (mut gaps_total, mut left_total) = (0, 0);
     for ((input, name), rep) in built.iter().copied().zip(reports) {
-        let mut json = serde_json::to_string_pretty(&rep)?;
+        let mut json = serde_json::to_string_pretty(&rep).map_err(PipelineError::json)?;
         json.push('\n');
-        crate::atomic::write_atomic(&filled.join(format!("{name}.fill.json")), json.as_bytes())?;
+        write(&filled.join(format!("{name}.fill.json")), json.as_bytes())?;
         let methods = rep
             .by_method
             .iter()
@@ -422,9 +423,11 @@ pub fn run(
         crate::parallel::threads(),
         &step,
     )?;
-    crate::atomic::write_atomic(
+    write(
         &out.join("validation.json"),
-        serde_json::to_string_pretty(&v)?.as_bytes(),
+        serde_json::to_string_pretty(&v)
+            .map_err(PipelineError::json)?
+            .as_bytes(),
     )?;
     r.push(Block::Heading(
         2,
@@ -474,8 +477,8 @@ pub fn run(
 
     progress(Progress::Stage("syntheses", SYNTHESES.len() as u64));
     let prepared = crate::synth::prepare(&db)?;
-    let human = Species::load("human").map_err(anyhow::Error::msg)?;
-    let hominin = Species::load("hominin-template").map_err(anyhow::Error::msg)?;
+    let human = Species::load("human")?;
+    let hominin = Species::load("hominin-template")?;
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     for (name, species, [femur, tibia, step_mm, width, hip, knee]) in SYNTHESES {
@@ -503,8 +506,7 @@ pub fn run(
         };
         let dir = out.join("synth").join(name);
         let s = crate::synth::synthesise(&db, &request, &dir)?;
-        crate::plot::angles::draw_synthesis(&dir, &s.walk, &request.species)
-            .map_err(anyhow::Error::msg)?;
+        crate::plot::angles::draw_synthesis(&dir, &s.walk, &request.species)?;
         let m = &s.report;
         let limits = if m.limits_respected {
             "respected"
@@ -576,9 +578,8 @@ pub fn run(
         crate::parallel::threads(),
         &step,
     );
-    crate::synth::sweep::write_sweep(&out.join("sweep"), &rows).map_err(anyhow::Error::msg)?;
-    crate::plot::sweep::draw_heat_maps(&out.join("sweep"), &rows, &lengths, &widths)
-        .map_err(anyhow::Error::msg)?;
+    crate::synth::sweep::write_sweep(&out.join("sweep"), &rows)?;
+    crate::plot::sweep::draw_heat_maps(&out.join("sweep"), &rows, &lengths, &widths)?;
     let reachable = rows.iter().filter(|r| r.reachable).count();
     summary.push(format!(
         "sweep: {} hypotheses, {reachable} reachable",
@@ -604,9 +605,9 @@ pub fn run(
         t0.elapsed().as_secs_f64()
     )));
     let report = out.join("report.md");
-    crate::atomic::write_atomic(&report, r.to_markdown().as_bytes())?;
+    write(&report, r.to_markdown().as_bytes())?;
     let html = out.join("report.html");
-    crate::atomic::write_atomic(&html, r.to_html("poulaine report").as_bytes())?;
+    write(&html, r.to_html("poulaine report").as_bytes())?;
     Ok(Outcome {
         failed: b.failed.clone(),
         report,
@@ -616,7 +617,9 @@ pub fn run(
 }
 
 /// Each trial's capture file name, from the database's `trials` table.
-fn trial_names(db: &crate::db::Db) -> anyhow::Result<std::collections::HashMap<String, String>> {
+fn trial_names(
+    db: &crate::db::Db,
+) -> Result<std::collections::HashMap<String, String>, PipelineError> {
     let m = db.manifest(db.current()?)?;
     let trials: Vec<crate::tables::rows::TrialRow> = crate::db::read_rows(db, &m)?;
     Ok(trials
@@ -639,6 +642,59 @@ fn join(values: &[f64]) -> String {
 }
 
 /// The error of a folder that cannot be created, naming it.
-fn create_error(dir: impl AsRef<Path>, e: std::io::Error) -> anyhow::Error {
-    anyhow::anyhow!("{}: cannot create the folder: {e}", dir.as_ref().display())
+fn create_error(dir: impl AsRef<Path>, e: std::io::Error) -> PipelineError {
+    PipelineError::Write {
+        path: dir.as_ref().display().to_string(),
+        message: format!("cannot create the folder: {e}"),
+    }
+}
+
+/// Writes `bytes` to `path` whole or not at all; the error names the file.
+fn write(path: &Path, bytes: &[u8]) -> Result<(), PipelineError> {
+    crate::atomic::write_atomic(path, bytes).map_err(|e| PipelineError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Why the pipeline stopped: a stage's own error, passed on as it is, or
+/// the pipeline's (its inputs, a file it writes).
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// The inputs: no capture, a folder that cannot be listed.
+    #[error("{0}")]
+    Input(String),
+    /// A file or folder the pipeline writes.
+    #[error("{path}: {message}")]
+    Write {
+        /// The file or folder.
+        path: String,
+        /// What went wrong, the cause's words included.
+        message: String,
+    },
+    /// Reading or filling a capture.
+    #[error(transparent)]
+    Capture(#[from] crate::c3d::Error),
+    /// The database: building it, reading it back.
+    #[error(transparent)]
+    Db(#[from] crate::db::DbError),
+    /// A figure.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// A species file.
+    #[error(transparent)]
+    Species(#[from] crate::synth::species::SpeciesError),
+    /// A synthesis.
+    #[error(transparent)]
+    Synth(#[from] crate::synth::SynthError),
+    /// The sweep's tables.
+    #[error(transparent)]
+    Sweep(#[from] crate::synth::sweep::SweepWriteError),
+}
+
+impl PipelineError {
+    /// A report that cannot be serialised (which would be a bug).
+    fn json(e: serde_json::Error) -> PipelineError {
+        PipelineError::Input(format!("cannot serialise a report: {e}"))
+    }
 }

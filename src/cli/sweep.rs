@@ -66,9 +66,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let seconds = t.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    sweep::write_sweep(&output, &rows).map_err(anyhow::Error::msg)?;
-    poulaine::plot::sweep::draw_heat_maps(&output, &rows, &lengths, &widths)
-        .map_err(anyhow::Error::msg)?;
+    sweep::write_sweep(&output, &rows)?;
+    poulaine::plot::sweep::draw_heat_maps(&output, &rows, &lengths, &widths)?;
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
     let reachable = rows.iter().filter(|r| r.reachable).count();
     emitln!(

@@ -39,8 +39,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let request = walk.request(step_length, step_width, cycles)?;
     let store = poulaine::db::Db::at(&walk.db);
     let s = poulaine::synth::synthesise(&store, &request, &output)?;
-    poulaine::plot::angles::draw_synthesis(&output, &s.walk, &request.species)
-        .map_err(anyhow::Error::msg)?;
+    poulaine::plot::angles::draw_synthesis(&output, &s.walk, &request.species)?;
     let m = &s.report;
     for w in &m.warnings {
         eprintln!("warning: {w}");

@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use super::output::OutputError;
+
 use super::{Prepared, Request, synthesise_from};
 use crate::tables::{Table, Values};
 
@@ -213,15 +215,30 @@ pub fn sweep_csv(rows: &[SweepRow]) -> String {
 
 /// Writes the sweep's tables into `dir`: `sweep.parquet` and `sweep.csv`
 /// (its heat maps are drawn from the same rows by `plot::sweep`).
-pub fn write_sweep(dir: &Path, rows: &[SweepRow]) -> Result<(), String> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create the folder: {e}", dir.display()))?;
-    crate::tables::write_parquet(&sweep_table(rows), &dir.join("sweep.parquet"))
-        .map_err(|e| e.to_string())?;
+pub fn write_sweep(dir: &Path, rows: &[SweepRow]) -> Result<(), SweepWriteError> {
+    std::fs::create_dir_all(dir).map_err(|e| OutputError {
+        path: dir.display().to_string(),
+        message: format!("cannot create the folder: {e}"),
+    })?;
+    crate::tables::write_parquet(&sweep_table(rows), &dir.join("sweep.parquet"))?;
     let p = dir.join("sweep.csv");
-    crate::atomic::write_atomic(&p, sweep_csv(rows).as_bytes())
-        .map_err(|e| format!("{}: {e}", p.display()))?;
+    crate::atomic::write_atomic(&p, sweep_csv(rows).as_bytes()).map_err(|e| OutputError {
+        path: p.display().to_string(),
+        message: e.to_string(),
+    })?;
     Ok(())
+}
+
+/// Why a sweep's tables could not be written: a file or folder (named),
+/// or the table itself (its error names the file or the schema).
+#[derive(Debug, thiserror::Error)]
+pub enum SweepWriteError {
+    /// A file or folder.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The Parquet table.
+    #[error(transparent)]
+    Table(#[from] crate::tables::TableError),
 }
 
 #[cfg(test)]
