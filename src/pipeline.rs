@@ -325,7 +325,11 @@ pub fn run(
         ));
     }
 
-    let trials = crate::plot::poulaine::from_db(&db, None)?;
+    let current = db.manifest(db.current()?)?;
+    let stored_walks: Vec<crate::tables::rows::WalkRow> = crate::db::read_rows(&db, &current)?;
+    let stored_poulaines: Vec<crate::tables::rows::PoulaineRow> =
+        crate::db::read_rows(&db, &current)?;
+    let trials = crate::plot::poulaine::from_walks(&stored_walks, &stored_poulaines);
     progress(Progress::Stage(
         "figures: poulaines, speed profile, fit, timing",
         trials.len() as u64 + 3,
@@ -359,14 +363,26 @@ pub fn run(
     r.push(Block::Paragraph("Every trial:".into()));
     r.push(Block::Links(poulaine_figures.clone()));
 
-    crate::plot::profile::draw_profile(&db, None, &out.join("profile.svg"))?;
+    crate::plot::profile::draw_profile(
+        &crate::db::read_rows(&db, &current)?,
+        current.version,
+        &db.root,
+        &out.join("profile.svg"),
+    )?;
+    let stored_models: Vec<crate::tables::rows::ModelRow> = crate::db::read_rows(&db, &current)?;
     step();
     let walks = crate::synth::interpolate::load_walks(&db, None)?;
     let mut fit_rms = None;
     if let Some(w) = walks.first() {
         fit_rms = Some((
             w.walk.clone(),
-            crate::plot::fit::draw_fit(&db, None, &w.walk, &out.join("fit.svg"))?,
+            crate::plot::fit::draw_fit(
+                &stored_models,
+                &stored_poulaines,
+                (current.version, &db.root),
+                &w.walk,
+                &out.join("fit.svg"),
+            )?,
         ));
     }
     step();

@@ -69,7 +69,13 @@ pub fn run(what: Command) -> anyhow::Result<()> {
             output,
         } => {
             let db = poulaine::db::Db::at(&db);
-            let n = poulaine::plot::profile::draw_profile(&db, version, &output)?;
+            let m = manifest(&db, version)?;
+            let n = poulaine::plot::profile::draw_profile(
+                &poulaine::db::read_rows(&db, &m)?,
+                m.version,
+                &db.root,
+                &output,
+            )?;
             emitln!(
                 "the speed profile over {n} walks drawn in {}",
                 output.display()
@@ -82,7 +88,14 @@ pub fn run(what: Command) -> anyhow::Result<()> {
             output,
         } => {
             let db = poulaine::db::Db::at(&db);
-            let rms = poulaine::plot::fit::draw_fit(&db, version, &walk, &output)?;
+            let m = manifest(&db, version)?;
+            let rms = poulaine::plot::fit::draw_fit(
+                &poulaine::db::read_rows(&db, &m)?,
+                &poulaine::db::read_rows(&db, &m)?,
+                (m.version, &db.root),
+                &walk,
+                &output,
+            )?;
             emitln!(
                 "walk {walk} and its model ({rms:.2} mm RMS) drawn in {}",
                 output.display()
@@ -115,4 +128,15 @@ pub fn run(what: Command) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The manifest of `version` (default: the current one) of `db`.
+fn manifest(
+    db: &poulaine::db::Db,
+    version: Option<u32>,
+) -> Result<poulaine::db::Manifest, poulaine::db::DbError> {
+    db.manifest(match version {
+        Some(v) => v,
+        None => db.current()?,
+    })
 }

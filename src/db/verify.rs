@@ -1,6 +1,7 @@
 //! `db verify`: every version, every object's hash, every table's schema
 //! and row count; what is wrong is named.
 
+use crate::tables::rows::{ModelRow, WalkRow};
 use std::collections::HashSet;
 
 use super::manifest::{self, TABLES};
@@ -63,7 +64,13 @@ pub fn verify(db: &Db) -> Result<Report, DbError> {
             match read_table_noting(db, &m, t, &mut r.notes) {
                 Err(e) => r.problems.push(format!("version {v}: {e}")),
                 Ok(f) if matches!(t, "walks" | "models") => {
-                    if let Ok(ids) = f.str("walk") {
+                    let ids: Vec<String> = if t == "walks" {
+                        WalkRow::decode(&f).map(|r| r.into_iter().map(|w| w.walk).collect())
+                    } else {
+                        ModelRow::decode(&f).map(|r| r.into_iter().map(|m| m.walk).collect())
+                    }
+                    .unwrap_or_default();
+                    {
                         let mut seen = HashSet::new();
                         let twice: std::collections::BTreeSet<&str> = ids
                             .iter()

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use super::PlotError;
 use crate::curve::{HermiteLoop, close_cycle};
-use crate::db::Db;
+use crate::tables::rows::{ModelRow, PoulaineRow};
 
 struct Fit {
     samples: Vec<[f64; 3]>,
@@ -16,33 +16,39 @@ struct Fit {
     title: String,
 }
 
-/// Draws walk `walk` of `version` (default: current) of `db` and its
-/// model into `path`; returns the fit's RMS distance, mm.
-pub fn draw_fit(db: &Db, version: Option<u32>, walk: &str, path: &Path) -> Result<f64, PlotError> {
-    let col = super::column_error(db);
-    let (v, [models, p]) = super::db_tables(db, version, ["models", "poulaines"])?;
-    let ids = models.str("walk").map_err(col)?;
-    let Some(i) = ids.iter().position(|w| w == walk) else {
-        let some: Vec<&str> = ids.iter().take(3).map(String::as_str).collect();
+/// Draws walk `walk` and its model into `path`, from the `models` and
+/// `poulaines` rows of version `version` of the database at `source`
+/// (named in errors); returns the fit's RMS distance, mm.
+pub fn draw_fit(
+    models: &[ModelRow],
+    poulaines: &[PoulaineRow],
+    (version, source): (u32, &Path),
+    walk: &str,
+    path: &Path,
+) -> Result<f64, PlotError> {
+    let v = version;
+    let Some(m) = models.iter().find(|m| m.walk == walk) else {
+        let some: Vec<&str> = models.iter().take(3).map(|m| m.walk.as_str()).collect();
         return Err(PlotError::nothing(
-            &db.root,
+            source,
             format!(
                 "version {v} has no walk {walk:?} (walks look like {})",
                 some.join(", ")
             ),
         ));
     };
-    let f = |name: &str| models.f64s(name).map(|c| c[i]).map_err(col);
-    let model = crate::model::loop_of(&models, i).map_err(col)?;
-    let rms = f("fit_rms_mm")?;
-    let (trial, side, cycle) = (
-        models.str("trial").map_err(col)?[i].clone(),
-        models.str("side").map_err(col)?[i].clone(),
-        models.i64s("cycle").map_err(col)?[i],
-    );
-    let raw = crate::model::samples_by_walk(&p)
-        .map_err(col)?
-        .remove(&crate::model::walk_id(&trial, &side, cycle))
+    let model = m.hermite_loop().map_err(|error| PlotError::Table {
+        path: source.display().to_string(),
+        error,
+    })?;
+    let rms = m.fit_rms_mm;
+    let mine: Vec<PoulaineRow> = poulaines
+        .iter()
+        .filter(|p| p.trial == m.trial && p.side == m.side && p.cycle == m.cycle)
+        .cloned()
+        .collect();
+    let raw = crate::model::samples_of(&mine)
+        .remove(&crate::model::walk_id(&m.trial, &m.side, m.cycle))
         .unwrap_or_default();
     let closed = close_cycle(&raw);
     let fig = Fit {

@@ -46,14 +46,10 @@ pub enum PlotError {
         /// What failed, the cause's text included.
         message: String,
     },
-    /// A database version or one of its tables could not be read (the
-    /// database's error names it).
-    #[error(transparent)]
-    Db(#[from] crate::db::DbError),
-    /// A table read from a database lacks a column the figure needs.
+    /// A table the figure is drawn from holds a value it cannot use.
     #[error("{path}: {error}")]
     Table {
-        /// The database.
+        /// Where the table was read from (a database, an extract folder).
         path: String,
         /// Which table and column.
         error: crate::tables::ReadError,
@@ -178,39 +174,6 @@ pub(crate) fn titled_page<DB: DrawingBackend>(
 ) -> Result<DrawingArea<DB, plotters::coord::Shift>, DrawError> {
     root.fill(&WHITE)?;
     Ok(root.titled(title, ("sans-serif", size))?)
-}
-
-/// The tables `names` of `version` (default: current) of the database
-/// `db`, read and checked, and the version read; errors name the
-/// database.
-pub(crate) fn db_tables<const N: usize>(
-    db: &crate::db::Db,
-    version: Option<u32>,
-    names: [&str; N],
-) -> Result<(u32, [crate::tables::Frame; N]), PlotError> {
-    let v = match version {
-        Some(v) => v,
-        None => db.current()?,
-    };
-    let m = db.manifest(v)?;
-    let mut tables = Vec::with_capacity(N);
-    for n in names {
-        tables.push(crate::db::read_table(db, &m, n)?);
-    }
-    let tables: [crate::tables::Frame; N] = tables
-        .try_into()
-        .map_err(|_| PlotError::nothing(&db.root, "a table was not read"))?;
-    Ok((v, tables))
-}
-
-/// A table's column error in `db` as a figure's error naming it.
-pub(crate) fn column_error(
-    db: &crate::db::Db,
-) -> impl Fn(crate::tables::ReadError) -> PlotError + Copy + '_ {
-    |error| PlotError::Table {
-        path: db.root.display().to_string(),
-        error,
-    }
 }
 
 /// Draws the series labels of `chart` in the figures' style (`size` pt).

@@ -6,7 +6,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use plotters::prelude::*;
-use polars::prelude::{DataFrame, ParquetReader, SerReader};
+
+use crate::tables::rows::{CycleRow, PoulaineRow, WalkRow};
 
 /// One cycle's poulaine and its characteristic points.
 #[derive(Clone, Debug)]
@@ -26,138 +27,41 @@ pub struct PlotCycle {
 #[doc(no_inline)]
 pub use super::PlotError;
 
-fn read(path: &Path) -> Result<DataFrame, PlotError> {
-    let err = |m: String| PlotError::Read {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let f = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    ParquetReader::new(f)
-        .finish()
-        .map_err(|e| err(e.to_string()))
+/// One drawn cycle from its characteristic points (P1..P4, mm in F).
+fn plot_cycle(side: &str, cycle: i64, points: [[f64; 3]; 4]) -> PlotCycle {
+    PlotCycle {
+        side: side.to_string(),
+        cycle,
+        samples: Vec::new(),
+        points,
+    }
 }
 
-/// The cycles of `trial` (default: the first trial) from an extract
-/// folder's `cycles.parquet` and `poulaines.parquet`; the trial drawn.
-pub fn load(dir: &Path, trial: Option<&str>) -> Result<(String, Vec<PlotCycle>), PlotError> {
-    let cycles_path = dir.join("cycles.parquet");
-    let poulaines_path = dir.join("poulaines.parquet");
-    let c = read(&cycles_path)?;
-    let p = read(&poulaines_path)?;
-    let col_err = |path: &Path, e: polars::prelude::PolarsError| PlotError::Read {
-        path: path.display().to_string(),
-        message: e.to_string(),
+/// P1..P4 of a row with the `cycles`/`walks` columns.
+macro_rules! points_of {
+    ($r:expr) => {
+        [
+            [$r.p1_x_mm, $r.p1_y_mm, $r.p1_z_mm],
+            [$r.p2_x_mm, $r.p2_y_mm, $r.p2_z_mm],
+            [$r.p3_x_mm, $r.p3_y_mm, $r.p3_z_mm],
+            [$r.p4_x_mm, $r.p4_y_mm, $r.p4_z_mm],
+        ]
     };
-    let strs = |df: &DataFrame, name: &str, path: &Path| -> Result<Vec<String>, PlotError> {
-        df.column(name)
-            .and_then(|c| {
-                c.str()
-                    .map(|s| s.iter().map(|v| v.unwrap_or("").to_string()).collect())
-            })
-            .map_err(|e| col_err(path, e))
-    };
-    let ints = |df: &DataFrame, name: &str, path: &Path| -> Result<Vec<i64>, PlotError> {
-        df.column(name)
-            .and_then(|c| c.i64().map(|s| s.iter().map(|v| v.unwrap_or(0)).collect()))
-            .map_err(|e| col_err(path, e))
-    };
-    let floats = |df: &DataFrame, name: &str, path: &Path| -> Result<Vec<f64>, PlotError> {
-        df.column(name)
-            .and_then(|c| {
-                c.f64()
-                    .map(|s| s.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-            })
-            .map_err(|e| col_err(path, e))
-    };
-    let trials = strs(&c, "trial", &cycles_path)?;
-    let Some(chosen) = trial
-        .map(str::to_string)
-        .or_else(|| trials.first().cloned())
-    else {
-        return Err(PlotError::nothing(&cycles_path, "no cycle to draw"));
-    };
-    let sides = strs(&c, "side", &cycles_path)?;
-    let indices = ints(&c, "cycle", &cycles_path)?;
-    let mut pts: Vec<Vec<f64>> = Vec::new();
-    for k in 1..=4 {
-        for a in ["x", "y", "z"] {
-            pts.push(floats(&c, &format!("p{k}_{a}_mm"), &cycles_path)?);
-        }
-    }
-    let mut out: BTreeMap<(String, i64), PlotCycle> = BTreeMap::new();
-    for i in 0..trials.len() {
-        if trials[i] != chosen {
-            continue;
-        }
-        let points = std::array::from_fn(|k| [pts[3 * k][i], pts[3 * k + 1][i], pts[3 * k + 2][i]]);
-        out.insert(
-            (sides[i].clone(), indices[i]),
-            PlotCycle {
-                side: sides[i].clone(),
-                cycle: indices[i],
-                samples: Vec::new(),
-                points,
-            },
-        );
-    }
-    if out.is_empty() {
-        return Err(PlotError::nothing(
-            &cycles_path,
-            format!("no cycle of trial {chosen}"),
-        ));
-    }
-    let pt = strs(&p, "trial", &poulaines_path)?;
-    let ps = strs(&p, "side", &poulaines_path)?;
-    let pc = ints(&p, "cycle", &poulaines_path)?;
-    let (x, y, z) = (
-        floats(&p, "x_mm", &poulaines_path)?,
-        floats(&p, "y_mm", &poulaines_path)?,
-        floats(&p, "z_mm", &poulaines_path)?,
-    );
-    for i in 0..pt.len() {
-        if pt[i] == chosen
-            && let Some(cy) = out.get_mut(&(ps[i].clone(), pc[i]))
-        {
-            cy.samples.push([x[i], y[i], z[i]]);
-        }
-    }
-    Ok((chosen, out.into_values().collect()))
 }
 
-/// Every trial's cycles in `version` (default: current) of the database
-/// `db`, from its `walks` (P1..P4) and `poulaines` (samples) tables, in
-/// trial order: what `plot poulaine` draws from an extract folder.
-pub fn from_db(
-    db: &crate::db::Db,
-    version: Option<u32>,
-) -> Result<Vec<(String, Vec<PlotCycle>)>, PlotError> {
-    let col = super::column_error(db);
-    let (_, [w, p]) = super::db_tables(db, version, ["walks", "poulaines"])?;
-    let (trials, sides, cycles) = (
-        w.str("trial").map_err(col)?,
-        w.str("side").map_err(col)?,
-        w.i64s("cycle").map_err(col)?,
-    );
-    let mut pts: Vec<Vec<f64>> = Vec::new();
-    for k in 1..=4 {
-        for a in ["x", "y", "z"] {
-            pts.push(w.f64s(&format!("p{k}_{a}_mm")).map_err(col)?);
-        }
-    }
+/// Every trial's cycles, in trial order then side and cycle, each with
+/// its samples from `poulaines`: `cycles` are (trial, cycle) pairs.
+fn by_trial(
+    cycles: Vec<(String, PlotCycle)>,
+    poulaines: &[PoulaineRow],
+) -> Vec<(String, Vec<PlotCycle>)> {
     let mut out: BTreeMap<String, BTreeMap<(String, i64), PlotCycle>> = BTreeMap::new();
-    for i in 0..trials.len() {
-        let points = std::array::from_fn(|k| [pts[3 * k][i], pts[3 * k + 1][i], pts[3 * k + 2][i]]);
-        out.entry(trials[i].clone()).or_default().insert(
-            (sides[i].clone(), cycles[i]),
-            PlotCycle {
-                side: sides[i].clone(),
-                cycle: cycles[i],
-                samples: Vec::new(),
-                points,
-            },
-        );
+    for (trial, c) in cycles {
+        out.entry(trial)
+            .or_default()
+            .insert((c.side.clone(), c.cycle), c);
     }
-    let mut samples = crate::model::samples_by_walk(&p).map_err(col)?;
+    let mut samples = crate::model::samples_of(poulaines);
     for (trial, cycles) in out.iter_mut() {
         for ((side, cycle), c) in cycles.iter_mut() {
             c.samples = samples
@@ -165,10 +69,70 @@ pub fn from_db(
                 .unwrap_or_default();
         }
     }
-    Ok(out
-        .into_iter()
+    out.into_iter()
         .map(|(t, c)| (t, c.into_values().collect()))
-        .collect())
+        .collect()
+}
+
+/// The cycles of trial `trial` (default: the first) of an extract folder
+/// `dir` (`cycles.parquet`, `poulaines.parquet`), with their samples and
+/// P1..P4: what `plot poulaine` draws. Each file is read against its
+/// schema; an error names the file.
+pub fn load(dir: &Path, trial: Option<&str>) -> Result<(String, Vec<PlotCycle>), PlotError> {
+    let read = |name: &str| -> Result<crate::tables::Frame, PlotError> {
+        let path = dir.join(format!("{name}.parquet"));
+        crate::tables::read_parquet(&path, name).map_err(|e| PlotError::Read {
+            path: path.display().to_string(),
+            message: e.message,
+        })
+    };
+    let table = |e: crate::tables::ReadError| PlotError::Table {
+        path: dir.display().to_string(),
+        error: e,
+    };
+    let cycles = CycleRow::decode(&read("cycles")?).map_err(table)?;
+    let Some(chosen) = trial
+        .map(str::to_string)
+        .or_else(|| cycles.first().map(|c| c.trial.clone()))
+    else {
+        return Err(PlotError::nothing(
+            &dir.join("cycles.parquet"),
+            "no cycle to draw",
+        ));
+    };
+    let mine: Vec<(String, PlotCycle)> = cycles
+        .iter()
+        .filter(|c| c.trial == chosen)
+        .map(|c| (c.trial.clone(), plot_cycle(&c.side, c.cycle, points_of!(c))))
+        .collect();
+    if mine.is_empty() {
+        return Err(PlotError::nothing(
+            &dir.join("cycles.parquet"),
+            format!("no cycle of trial {chosen}"),
+        ));
+    }
+    let poulaines: Vec<PoulaineRow> = PoulaineRow::decode(&read("poulaines")?)
+        .map_err(table)?
+        .into_iter()
+        .filter(|p| p.trial == chosen)
+        .collect();
+    let cycles = by_trial(mine, &poulaines)
+        .into_iter()
+        .next()
+        .map_or_else(Vec::new, |(_, c)| c);
+    Ok((chosen, cycles))
+}
+
+/// Every trial's cycles in a database version, from its `walks` (P1..P4)
+/// and `poulaines` (samples) rows, in trial order.
+pub fn from_walks(walks: &[WalkRow], poulaines: &[PoulaineRow]) -> Vec<(String, Vec<PlotCycle>)> {
+    by_trial(
+        walks
+            .iter()
+            .map(|w| (w.trial.clone(), plot_cycle(&w.side, w.cycle, points_of!(w))))
+            .collect(),
+        poulaines,
+    )
 }
 
 /// Draws `cycles` into `path` (.svg or .png, by extension), written to a

@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::PlotError;
-use crate::db::Db;
+use crate::tables::rows::SpeedProfileRow;
 
 struct Profile {
     grid: Vec<f64>,
@@ -18,29 +18,29 @@ struct Profile {
     title: String,
 }
 
-/// Draws the speed profile of `version` (default: current) of `db` into
-/// `path`; returns the number of walks it averages.
-pub fn draw_profile(db: &Db, version: Option<u32>, path: &Path) -> Result<usize, PlotError> {
-    let col = super::column_error(db);
-    let (v, [t]) = super::db_tables(db, version, ["speed_profile"])?;
-    let names = t.str("profile").map_err(col)?;
-    let row = |name: &str| names.iter().position(|n| n == name);
+/// Draws the speed profile `profiles` (the `speed_profile` rows of
+/// version `version` of the database at `source`, named in the title and
+/// in errors) into `path`; returns the number of walks it averages.
+pub fn draw_profile(
+    profiles: &[SpeedProfileRow],
+    version: u32,
+    source: &Path,
+    path: &Path,
+) -> Result<usize, PlotError> {
+    let v = version;
+    let row = |name: &str| profiles.iter().position(|p| p.profile == name);
     let Some(i) = row("cycle") else {
         return Err(PlotError::nothing(
-            &db.root,
+            source,
             format!("version {v} has no walks, so no speed profile"),
         ));
     };
-    let list = |c: &str, i: usize| t.lists(c).map(|l| l[i].clone()).map_err(col);
-    let walks = t
-        .get("walks")
-        .and_then(|w| match w {
-            crate::tables::Values::ListStr(l) => Some(l[i].len()),
-            _ => None,
-        })
-        .unwrap_or(0);
-    let mean_rms = t.f64s("mean_rms_rel").map_err(col)?;
-    let worst = t.f64s("worst_rms_rel").map_err(col)?;
+    let walks = profiles[i].walks.len();
+    let mean_rms: Vec<f64> = profiles.iter().map(|p| p.mean_rms_rel).collect();
+    let worst: Vec<f64> = profiles.iter().map(|p| p.worst_rms_rel).collect();
+    let list = |c: fn(&SpeedProfileRow) -> &Vec<f64>, i: usize| -> Result<Vec<f64>, PlotError> {
+        Ok(c(&profiles[i]).clone())
+    };
     let seg_row = row("segments");
     let title = format!(
         "Speed profile over {walks} walks (v{v:04}): polynomial vs walks RMS {:.1} % mean, {:.1} % worst{}",
@@ -52,11 +52,11 @@ pub fn draw_profile(db: &Db, version: Option<u32>, path: &Path) -> Result<usize,
         ))
     );
     let fig = Profile {
-        grid: list("grid_t", i)?,
-        mean: list("mean", i)?,
-        sd: list("sd", i)?,
-        polynomial: list("polynomial", i)?,
-        segments: seg_row.map(|k| list("polynomial", k)).transpose()?,
+        grid: list(|p| &p.grid_t, i)?,
+        mean: list(|p| &p.mean, i)?,
+        sd: list(|p| &p.sd, i)?,
+        polynomial: list(|p| &p.polynomial, i)?,
+        segments: seg_row.map(|k| list(|p| &p.polynomial, k)).transpose()?,
         title,
     };
     super::save(path, (1100, 600), &fig)?;
