@@ -8,108 +8,51 @@ use crate::c3d;
 use crate::gait::frame::find_vertical;
 use crate::gait::gait_input;
 use crate::markerset::MarkerSet;
+use crate::tables::rows::{EventRow, MarkerRow};
 use crate::tables::trials::TrialRows;
-use crate::tables::{Table, TableError, TableWriter, Values};
+use crate::tables::{Table, TableError, TableWriter};
 
 use crate::capture::{read_capture, trial_id};
 
-/// Columns of `markers`.
+/// Rows of `markers`, a batch at a time.
 #[derive(Clone, Debug, Default)]
-pub struct MarkerRows {
-    trial: Vec<String>,
-    frame: Vec<i64>,
-    time_s: Vec<f64>,
-    marker: Vec<String>,
-    role: Vec<Option<String>>,
-    x: Vec<Option<f64>>,
-    y: Vec<Option<f64>>,
-    z: Vec<Option<f64>>,
-    residual: Vec<f64>,
-    valid: Vec<bool>,
-}
+pub struct MarkerRows(Vec<MarkerRow>);
 
 impl MarkerRows {
     /// The number of rows.
     pub fn len(&self) -> usize {
-        self.valid.len()
+        self.0.len()
     }
 
     /// Whether there are no rows.
     pub fn is_empty(&self) -> bool {
-        self.valid.is_empty()
+        self.0.is_empty()
     }
 
     /// No rows, room for `rows`.
     fn with_capacity(rows: usize) -> MarkerRows {
-        MarkerRows {
-            trial: Vec::with_capacity(rows),
-            frame: Vec::with_capacity(rows),
-            time_s: Vec::with_capacity(rows),
-            marker: Vec::with_capacity(rows),
-            role: Vec::with_capacity(rows),
-            x: Vec::with_capacity(rows),
-            y: Vec::with_capacity(rows),
-            z: Vec::with_capacity(rows),
-            residual: Vec::with_capacity(rows),
-            valid: Vec::with_capacity(rows),
-        }
+        MarkerRows(Vec::with_capacity(rows))
     }
 
-    /// These rows as a batch of the `markers` table, in its schema's
-    /// column order.
+    /// These rows as a batch of the `markers` table.
     pub fn table(self) -> Table {
-        let m = self;
-        Table {
-            name: "markers",
-            columns: vec![
-                ("trial", Values::Str(m.trial)),
-                ("frame", Values::I64(m.frame)),
-                ("time_s", Values::F64(m.time_s)),
-                ("marker", Values::Str(m.marker)),
-                ("role", Values::OptStr(m.role)),
-                ("x_mm", Values::OptF64(m.x)),
-                ("y_mm", Values::OptF64(m.y)),
-                ("z_mm", Values::OptF64(m.z)),
-                ("residual", Values::F64(m.residual)),
-                ("valid", Values::Bool(m.valid)),
-            ],
-        }
+        MarkerRow::encode(self.0)
     }
 }
 
-/// Columns of `events`.
+/// Rows of `events`.
 #[derive(Clone, Debug, Default)]
-pub struct EventRows {
-    trial: Vec<String>,
-    label: Vec<String>,
-    context: Vec<String>,
-    time_s: Vec<f64>,
-    frame: Vec<i64>,
-}
+pub struct EventRows(Vec<EventRow>);
 
 impl EventRows {
     /// Appends the rows of `o`.
     pub fn append(&mut self, o: EventRows) {
-        self.trial.extend(o.trial);
-        self.label.extend(o.label);
-        self.context.extend(o.context);
-        self.time_s.extend(o.time_s);
-        self.frame.extend(o.frame);
+        self.0.extend(o.0);
     }
 
     /// The `events` table.
     pub fn table(self) -> Table {
-        let e = self;
-        Table {
-            name: "events",
-            columns: vec![
-                ("trial", Values::Str(e.trial)),
-                ("label", Values::Str(e.label)),
-                ("context", Values::Str(e.context)),
-                ("time_s", Values::F64(e.time_s)),
-                ("frame", Values::I64(e.frame)),
-            ],
-        }
+        EventRow::encode(self.0)
     }
 }
 
@@ -186,13 +129,13 @@ pub fn ingest_file(path: &Path, set: &MarkerSet) -> c3d::Result<Ingested> {
     );
     let mut events = EventRows::default();
     for ev in &c.events {
-        events.trial.push(id.clone());
-        events.label.push(ev.label.clone());
-        events.context.push(ev.context.clone());
-        events.time_s.push(ev.time);
-        events
-            .frame
-            .push(c.frame_of_time(ev.time) + i64::from(c.first_frame));
+        events.0.push(EventRow {
+            trial: id.clone(),
+            label: ev.label.clone(),
+            context: ev.context.clone(),
+            time_s: ev.time,
+            frame: c.frame_of_time(ev.time) + i64::from(c.first_frame),
+        });
     }
     Ok(Ingested {
         trials,
@@ -252,21 +195,23 @@ impl MarkerSource {
         for ((&p, label), role) in self.points.iter().zip(&self.labels).zip(&self.roles) {
             let s = c.points.sample(f, p);
             let valid = s[3] >= 0.0 && s[..3].iter().all(|x| x.is_finite());
-            m.trial.push(id.to_string());
-            m.frame.push(frame);
-            m.time_s.push((frame - 1) as f64 / c.rate);
-            m.marker.push(label.clone());
-            m.role.push(role.clone());
             let v = |x: f32| valid.then(|| f64::from(x) * scale);
-            m.x.push(v(s[0]));
-            m.y.push(v(s[1]));
-            m.z.push(v(s[2]));
-            m.residual.push(if s[3] < 0.0 {
-                -1.0
-            } else {
-                f64::from(s[3]) * scale
+            m.0.push(MarkerRow {
+                trial: id.to_string(),
+                frame,
+                time_s: (frame - 1) as f64 / c.rate,
+                marker: label.clone(),
+                role: role.clone(),
+                x_mm: v(s[0]),
+                y_mm: v(s[1]),
+                z_mm: v(s[2]),
+                residual: if s[3] < 0.0 {
+                    -1.0
+                } else {
+                    f64::from(s[3]) * scale
+                },
+                valid,
             });
-            m.valid.push(valid);
         }
     }
 }

@@ -7,7 +7,8 @@ use std::path::Path;
 use super::output::OutputError;
 
 use super::{Prepared, Request, synthesise_from};
-use crate::tables::{Table, Values};
+use crate::tables::Table;
+use crate::tables::rows::SweepTableRow;
 
 /// One hypothesis of the grid and what its synthesis gave.
 #[derive(Clone, Debug)]
@@ -147,44 +148,26 @@ fn sweep_one(
 
 /// The `sweep` table of `rows`.
 pub fn sweep_table(rows: &[SweepRow]) -> Table {
-    let c = |k: usize| Values::OptF64(rows.iter().map(|r| r.criteria.map(|c| c[k])).collect());
-    Table {
-        name: "sweep",
-        columns: vec![
-            (
-                "step_length_mm",
-                Values::F64(rows.iter().map(|r| r.step_length_mm).collect()),
-            ),
-            (
-                "step_width_mm",
-                Values::F64(rows.iter().map(|r| r.step_width_mm).collect()),
-            ),
-            ("c1", c(0)),
-            ("c2", c(1)),
-            ("c3", c(2)),
-            ("c3_willems", c(3)),
-            (
-                "limit_margin_deg",
-                Values::OptF64(rows.iter().map(|r| r.limit_margin_deg).collect()),
-            ),
-            (
-                "ankle_error_max_mm",
-                Values::OptF64(rows.iter().map(|r| r.ankle_error_max_mm).collect()),
-            ),
-            (
-                "reachable",
-                Values::Bool(rows.iter().map(|r| r.reachable).collect()),
-            ),
-            (
-                "warnings",
-                Values::I64(rows.iter().map(|r| r.warnings as i64).collect()),
-            ),
-            (
-                "error",
-                Values::OptStr(rows.iter().map(|r| r.error.clone()).collect()),
-            ),
-        ],
-    }
+    SweepTableRow::encode(
+        rows.iter()
+            .map(|r| {
+                let c = |k: usize| r.criteria.map(|c| c[k]);
+                SweepTableRow {
+                    step_length_mm: r.step_length_mm,
+                    step_width_mm: r.step_width_mm,
+                    c1: c(0),
+                    c2: c(1),
+                    c3: c(2),
+                    c3_willems: c(3),
+                    limit_margin_deg: r.limit_margin_deg,
+                    ankle_error_max_mm: r.ankle_error_max_mm,
+                    reachable: r.reachable,
+                    warnings: r.warnings as i64,
+                    error: r.error.clone(),
+                }
+            })
+            .collect(),
+    )
 }
 
 /// `sweep.csv`.

@@ -664,6 +664,77 @@ impl ModelRow {
     }
 }
 
+row! {
+    /// One marker sample of a capture (`markers`, long format).
+    MarkerRow = "markers" {
+        /// Trial id.
+        trial: String,
+        /// C3D frame number.
+        frame: i64,
+        /// Time from the capture's first frame, s.
+        time_s: f64,
+        /// The marker's label, without subject prefix.
+        marker: String,
+        /// Its role in the marker set, if any.
+        role: Option<String>,
+        /// Position, mm (None: not measured).
+        x_mm: Option<f64>,
+        /// Position, mm.
+        y_mm: Option<f64>,
+        /// Position, mm.
+        z_mm: Option<f64>,
+        /// The residual as stored.
+        residual: f64,
+        /// Whether the sample was measured.
+        valid: bool,
+    }
+}
+
+row! {
+    /// One event of a capture (`events`): foot strikes and offs as stored.
+    EventRow = "events" {
+        /// Trial id.
+        trial: String,
+        /// Label ("Foot Strike", "Foot Off", ...).
+        label: String,
+        /// Context ("Left", "Right", ...).
+        context: String,
+        /// Time, s.
+        time_s: f64,
+        /// C3D frame number.
+        frame: i64,
+    }
+}
+
+row! {
+    /// One hypothesis of a sweep (`sweep`): its step, the criteria of its
+    /// synthesis, or why it failed.
+    SweepTableRow = "sweep" {
+        /// Step length, mm.
+        step_length_mm: f64,
+        /// Step width, mm.
+        step_width_mm: f64,
+        /// C1, rad/s³.
+        c1: Option<f64>,
+        /// C2, rad.
+        c2: Option<f64>,
+        /// C3, J/kg/s.
+        c3: Option<f64>,
+        /// C3 by Willems' rule, J/kg/s.
+        c3_willems: Option<f64>,
+        /// Smallest distance to a joint limit, degrees.
+        limit_margin_deg: Option<f64>,
+        /// Largest ankle error, mm.
+        ankle_error_max_mm: Option<f64>,
+        /// Whether the ankle paths were reachable and followed.
+        reachable: bool,
+        /// Warnings of the synthesis.
+        warnings: i64,
+        /// Why it failed, if it did.
+        error: Option<String>,
+    }
+}
+
 /// The rows of the tables that hold a trial's rows (`trials`, `cycles`,
 /// `walks`, `poulaines`, `models`): the trial each row belongs to, for
 /// the store's replacement and de-duplication of whole captures.
@@ -773,6 +844,9 @@ mod tests {
             (ModelRow::TABLE, ModelRow::COLUMNS),
             (SpeedProfileRow::TABLE, SpeedProfileRow::COLUMNS),
             (SubjectRow::TABLE, SubjectRow::COLUMNS),
+            (MarkerRow::TABLE, MarkerRow::COLUMNS),
+            (EventRow::TABLE, EventRow::COLUMNS),
+            (SweepTableRow::TABLE, SweepTableRow::COLUMNS),
         ] {
             let s = crate::tables::schema(table).unwrap();
             let want: Vec<(String, String, bool)> = s
