@@ -96,6 +96,32 @@ pub fn samples_of(rows: &[PoulaineRow]) -> HashMap<String, Vec<[f64; 3]>> {
         .collect()
 }
 
+/// Why a walk cannot be modelled (it is then left out, with a note).
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// A characteristic point's frame is not within the walk's cycle.
+    #[error("P{point} at frame {frame} is outside its cycle (frames {first}-{last})")]
+    PointOutside {
+        /// Which point (1..4).
+        point: usize,
+        /// Its frame.
+        frame: i64,
+        /// The cycle's first frame.
+        first: i64,
+        /// Its last frame.
+        last: i64,
+    },
+    /// Two characteristic points on one sample: no loop of four segments.
+    #[error("two characteristic points fall on one sample")]
+    PointsCoincide,
+    /// The Coons fit failed (its reason).
+    #[error(transparent)]
+    Fit(#[from] crate::curve::fit::FitError),
+    /// The ankle does not move: no dimensionless speed.
+    #[error("its speed profile is undefined (the ankle does not move)")]
+    NoSpeedProfile,
+}
+
 /// Models the walk `walk` from its `samples` and the frames of its
 /// cycle (first frame, P1..P4 frames), sampled at `rate` Hz.
 pub fn model_walk(
@@ -104,17 +130,18 @@ pub fn model_walk(
     first_frame: i64,
     point_frames: [i64; 4],
     rate: f64,
-) -> Result<WalkModel, String> {
+) -> Result<WalkModel, ModelError> {
     let n = samples.len() as i64;
     let mut named = [0usize; 4];
     for (k, &f) in point_frames.iter().enumerate() {
         let i = f - first_frame;
         if !(0..n).contains(&i) {
-            return Err(format!(
-                "P{} at frame {f} is outside its cycle (frames {first_frame}-{})",
-                k + 1,
-                first_frame + n - 1
-            ));
+            return Err(ModelError::PointOutside {
+                point: k + 1,
+                frame: f,
+                first: first_frame,
+                last: first_frame + n - 1,
+            });
         }
         named[k] = i as usize;
     }
@@ -125,13 +152,12 @@ pub fn model_walk(
     if named[3] == named[0] {
         named[3] = (named[0] + samples.len() - 1) % samples.len();
     }
-    let order =
-        loop_order(named, samples.len()).ok_or("two characteristic points fall on one sample")?;
+    let order = loop_order(named, samples.len()).ok_or(ModelError::PointsCoincide)?;
     let idx = order.map(|k| named[k]);
     let closed = close_cycle(samples);
-    let fit = fit_coons(&closed.samples, idx).map_err(|e| e.to_string())?;
-    let profile = profile::cycle_profile(&closed.samples, rate, idx)
-        .ok_or("its speed profile is undefined (the ankle does not move)")?;
+    let fit = fit_coons(&closed.samples, idx)?;
+    let profile =
+        profile::cycle_profile(&closed.samples, rate, idx).ok_or(ModelError::NoSpeedProfile)?;
     let m = closed.samples.len();
     let path_length_mm = (0..m)
         .map(|i| {

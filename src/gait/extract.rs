@@ -125,21 +125,35 @@ pub struct Analysis {
     pub notes: Vec<String>,
 }
 
+/// What a capture lacks for its gait cycles to be found.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    /// A joint centre cannot be placed (the roles it needs are missing).
+    #[error(transparent)]
+    Centres(#[from] super::centres::CentreError),
+    /// No vertical can be read from the data.
+    #[error("cannot find the vertical (no ASIS and ankle markers measured together)")]
+    NoVertical,
+    /// Events are asked from the file, and it has none.
+    #[error("the file has no Foot Strike / Foot Off events (try --events auto)")]
+    NoEvents,
+}
+
 /// The cycles of a decoded capture `g` (joint centres, vertical, events,
 /// cycles), those skipped, and where the events came from; the error says
 /// what the capture lacks.
-pub fn analyse(g: &super::GaitInput, o: &ExtractOptions) -> Result<Analysis, String> {
-    let jc = joint_centres(g, o.hip).map_err(|e| e.to_string())?;
+pub fn analyse(g: &super::GaitInput, o: &ExtractOptions) -> Result<Analysis, AnalysisError> {
+    let jc = joint_centres(g, o.hip)?;
     let vertical = o
         .vertical
         .or_else(|| find_vertical(g))
-        .ok_or("cannot find the vertical (no ASIS and ankle markers measured together)")?;
+        .ok_or(AnalysisError::NoVertical)?;
     let (events, source) = match (o.events, g.events.is_empty()) {
         (EventSource::Auto, _) | (EventSource::Default, true) => {
             (detect_events(g, vertical.up()), "auto")
         }
         (EventSource::File, true) => {
-            return Err("the file has no Foot Strike / Foot Off events (try --events auto)".into());
+            return Err(AnalysisError::NoEvents);
         }
         (EventSource::File, false) => (g.events.clone(), "file"),
         (EventSource::Default, false) => {
@@ -349,9 +363,9 @@ pub fn extract_capture(
         events_source: source,
         events,
         notes,
-    } = analyse(&g, o).map_err(|message| ExtractError::Capture {
+    } = analyse(&g, o).map_err(|e| ExtractError::Capture {
         path: path.display().to_string(),
-        message,
+        message: e.to_string(),
     })?;
     for n in notes {
         out.warnings.push(format!("{}: {n}", path.display()));
