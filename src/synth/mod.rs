@@ -3,6 +3,7 @@
 //! tasks (`ik/`). Interpolation from the database, timing by the speed
 //! profile and the metrics follow (issue 7).
 
+pub mod centres;
 pub mod ik;
 pub mod interpolate;
 pub mod metrics;

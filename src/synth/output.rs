@@ -1,10 +1,12 @@
 //! The files of `poulaine synth`: `angles.parquet` and `angles.csv`,
 //! `poulaine.parquet`, `metrics.json`, `motion.c3d` (joint centres as
-//! markers) and `motion.mot` (OpenSim's motion format). Each appears whole
-//! or not at all.
+//! markers), `motion.mot` (OpenSim's motion format) and `motion.trc` (the
+//! joint centres as an OpenSim marker file). Each appears whole or not at
+//! all.
 
 use std::path::Path;
 
+use super::centres::joint_centres;
 use super::ik::{DOF, DOF_NAMES, Data, Model, effectors_of, forward_kinematics};
 use super::walk::Walk;
 use crate::tables::{Table, Values};
@@ -134,31 +136,20 @@ pub fn motion_mot(walk: &Walk) -> String {
     s
 }
 
-/// Marker labels of `motion.c3d`.
-pub const MARKERS: [&str; 7] = ["PELC", "LHJC", "LKJC", "LAJC", "RHJC", "RKJC", "RAJC"];
+/// Marker labels of `motion.c3d` and `motion.trc`.
+pub const MARKERS: [&str; 7] = super::centres::MARKERS;
 
 /// `motion.c3d`: the pelvis centre and the hip, knee and ankle joint
 /// centres as markers, mm, in F advanced along x at `speed_mm_s` (so a
 /// viewer shows the walk moving forward).
 pub fn motion_c3d(model: &Model, walk: &Walk, speed_mm_s: f64) -> crate::c3d::C3d {
-    let n = walk.angles.len();
+    let centres = joint_centres(model, walk, speed_mm_s);
+    let n = centres.points.len();
     let count = MARKERS.len();
     let mut values = Vec::with_capacity(n * count * 4);
-    let mut d = Data::default();
-    for (i, q) in walk.angles.iter().enumerate() {
-        forward_kinematics(model, &mut d, q);
-        let dx = speed_mm_s * i as f64 / walk.rate;
-        let pts = [
-            nalgebra::Vector3::zeros(),
-            d.hips[0],
-            d.knees[0],
-            d.ankles[0],
-            d.hips[1],
-            d.knees[1],
-            d.ankles[1],
-        ];
-        for p in pts {
-            values.extend([(p.x + dx) as f32, p.y as f32, p.z as f32, 0.0]);
+    for frame in &centres.points {
+        for p in frame {
+            values.extend([p.x as f32, p.y as f32, p.z as f32, 0.0]);
         }
     }
     let points = crate::c3d::Points {
@@ -175,6 +166,45 @@ pub fn motion_c3d(model: &Model, walk: &Walk, speed_mm_s: f64) -> crate::c3d::C3
     )
 }
 
+/// `motion.trc`: the points of `motion.c3d` (same frames, same advance
+/// along x at `speed_mm_s`) as an OpenSim marker file, so that an OpenSim
+/// model's own inverse kinematics can be driven by the synthesis.
+///
+/// Axes: OpenSim's ground is Y-up, F is Z-up, and OpenSim's IK reads a
+/// TRC's coordinates as they are; so they are written in OpenSim's axes,
+/// rotated exactly: X = x (forward), Y = z (up), Z = −y (to the right),
+/// a rotation of −90° about x, the frame still right-handed. Units mm,
+/// the rate written in full (a synthesis's rate need not be round),
+/// frame numbers from 1, time from 0, tab-separated.
+pub fn motion_trc(model: &Model, walk: &Walk, speed_mm_s: f64) -> String {
+    let centres = joint_centres(model, walk, speed_mm_s);
+    let n = centres.points.len();
+    let rate = walk.rate;
+    let mut s = format!(
+        "PathFileType\t4\t(X/Y/Z)\tmotion.trc\n\
+         DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n\
+         {rate}\t{rate}\t{n}\t{}\tmm\t{rate}\t1\t{n}\nFrame#\tTime",
+        MARKERS.len()
+    );
+    for m in MARKERS {
+        s.push_str(&format!("\t{m}\t\t"));
+    }
+    s.push_str("\n\t");
+    for k in 1..=MARKERS.len() {
+        s.push_str(&format!("\tX{k}\tY{k}\tZ{k}"));
+    }
+    s.push('\n');
+    for (i, frame) in centres.points.iter().enumerate() {
+        s.push_str(&format!("{}\t{:.6}", i + 1, i as f64 / rate));
+        for p in frame {
+            // + 0.0: a y of 0 is written 0, not −0.
+            s.push_str(&format!("\t{:.6}\t{:.6}\t{:.6}", p.x, p.z, -p.y + 0.0));
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// Writes `text` to `dir/name` atomically.
 pub fn write_text(dir: &Path, name: &str, text: &str) -> Result<(), OutputError> {
     let p = dir.join(name);
@@ -182,7 +212,8 @@ pub fn write_text(dir: &Path, name: &str, text: &str) -> Result<(), OutputError>
 }
 
 /// Writes every output of `walk` into `dir` (created): the tables, the
-/// CSV, the OpenSim motion, the C3D and `metrics.json` (`metrics`).
+/// CSV, the OpenSim motion and markers, the C3D and `metrics.json`
+/// (`metrics`).
 pub fn write_all(
     dir: &Path,
     model: &Model,
@@ -198,6 +229,7 @@ pub fn write_all(
     crate::tables::write_parquet(&poulaine_table(model, walk), &p).map_err(|e| fail(&p, e))?;
     write_text(dir, "angles.csv", &angles_csv(walk))?;
     write_text(dir, "motion.mot", &motion_mot(walk))?;
+    write_text(dir, "motion.trc", &motion_trc(model, walk, speed_mm_s))?;
     let c = motion_c3d(model, walk, speed_mm_s);
     let p = dir.join("motion.c3d");
     crate::c3d::write_file(&c, &p, crate::c3d::Storage::Float).map_err(|e| fail(&p, e))?;

@@ -12,6 +12,10 @@
 //! by relative paths: the tables record each capture's path as given, so
 //! the digests hold in any checkout (CI's clone included).
 //!
+//! Outputs added since (`tests/golden/added.txt`, each with the issue that
+//! added it) are not reported as new; the recorded files still are all
+//! compared.
+//!
 //! `POULAINE_GOLDEN_RECORD=1 cargo test golden` rewrites
 //! `tests/golden/*.sha256`: only ever with the reference behaviour, and
 //! said in its commit message. `POULAINE_GOLDEN_BIN` runs another binary
@@ -111,6 +115,19 @@ fn is_timestamp(b: &[u8]) -> bool {
         && b[19] == b'Z'
 }
 
+/// The outputs added after the recording (`tests/golden/added.txt`, `#`
+/// lines are comments): new files the comparison does not report.
+fn added() -> std::collections::BTreeSet<String> {
+    let file = root().join("tests/golden/added.txt");
+    std::fs::read_to_string(&file)
+        .unwrap_or_else(|e| panic!("{}: {e}", file.display()))
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(str::to_string)
+        .collect()
+}
+
 /// Compares `dir`'s digests with `tests/golden/<name>.sha256`, or records
 /// them when `POULAINE_GOLDEN_RECORD` is set.
 fn check(name: &str, dir: &Path) {
@@ -141,7 +158,11 @@ fn check(name: &str, dir: &Path) {
             _ => {}
         }
     }
-    for path in now.keys().filter(|p| !recorded.contains_key(*p)) {
+    let added = added();
+    for path in now
+        .keys()
+        .filter(|p| !recorded.contains_key(*p) && !added.contains(*p))
+    {
         differ.push(format!("new: {path}"));
     }
     assert!(

@@ -827,3 +827,115 @@ fn the_normative_bands_hold_an_upright_walker_and_not_a_crouched_one() {
     let (knee, hip) = inside("S04_W2.json");
     assert!(knee < 0.3 && hip < 0.5, "crouched: knee {knee}, hip {hip}");
 }
+
+/// `motion.trc` read back as an OpenSim reader would, by this test's own
+/// parsing: the header's counts match the rows, the marker names are
+/// unique, every value is finite, and on every frame the hip–knee and
+/// knee–ankle distances are the femur and tibia given to `synth` (a
+/// physical check of the points, whatever the axes).
+#[test]
+fn motion_trc_holds_the_joint_centres_of_the_skeleton_asked_for() {
+    let db = database("trc");
+    let out = tmp("synth-trc");
+    let o = subject_3(&db, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let frames = m["frames"].as_u64().unwrap() as usize;
+    let rate = m["rate_hz"].as_f64().unwrap();
+    let text = std::fs::read_to_string(out.join("motion.trc")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "PathFileType\t4\t(X/Y/Z)\tmotion.trc");
+    let keys: Vec<&str> = lines[1].split('\t').collect();
+    let values: Vec<&str> = lines[2].split('\t').collect();
+    assert_eq!(
+        keys,
+        [
+            "DataRate",
+            "CameraRate",
+            "NumFrames",
+            "NumMarkers",
+            "Units",
+            "OrigDataRate",
+            "OrigDataStartFrame",
+            "OrigNumFrames"
+        ]
+    );
+    assert_eq!(values.len(), keys.len(), "{}", lines[2]);
+    let header: std::collections::HashMap<&str, &str> =
+        keys.iter().copied().zip(values.iter().copied()).collect();
+    let num = |k: &str| header[k].parse::<f64>().unwrap();
+    // metrics.json's rate and the walk's may differ in their last bit.
+    assert!((num("DataRate") - rate).abs() < 1e-9 * rate);
+    assert!((num("CameraRate") - rate).abs() < 1e-9 * rate);
+    assert_eq!(header["Units"], "mm");
+    let n_frames = num("NumFrames") as usize;
+    let n_markers = num("NumMarkers") as usize;
+    assert_eq!(n_frames, frames);
+    assert_eq!(num("OrigNumFrames") as usize, frames);
+    assert_eq!(num("OrigDataStartFrame"), 1.0);
+    // The names row: Frame#, Time, then each name followed by two empty
+    // cells (its Y and Z columns).
+    let names_row: Vec<&str> = lines[3].split('\t').collect();
+    assert_eq!(&names_row[..2], ["Frame#", "Time"]);
+    let names: Vec<&str> = names_row[2..]
+        .iter()
+        .copied()
+        .filter(|c| !c.is_empty())
+        .collect();
+    assert_eq!(names.len(), n_markers, "{}", lines[3]);
+    let unique: std::collections::HashSet<&str> = names.iter().copied().collect();
+    assert_eq!(unique.len(), names.len(), "names not unique: {names:?}");
+    let axes: Vec<&str> = lines[4].split('\t').collect();
+    assert_eq!(axes.len(), 2 + 3 * n_markers);
+    for k in 0..n_markers {
+        assert_eq!(
+            &axes[2 + 3 * k..5 + 3 * k],
+            [
+                format!("X{}", k + 1),
+                format!("Y{}", k + 1),
+                format!("Z{}", k + 1)
+            ]
+        );
+    }
+    let rows = &lines[5..];
+    assert_eq!(rows.len(), n_frames, "NumFrames against the data rows");
+    let at = |name: &str| names.iter().position(|n| *n == name).unwrap();
+    let femur = 479.0;
+    let tibia = 458.0;
+    for (i, row) in rows.iter().enumerate() {
+        let cells: Vec<f64> = row.split('\t').map(|c| c.parse().unwrap()).collect();
+        assert_eq!(cells.len(), 2 + 3 * n_markers, "row {}", i + 1);
+        assert!(cells.iter().all(|v| v.is_finite()), "row {}", i + 1);
+        assert_eq!(cells[0], (i + 1) as f64);
+        assert!((cells[1] - i as f64 / rate).abs() < 1e-6);
+        let p = |name: &str| {
+            let k = 2 + 3 * at(name);
+            [cells[k], cells[k + 1], cells[k + 2]]
+        };
+        let dist = |a: [f64; 3], b: [f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        for side in ["L", "R"] {
+            let (h, k, a) = (
+                p(&format!("{side}HJC")),
+                p(&format!("{side}KJC")),
+                p(&format!("{side}AJC")),
+            );
+            assert!(
+                (dist(h, k) - femur).abs() < 0.1,
+                "row {}: {side} femur",
+                i + 1
+            );
+            assert!(
+                (dist(k, a) - tibia).abs() < 0.1,
+                "row {}: {side} tibia",
+                i + 1
+            );
+            // OpenSim's Y is up: the hip is above the ankle.
+            assert!(h[1] > a[1], "row {}: {side} hip not above the ankle", i + 1);
+        }
+        // Z is to the right: the left hip has the smaller Z.
+        assert!(p("LHJC")[2] < p("RHJC")[2], "row {}", i + 1);
+    }
+}
