@@ -523,6 +523,7 @@ pub fn run(
         let dir = out.join("synth").join(name);
         let s = crate::synth::synthesise(&db, &request, &dir)?;
         crate::plot::angles::draw_synthesis(&dir, &s.walk, &request.species)?;
+        crate::plot::walk::draw_synthesis_walk(&dir, &s.model, &s.walk, s.speed_mm_s)?;
         let m = &s.report;
         let limits = if m.limits_respected {
             "respected"

@@ -40,6 +40,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let store = poulaine::db::Db::at(&walk.db);
     let s = poulaine::synth::synthesise(&store, &request, &output)?;
     poulaine::plot::angles::draw_synthesis(&output, &s.walk, &request.species)?;
+    poulaine::plot::walk::draw_synthesis_walk(&output, &s.model, &s.walk, s.speed_mm_s)?;
     let m = &s.report;
     for w in &m.warnings {
         eprintln!("warning: {w}");

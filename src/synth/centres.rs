@@ -1,7 +1,7 @@
 //! The joint centres of a synthesised walk per frame, by forward
-//! kinematics: the points `motion.c3d` and `motion.trc` hold and the walk
+//! kinematics (the points `motion.c3d` and `motion.trc` hold and the walk
 //! figures draw, computed in one place so that every output shows the
-//! same skeleton.
+//! same skeleton), and each leg's stance or swing per frame.
 
 use nalgebra::Vector3;
 
@@ -61,4 +61,49 @@ pub fn joint_centres(model: &Model, walk: &Walk, speed_mm_s: f64) -> JointCentre
         rate: walk.rate,
         points,
     }
+}
+
+/// Each leg's phase per frame of `walk`, `[left, right]`, true in stance.
+///
+/// The rule: a leg is in stance from its ankle target's farthest-forward
+/// frame of the cycle (P2, the foot strike of
+/// [`super::walk::foot_strike_frame`]) to its farthest-back frame (P4,
+/// taken as the foot off), P4 excluded, and in swing from P4 to P2: in F
+/// the stance ankle moves backward, the swing ankle forward. The chain has
+/// no foot, so this is the poulaine's own phasing, not a contact
+/// detected on a ground.
+pub fn stance(walk: &Walk) -> Vec<[bool; 2]> {
+    let n = walk.frames_per_cycle.min(walk.targets.len());
+    if n == 0 {
+        return vec![[false; 2]; walk.targets.len()];
+    }
+    let extreme = |side: usize, forward: bool| {
+        walk.targets
+            .iter()
+            .take(n)
+            .enumerate()
+            .max_by(|a, b| {
+                let (x, y) = (a.1[3 * side], b.1[3 * side]);
+                if forward {
+                    x.total_cmp(&y)
+                } else {
+                    y.total_cmp(&x)
+                }
+            })
+            .map_or(0, |(i, _)| i)
+    };
+    let phases: Vec<[usize; 2]> = (0..2)
+        .map(|s| [extreme(s, true), extreme(s, false)])
+        .collect();
+    (0..walk.targets.len())
+        .map(|f| {
+            let mut on = [false; 2];
+            for (s, [strike, off]) in phases.iter().enumerate() {
+                // Frames since the strike, around the cycle.
+                let since = (f % n + n - strike) % n;
+                on[s] = since < (off + n - strike) % n;
+            }
+            on
+        })
+        .collect()
 }

@@ -292,6 +292,13 @@ fn synth_writes_every_output_and_meets_its_targets() {
             .unwrap()
             .contains("<svg")
     );
+    // The strobe of the first cycle: a pose about every twelfth of it,
+    // each with one pelvis dot in each of its two panels.
+    let walk = std::fs::read_to_string(out.join("walk.svg")).unwrap();
+    assert!(walk.starts_with("<svg"));
+    let step = (per_cycle / 12).max(1);
+    let poses = per_cycle.div_ceil(step);
+    assert_eq!(walk.matches("<circle").count(), 2 * poses);
     // Bad input: an empty database, an impossible pace, a bad posture.
     let empty = tmp("synth-empty");
     assert!(
