@@ -9,7 +9,8 @@ use std::path::Path;
 use super::centres::joint_centres;
 use super::ik::{DOF, DOF_NAMES, Data, Model, effectors_of, forward_kinematics};
 use super::walk::Walk;
-use crate::tables::{Table, Values};
+use crate::tables::Table;
+use crate::tables::rows::{AngleRow, SynthPoulaineRow};
 
 /// Why the outputs could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -30,60 +31,53 @@ fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
 
 /// The `angles` table of `walk`.
 pub fn angles_table(walk: &Walk) -> Table {
-    let n = walk.angles.len();
-    let mut columns: Vec<(&'static str, Values)> = vec![
-        ("frame", Values::I64((0..n as i64).collect())),
-        (
-            "time_s",
-            Values::F64((0..n).map(|i| i as f64 / walk.rate).collect()),
-        ),
-    ];
-    for (k, name) in DOF_NAMES.iter().enumerate() {
-        columns.push((
-            name,
-            Values::F64(walk.angles.iter().map(|q| q[k]).collect()),
-        ));
-    }
-    Table {
-        name: "angles",
-        columns,
-    }
+    AngleRow::encode(
+        walk.angles
+            .iter()
+            .enumerate()
+            .map(|(i, q)| AngleRow {
+                frame: i as i64,
+                time_s: i as f64 / walk.rate,
+                pelvis_tilt: q[0],
+                pelvis_obliquity: q[1],
+                pelvis_rotation: q[2],
+                hip_flexion_l: q[3],
+                hip_adduction_l: q[4],
+                hip_rotation_l: q[5],
+                knee_angle_l: q[6],
+                hip_flexion_r: q[7],
+                hip_adduction_r: q[8],
+                hip_rotation_r: q[9],
+                knee_angle_r: q[10],
+            })
+            .collect(),
+    )
 }
 
 /// The `synth_poulaine` table of `walk` (targets and the solved ankles'
 /// distance to them).
 pub fn poulaine_table(model: &Model, walk: &Walk) -> Table {
     let mut d = Data::default();
-    let (mut frame, mut time, mut side) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut x, mut y, mut z, mut err) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut rows = Vec::with_capacity(2 * walk.angles.len());
     for (i, (t, q)) in walk.targets.iter().zip(&walk.angles).enumerate() {
         forward_kinematics(model, &mut d, q);
         let got = effectors_of(&d);
         for s in 0..2 {
-            frame.push(i as i64);
-            time.push(i as f64 / walk.rate);
-            side.push(if s == 0 { "L" } else { "R" }.to_string());
-            x.push(t[3 * s]);
-            y.push(t[3 * s + 1]);
-            z.push(t[3 * s + 2]);
             let e: f64 = (0..3)
                 .map(|k| (got[3 * s + k] - t[3 * s + k]).powi(2))
                 .sum();
-            err.push(e.sqrt());
+            rows.push(SynthPoulaineRow {
+                frame: i as i64,
+                time_s: i as f64 / walk.rate,
+                side: if s == 0 { "L" } else { "R" }.to_string(),
+                x_mm: t[3 * s],
+                y_mm: t[3 * s + 1],
+                z_mm: t[3 * s + 2],
+                error_mm: e.sqrt(),
+            });
         }
     }
-    Table {
-        name: "synth_poulaine",
-        columns: vec![
-            ("frame", Values::I64(frame)),
-            ("time_s", Values::F64(time)),
-            ("side", Values::Str(side)),
-            ("x_mm", Values::F64(x)),
-            ("y_mm", Values::F64(y)),
-            ("z_mm", Values::F64(z)),
-            ("error_mm", Values::F64(err)),
-        ],
-    }
+    SynthPoulaineRow::encode(rows)
 }
 
 /// `angles.csv`: time, then the 11 DOF in radians.

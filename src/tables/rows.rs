@@ -735,6 +735,59 @@ row! {
     }
 }
 
+row! {
+    /// One frame of a synthesised walk's joint angles (`angles`), radians.
+    AngleRow = "angles" {
+        /// Frame, from 0.
+        frame: i64,
+        /// Time, s.
+        time_s: f64,
+        /// Pelvis tilt.
+        pelvis_tilt: f64,
+        /// Pelvis obliquity.
+        pelvis_obliquity: f64,
+        /// Pelvis rotation.
+        pelvis_rotation: f64,
+        /// Left hip flexion.
+        hip_flexion_l: f64,
+        /// Left hip adduction.
+        hip_adduction_l: f64,
+        /// Left hip rotation.
+        hip_rotation_l: f64,
+        /// Left knee angle.
+        knee_angle_l: f64,
+        /// Right hip flexion.
+        hip_flexion_r: f64,
+        /// Right hip adduction.
+        hip_adduction_r: f64,
+        /// Right hip rotation.
+        hip_rotation_r: f64,
+        /// Right knee angle.
+        knee_angle_r: f64,
+    }
+}
+
+row! {
+    /// One ankle target of a synthesised walk and the solved ankle's
+    /// distance to it (`synth_poulaine`).
+    SynthPoulaineRow = "synth_poulaine" {
+        /// Frame, from 0.
+        frame: i64,
+        /// Time, s.
+        time_s: f64,
+        /// "L" or "R".
+        side: String,
+        /// Target, mm in F.
+        x_mm: f64,
+        /// Target, mm in F.
+        y_mm: f64,
+        /// Target, mm in F.
+        z_mm: f64,
+        /// Distance of the solved ankle to the target, mm.
+        error_mm: f64,
+    }
+}
+
 /// The rows of the tables that hold a trial's rows (`trials`, `cycles`,
 /// `walks`, `poulaines`, `models`): the trial each row belongs to, for
 /// the store's replacement and de-duplication of whole captures.
@@ -847,6 +900,8 @@ mod tests {
             (MarkerRow::TABLE, MarkerRow::COLUMNS),
             (EventRow::TABLE, EventRow::COLUMNS),
             (SweepTableRow::TABLE, SweepTableRow::COLUMNS),
+            (AngleRow::TABLE, AngleRow::COLUMNS),
+            (SynthPoulaineRow::TABLE, SynthPoulaineRow::COLUMNS),
         ] {
             let s = crate::tables::schema(table).unwrap();
             let want: Vec<(String, String, bool)> = s
