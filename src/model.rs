@@ -3,7 +3,7 @@
 //! with parameter correction) and its dimensionless speed curves
 //! ([`model_walk`], [`model_extracted`]), then the tables over all walks of a
 //! version: the speed profiles ([`speed_profile_table`]) and the subjects
-//! ([`subjects_table`]). Plain data in and out: typed rows
+//! ([`subjects_of`]). Plain data in and out: typed rows
 //! ([`crate::tables::rows`]) and [`WalkModel`]s; the store only stores
 //! what this stage made.
 
@@ -61,17 +61,6 @@ pub fn loop_order(idx: [usize; 4], n: usize) -> Option<[usize; 4]> {
 }
 
 pub use crate::tables::rows::{order_name, parse_order};
-
-/// The loop of row `i` of a `models` table, in its loop order.
-pub fn loop_of(models: &Frame, i: usize) -> Result<crate::curve::HermiteLoop, ReadError> {
-    let rows = crate::tables::rows::ModelRow::decode(models)?;
-    rows.get(i)
-        .ok_or_else(|| ReadError {
-            source_name: "table models".into(),
-            message: format!("no row {i} ({} rows)", rows.len()),
-        })?
-        .hermite_loop()
-}
 
 /// The samples (in F, mm, in time order) of every walk of `poulaines`,
 /// by walk id.
@@ -310,11 +299,6 @@ impl WalkModel {
     }
 }
 
-/// The `models` table of `models`.
-pub fn models_table(models: &[WalkModel]) -> Table {
-    ModelRow::encode(models.iter().map(WalkModel::row).collect())
-}
-
 /// A walk's speed curves, with its id and whether its loop is in the
 /// paper's order (its segments then match the per-segment profiles').
 #[derive(Clone, Debug)]
@@ -343,14 +327,6 @@ impl WalkModel {
             },
         }
     }
-}
-
-/// The speed curves of every row of a `models` table.
-pub fn profiles_of(models: &Frame) -> Result<Vec<WalkProfile>, ReadError> {
-    Ok(ModelRow::decode(models)?
-        .into_iter()
-        .map(WalkProfile::of)
-        .collect())
 }
 
 impl WalkProfile {
@@ -512,20 +488,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     } else {
         (v[n / 2 - 1] + v[n / 2]) / 2.0
     }
-}
-
-/// The `subjects` table from all `trials` and `walks` of a version, the
-/// subject of each trial id given by `subject_of`.
-pub fn subjects_table(
-    trials: &Frame,
-    walks: &Frame,
-    subject_of: &HashMap<String, String>,
-) -> Result<Table, ReadError> {
-    Ok(SubjectRow::encode(subjects_of(
-        &TrialRow::decode(trials)?,
-        &WalkRow::decode(walks)?,
-        subject_of,
-    )))
 }
 
 /// One row per subject of `trials` and `walks` (the subject of each trial

@@ -139,7 +139,11 @@ pub fn commit(
         .into_iter()
         .filter(|c| subject_of_new.contains_key(&c.trial))
         .collect();
-    let cycles_of = |trial: &str| new_cycles.iter().filter(|c| c.trial == trial).count();
+    // Cycles and walks per new trial, for the sources' no-walk reasons.
+    let mut cycles_of: HashMap<String, usize> = HashMap::new();
+    for c in &new_cycles {
+        *cycles_of.entry(c.trial.clone()).or_default() += 1;
+    }
     let mut walks_of: HashMap<String, usize> = HashMap::new();
 
     // Each subject's rows, one part per table.
@@ -159,7 +163,7 @@ pub fn commit(
             .push(t.clone());
     }
     let mut new_models: Vec<WalkModel> = Vec::new();
-    for c in &new_cycles {
+    for c in new_cycles {
         let walk = c.walk_id();
         if let Some(m) = models.remove(&walk) {
             *walks_of.entry(c.trial.clone()).or_default() += 1;
@@ -167,7 +171,7 @@ pub fn commit(
                 .entry(subject_of_new[&c.trial].clone())
                 .or_default();
             rows.models.push(m.row());
-            rows.walks.push(c.clone().into_walk(walk));
+            rows.walks.push(c.into_walk(walk));
             new_models.push(m);
         }
     }
@@ -310,14 +314,12 @@ pub fn commit(
     // Every new capture gives walks or says why it gave none.
     for t in &new_trials {
         let no_walk = (walks_of.get(&t.trial).copied().unwrap_or(0) == 0).then(|| {
-            input
-                .no_walks
-                .get(&t.trial)
-                .cloned()
-                .unwrap_or_else(|| match cycles_of(&t.trial) {
+            input.no_walks.get(&t.trial).cloned().unwrap_or_else(|| {
+                match cycles_of.get(&t.trial).copied().unwrap_or(0) {
                     0 => "no cycle was extracted from it".to_string(),
                     n => format!("none of its {n} cycles could be modelled (the notes say why)"),
-                })
+                }
+            })
         });
         if let Some(why) = &no_walk {
             out.no_walks.push((t.path.clone(), why.clone()));

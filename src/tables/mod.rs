@@ -166,23 +166,6 @@ impl Values {
         true
     }
 
-    /// The rows at `rows`, in that order.
-    pub fn take(&self, rows: &[usize]) -> Values {
-        fn pick<T: Clone>(v: &[T], rows: &[usize]) -> Vec<T> {
-            rows.iter().map(|&i| v[i].clone()).collect()
-        }
-        match self {
-            Values::Str(v) => Values::Str(pick(v, rows)),
-            Values::OptStr(v) => Values::OptStr(pick(v, rows)),
-            Values::F64(v) => Values::F64(pick(v, rows)),
-            Values::OptF64(v) => Values::OptF64(pick(v, rows)),
-            Values::I64(v) => Values::I64(pick(v, rows)),
-            Values::Bool(v) => Values::Bool(pick(v, rows)),
-            Values::ListF64(v) => Values::ListF64(pick(v, rows)),
-            Values::ListStr(v) => Values::ListStr(pick(v, rows)),
-        }
-    }
-
     fn dtype(&self) -> (&'static str, bool) {
         match self {
             Values::Str(_) => ("string", false),
@@ -589,18 +572,6 @@ impl Frame {
             }
         }
         Ok(())
-    }
-
-    /// The rows at `rows`, in that order.
-    pub fn take(&self, rows: &[usize]) -> Frame {
-        Frame {
-            name: self.name.clone(),
-            columns: self
-                .columns
-                .iter()
-                .map(|(n, v)| (n.clone(), v.take(rows)))
-                .collect(),
-        }
     }
 
     /// The table as Parquet bytes, after checking it against its schema
