@@ -35,7 +35,7 @@ pub fn init_if_absent(root: &Path) -> Result<(Db, bool), DbError> {
     if db.exists() {
         return Ok((db, false));
     }
-    db.refuse_lost_current()?;
+    db.refuse_lost_current_locked()?;
     let m = Manifest {
         format: FORMAT.into(),
         format_version: FORMAT_VERSION,

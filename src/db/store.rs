@@ -119,7 +119,22 @@ impl Db {
     /// An error unless `root` is free for a new database: a folder whose
     /// `CURRENT` is lost but which holds versions is a database, never to
     /// be created again over its history.
+    ///
+    /// A folder that looks so may instead be a database another writer is
+    /// creating right now (its first manifest written, `CURRENT` not yet):
+    /// the verdict is taken again under the writers' lock, once that writer
+    /// is done. Call `refuse_lost_current_locked` when holding the
+    /// lock already.
     pub fn refuse_lost_current(&self) -> Result<(), DbError> {
+        if self.refuse_lost_current_locked().is_ok() {
+            return Ok(());
+        }
+        let _lock = self.lock()?;
+        self.refuse_lost_current_locked()
+    }
+
+    /// [`Db::refuse_lost_current`] for a caller holding the writers' lock.
+    pub(crate) fn refuse_lost_current_locked(&self) -> Result<(), DbError> {
         match (self.exists(), self.last_manifest()) {
             (false, Some(last)) => Err(self.err(format!(
                 "CURRENT is missing, but versions/ holds manifests up to {} (versions/{}): \
@@ -327,5 +342,41 @@ impl Db {
             });
         }
         Ok(bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A database being created by another writer (its first manifest
+    /// written, CURRENT not yet) is waited for under the lock, not taken
+    /// for one whose CURRENT was lost; a lost CURRENT is still refused.
+    #[test]
+    fn a_database_being_created_is_not_taken_for_a_lost_one() {
+        let root = std::env::temp_dir().join(format!("poulaine-lost-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let made = crate::db::init(&root).unwrap();
+        let current = root.join("CURRENT");
+        let kept = std::fs::read(&current).unwrap();
+        std::fs::remove_file(&current).unwrap();
+        // CURRENT lost, nobody writing: refused.
+        assert!(made.refuse_lost_current().is_err());
+        // A writer holds the lock and puts CURRENT back a moment later.
+        let (tx, rx) = std::sync::mpsc::channel();
+        let writer = {
+            let (db, current, kept) = (Db::at(&root), current.clone(), kept.clone());
+            std::thread::spawn(move || {
+                let lock = db.lock().unwrap();
+                tx.send(()).unwrap();
+                std::thread::sleep(std::time::Duration::from_millis(300));
+                std::fs::write(&current, &kept).unwrap();
+                drop(lock);
+            })
+        };
+        rx.recv().unwrap();
+        assert!(Db::at(&root).refuse_lost_current().is_ok());
+        writer.join().unwrap();
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }
