@@ -25,6 +25,7 @@ pub mod parallel;
 pub mod pipeline;
 pub mod plot;
 pub mod profile;
+pub mod regression;
 pub mod report;
 pub mod rng;
 pub mod rotation;

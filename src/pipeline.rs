@@ -421,7 +421,15 @@ pub fn run(
         "timing.svg".into(),
     )]));
 
-    let methods = [Method::Nearest, Method::Knn(4)];
+    use crate::validate::Configuration;
+    let methods = [
+        Configuration::PAPER,
+        Configuration {
+            method: Method::Knn(4),
+            timing: crate::synth::timing::Timing::Paper,
+        },
+        Configuration::DEFAULT,
+    ];
     progress(Progress::Stage(
         "leave-one-out validation",
         (walks.iter().filter(|w| w.step_length_mm.is_some()).count() * methods.len()) as u64,
@@ -452,15 +460,16 @@ pub fn run(
     let mut rows = Vec::new();
     for m in &v.summary {
         summary.push(format!(
-            "validation, {}: poulaine RMS {:.1} mm mean, {:.1} mm max{}",
+            "validation, {} ({} timing): poulaine RMS {:.1} mm mean, {:.1} mm max{}",
             m.method,
+            m.timing,
             m.poulaine_rms_mm_mean,
             m.poulaine_rms_mm_max,
             m.angle_rms_deg_mean
                 .map_or(String::new(), |a| format!(", hip and knee {a:.1}° RMS"))
         ));
         rows.push(vec![
-            m.method.clone(),
+            format!("{}, {} timing", m.method, m.timing),
             m.walks.to_string(),
             format!("{:.1}", m.poulaine_rms_mm_mean),
             format!("{:.1}", m.poulaine_rms_mm_max),
@@ -517,6 +526,7 @@ pub fn run(
             hip_width_mm: None,
             pace: Pace::FromDatabase,
             method: Method::Nearest,
+            timing: crate::synth::timing::Timing::Paper,
             cycles: 1,
             rate: 100.0,
         };

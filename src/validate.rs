@@ -17,7 +17,7 @@ use crate::db::{Db, DbError, read_table};
 use crate::model;
 use crate::profile;
 use crate::synth::interpolate::{self, Hypotheses, Method, Posture, StoredWalk};
-use crate::synth::timing::timed_loop;
+use crate::synth::timing::{Timing, TimingPlan, predict_segment_timing, timed_loop};
 use crate::tables::rows::{ModelRow, TrialRow};
 
 /// One walk left out and synthesised back.
@@ -53,6 +53,13 @@ pub struct WalkValidation {
     pub angle_reference: Option<String>,
     /// The walks that gave x, y and z.
     pub sources: [Vec<String>; 3],
+    /// How the synthesis was timed: "paper" or "segments".
+    pub timing: String,
+    /// The scatter no method can beat: RMS distance between this walk's
+    /// captured poulaine and the mean of the other walks of its trial
+    /// (either side, right ones mirrored), sample by sample in t* from
+    /// P1, mm (None for a trial's only walk).
+    pub scatter_rms_mm: Option<f64>,
 }
 
 /// Per method: means and maxima over the walks.
@@ -74,6 +81,16 @@ pub struct Summary {
     pub angle_rms_deg_mean: Option<f64>,
     /// Mean of `angle_rms_all_deg` over the walks with a truth.
     pub angle_rms_all_deg_mean: Option<f64>,
+    /// "paper" or "segments".
+    pub timing: String,
+    /// Walks whose trial has another walk (those with a scatter).
+    pub scatter_walks: usize,
+    /// Mean of `scatter_rms_mm` over them.
+    pub scatter_rms_mm_mean: Option<f64>,
+    /// Mean `poulaine_rms_mm` over the same walks, divided by
+    /// `scatter_rms_mm_mean`: how far the synthesis is from the floor of a
+    /// capture's own cycle-to-cycle scatter (1 is the floor).
+    pub poulaine_over_scatter: Option<f64>,
 }
 
 /// What `validate` found.
@@ -115,6 +132,30 @@ pub struct ValidateOptions {
     /// mean posture as the rest posture (issue 7's "rest posture the
     /// walker was made with"), instead of the species file's.
     pub rest_from_truth: bool,
+}
+
+/// One way of synthesising a walk a validation measures: an
+/// interpolation method and a timing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Configuration {
+    /// Interpolation.
+    pub method: Method,
+    /// Timing.
+    pub timing: Timing,
+}
+
+impl Configuration {
+    /// The paper's method: the nearest walk per axis, the mean profile.
+    pub const PAPER: Configuration = Configuration {
+        method: Method::Nearest,
+        timing: Timing::Paper,
+    };
+    /// The default since issue 19: the regression over the database, the
+    /// per-segment timing.
+    pub const DEFAULT: Configuration = Configuration {
+        method: Method::Regression,
+        timing: Timing::Segments,
+    };
 }
 
 fn mean_profile_without(pool: &[&StoredWalk]) -> Option<Vec<f64>> {
@@ -164,6 +205,51 @@ fn rms_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
         .sum::<f64>()
         / n as f64)
         .sqrt()
+}
+
+/// `cycle` (closed, from P1) resampled at `n` instants t* = i / n of its
+/// own period, linearly between samples.
+fn resample_cycle(cycle: &[[f64; 3]], n: usize) -> Vec<[f64; 3]> {
+    let m = cycle.len();
+    (0..n)
+        .map(|i| {
+            let x = i as f64 * m as f64 / n as f64;
+            let j = (x.floor() as usize).min(m - 1);
+            let f = x - j as f64;
+            let (a, b) = (&cycle[j], &cycle[(j + 1) % m]);
+            std::array::from_fn(|k| a[k] + f * (b[k] - a[k]))
+        })
+        .collect()
+}
+
+/// Each walk's [`WalkValidation::scatter_rms_mm`], by walk id.
+fn trial_scatter(
+    walks: &[StoredWalk],
+    samples: &HashMap<String, Vec<[f64; 3]>>,
+) -> HashMap<String, f64> {
+    let cycles: Vec<(&StoredWalk, Vec<[f64; 3]>)> = walks
+        .iter()
+        .filter_map(|w| Some((w, captured(w, samples.get(&w.walk)?)?.0)))
+        .filter(|(_, c)| !c.is_empty())
+        .collect();
+    let mut out = HashMap::new();
+    for (w, c) in &cycles {
+        let n = c.len();
+        let others: Vec<Vec<[f64; 3]>> = cycles
+            .iter()
+            .filter(|(o, _)| o.trial == w.trial && o.walk != w.walk)
+            .map(|(_, o)| resample_cycle(o, n))
+            .collect();
+        if others.is_empty() {
+            continue;
+        }
+        let k = others.len() as f64;
+        let mean: Vec<[f64; 3]> = (0..n)
+            .map(|i| std::array::from_fn(|a| others.iter().map(|o| o[i][a]).sum::<f64>() / k))
+            .collect();
+        out.insert(w.walk.clone(), rms_distance(c, &mean));
+    }
+    out
 }
 
 /// A synthetic walker's cycle from its truth file, in the chain's
@@ -396,11 +482,11 @@ fn captured_angles(
         .collect()
 }
 
-/// Validates the walks of `db`'s current version with each of `methods`,
+/// Validates the walks of `db`'s current version with each of `configurations`,
 /// on `threads` threads, calling `progress` after each walk.
 pub fn validate(
     db: &Db,
-    methods: &[Method],
+    configurations: &[Configuration],
     o: &ValidateOptions,
     threads: usize,
     progress: &(dyn Fn() + Sync),
@@ -475,16 +561,18 @@ pub fn validate(
         }
     }
     let subject_of = |w: &StoredWalk| w.subject.clone().unwrap_or_else(|| w.trial.clone());
+    let scatter = trial_scatter(&walks, &samples);
     // The chain's limits, rest posture and weights, read once.
     let human = crate::synth::species::Species::load("human").ok();
-    let jobs: Vec<(usize, Method)> = targets
+    let jobs: Vec<(usize, Configuration)> = targets
         .iter()
-        .flat_map(|&i| methods.iter().map(move |&m| (i, m)))
+        .flat_map(|&i| configurations.iter().map(move |&c| (i, c)))
         .collect();
     let results = crate::parallel::map(
         &jobs,
         threads,
-        &|&(i, method): &(usize, Method)| -> Result<WalkValidation, String> {
+        &|&(i, c): &(usize, Configuration)| -> Result<WalkValidation, String> {
+            let method = c.method;
             let w = &walks[i];
             let pool: Vec<&StoredWalk> = walks
                 .iter()
@@ -494,8 +582,6 @@ pub fn validate(
                             && !(o.leave_subject_out && subject_of(x) == subject_of(w)))
                 })
                 .collect();
-            let coefficients = mean_profile_without(&pool)
-                .ok_or("no other walk has a speed profile to time it by")?;
             let posture = match w.posture_deg {
                 (Some(hip), knee) => Posture::Angles {
                     hip_deg: hip,
@@ -510,6 +596,16 @@ pub fn validate(
                 step_width_mm: w.step_width_mm,
                 posture,
             };
+            let plan = match c.timing {
+                Timing::Paper => TimingPlan::Cycle(
+                    mean_profile_without(&pool)
+                        .ok_or("no other walk has a speed profile to time it by")?,
+                ),
+                Timing::Segments => TimingPlan::Segments(
+                    predict_segment_timing(&pool, &h, w.speed_m_s)
+                        .ok_or("no other walk has a speed and a step to time it by")?,
+                ),
+            };
             let interp = interpolate::interpolate(&pool, &h, method)
                 .map_err(|e| format!("it cannot be interpolated from the others: {e}"))?;
             let (cap, idx) = captured(
@@ -520,7 +616,7 @@ pub fn validate(
             )
             .ok_or("its P1..P4 do not fall on its poulaine samples")?;
             let n = cap.len();
-            let syn = timed_loop(&interp.model, &coefficients, n);
+            let syn = plan.timed_loop(&interp.model, n);
             let rms = rms_distance(&syn, &cap);
             let point_errors = [0, 1, 2, 3].map(|k| dist(&interp.model.points[k], &cap[idx[k]]));
             // The same curve timed by the walk's own speed curve.
@@ -565,8 +661,7 @@ pub fn validate(
                         }
                         chain.rest = chain.rest.sup(&chain.lower).inf(&chain.upper);
                     }
-                    let targets =
-                        crate::synth::walk::ankle_targets(&interp.model, &coefficients, n, 1);
+                    let targets = crate::synth::walk::ankle_targets(&interp.model, &plan, n, 1);
                     let so = crate::synth::ik::solve::SolveOptions {
                         alpha: species.alpha,
                         ..Default::default()
@@ -606,25 +701,36 @@ pub fn validate(
                 angle_rms_all_deg: angle_rms.and_then(|a| a.2.map(|x| x.0)),
                 angle_rms_per_dof_deg: angle_rms.and_then(|a| a.2.map(|x| x.1)),
                 sources: [names(0), names(1), names(2)],
+                timing: c.timing.name().to_string(),
+                scatter_rms_mm: scatter.get(&w.walk).copied(),
             })
         },
         progress,
     );
     let mut walks_out: Vec<WalkValidation> = Vec::new();
-    for (r, &(i, method)) in results.into_iter().zip(&jobs) {
+    for (r, &(i, c)) in results.into_iter().zip(&jobs) {
         match r {
             Ok(v) => walks_out.push(v),
-            Err(why) => leave(&walks[i].walk, method_name(method), why),
+            Err(why) => leave(&walks[i].walk, method_name(c.method), why),
         }
     }
-    let summary = methods
+    let summary = configurations
         .iter()
-        .map(|&m| {
-            let name = method_name(m);
-            let v: Vec<&WalkValidation> = walks_out.iter().filter(|w| w.method == name).collect();
+        .map(|&c| {
+            let name = method_name(c.method);
+            let v: Vec<&WalkValidation> = walks_out
+                .iter()
+                .filter(|w| w.method == name && w.timing == c.timing.name())
+                .collect();
             let n = v.len().max(1) as f64;
             let angles: Vec<f64> = v.iter().filter_map(|w| w.angle_rms_deg).collect();
             let all: Vec<f64> = v.iter().filter_map(|w| w.angle_rms_all_deg).collect();
+            let scattered: Vec<(f64, f64)> = v
+                .iter()
+                .filter_map(|w| Some((w.poulaine_rms_mm, w.scatter_rms_mm?)))
+                .collect();
+            let k = scattered.len() as f64;
+            let scatter_mean = (k > 0.0).then(|| scattered.iter().map(|p| p.1).sum::<f64>() / k);
             Summary {
                 method: name,
                 walks: v.len(),
@@ -640,6 +746,12 @@ pub fn validate(
                     .then(|| angles.iter().sum::<f64>() / angles.len() as f64),
                 angle_rms_all_deg_mean: (!all.is_empty())
                     .then(|| all.iter().sum::<f64>() / all.len() as f64),
+                timing: c.timing.name().to_string(),
+                scatter_walks: scattered.len(),
+                scatter_rms_mm_mean: scatter_mean,
+                poulaine_over_scatter: scatter_mean
+                    .filter(|s| *s > 0.0)
+                    .map(|s| scattered.iter().map(|p| p.0).sum::<f64>() / k / s),
             }
         })
         .collect();
@@ -654,27 +766,32 @@ fn method_name(m: Method) -> String {
     match m {
         Method::Nearest => "nearest".into(),
         Method::Knn(k) => format!("knn{k}"),
+        Method::Regression => "regression".into(),
     }
 }
 
 /// The validation as a readable table.
 pub fn render(v: &Validation) -> String {
     let mut s = String::from(
-        "method     walks  poulaine RMS mean / max (mm)  P1..P4 error (mm)  timing RMS (mm)  hip, knee RMS (deg)  all 7 DOF (deg)\n",
+        "method     timing    walks  poulaine RMS mean / max (mm)  P1..P4 error (mm)  timing RMS (mm)  hip, knee RMS (deg)  all 7 DOF (deg)  over the trials' scatter\n",
     );
+    let opt = |x: Option<f64>, unit: &str| x.map_or("-".to_string(), |a| format!("{a:.1}{unit}"));
     for m in &v.summary {
         s.push_str(&format!(
-            "{:<10} {:>5}  {:>12.1} / {:<12.1}  {:>17.1}  {:>15.1}  {:>19}  {:>15}\n",
+            "{:<10} {:<8} {:>6}  {:>12.1} / {:<12.1}  {:>17.1}  {:>15.1}  {:>19}  {:>15}  {:>24}\n",
             m.method,
+            m.timing,
             m.walks,
             m.poulaine_rms_mm_mean,
             m.poulaine_rms_mm_max,
             m.point_error_mm_mean,
             m.timing_rms_mm_mean,
-            m.angle_rms_deg_mean
-                .map_or("-".to_string(), |a| format!("{a:.1}")),
-            m.angle_rms_all_deg_mean
-                .map_or("-".to_string(), |a| format!("{a:.1}"))
+            opt(m.angle_rms_deg_mean, ""),
+            opt(m.angle_rms_all_deg_mean, ""),
+            match (m.poulaine_over_scatter, m.scatter_rms_mm_mean) {
+                (Some(r), Some(f)) => format!("{r:.2}x of {f:.1} mm"),
+                _ => "-".to_string(),
+            }
         ));
     }
     s

@@ -11,6 +11,7 @@ use poulaine::gait::extract::{EventSource, ExtractOptions};
 use poulaine::gait::frame::Vertical;
 use poulaine::gait::treadmill::Belt;
 use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
+use poulaine::synth::timing::Timing;
 use poulaine::synth::{Pace, Request};
 
 use super::common::{finite, gap_seconds, load_markerset, parse_methods, turn_degrees};
@@ -51,9 +52,16 @@ pub struct WalkArgs {
     /// Walking speed, m/s.
     #[arg(long, value_parser = finite)]
     speed: Option<f64>,
-    /// Interpolation: the nearest walk per axis (the paper's), or the k nearest blended.
-    #[arg(long, value_enum, default_value_t = Method::Nearest)]
+    /// Interpolation: a regression of every knot, tangent and time share over the whole
+    /// database on the dimensionless hypotheses, the nearest walk per axis (the paper's),
+    /// or the k nearest blended.
+    #[arg(long, value_enum, default_value_t = Method::Regression)]
     method: Method,
+    /// Timing: each segment P(k)→P(k+1) its share of the cycle and its own speed profile,
+    /// regressed on the walking speed over √(g·leg) and the stride over the leg; or the
+    /// paper's one mean profile over the whole cycle.
+    #[arg(long, value_enum, default_value_t = Timing::Segments)]
+    timing: Timing,
     /// k of --method knn.
     #[arg(long, default_value_t = 4)]
     k: usize,
@@ -114,7 +122,9 @@ impl WalkArgs {
             method: match self.method {
                 Method::Nearest => Method::Nearest,
                 Method::Knn(_) => Method::Knn(self.k),
+                Method::Regression => Method::Regression,
             },
+            timing: self.timing,
             cycles,
             rate: 100.0,
         })

@@ -4,6 +4,8 @@
 use std::path::PathBuf;
 
 use poulaine::synth::interpolate::Method;
+use poulaine::synth::timing::Timing;
+use poulaine::validate::Configuration;
 
 use super::common::{emit, emitln};
 
@@ -12,7 +14,8 @@ use super::common::{emit, emitln};
 pub struct Args {
     /// The database.
     db: PathBuf,
-    /// nearest, knn, or both (default).
+    /// Interpolation of every configuration validated (default: the paper's nearest
+    /// walk with its timing, beside the regression with the per-segment timing).
     #[arg(long, value_enum)]
     method: Option<Method>,
     /// k of knn.
@@ -35,6 +38,10 @@ pub struct Args {
     /// rest posture (from its truth file) instead of the species file's.
     #[arg(long)]
     rest_from_truth: bool,
+    /// Timing of every configuration validated: `segments` (each segment's share and
+    /// profile regressed on the walking speed) or `paper` (the whole-cycle mean profile).
+    #[arg(long, value_enum)]
+    timing: Option<Timing>,
     /// Print one JSON object: `walks` and `summary`.
     #[arg(long)]
     json: bool,
@@ -52,17 +59,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         limit,
         keep_walk,
         rest_from_truth,
+        timing,
         json,
     } = args;
     anyhow::ensure!(
         k >= 1 || matches!(method, Some(Method::Nearest)),
         "--k must be at least 1 (the k nearest walks blended), not 0"
     );
-    let methods = match method {
-        Some(Method::Nearest) => vec![Method::Nearest],
-        Some(Method::Knn(_)) => vec![Method::Knn(k)],
-        None => vec![Method::Nearest, Method::Knn(k)],
-    };
+    // Each of --method and --timing fixes its axis of the two default
+    // configurations (the paper's, and the default one).
+    let mut configurations: Vec<Configuration> = Vec::new();
+    for c in [Configuration::PAPER, Configuration::DEFAULT] {
+        let c = Configuration {
+            method: match method {
+                Some(Method::Knn(_)) => Method::Knn(k),
+                Some(m) => m,
+                None => c.method,
+            },
+            timing: timing.unwrap_or(c.timing),
+        };
+        if !configurations.contains(&c) {
+            configurations.push(c);
+        }
+    }
     let store = poulaine::db::Db::at(&db);
     let o = poulaine::validate::ValidateOptions {
         leave_subject_out,
@@ -72,10 +91,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rest_from_truth,
     };
     let bar = indicatif::ProgressBar::no_length();
-    let v =
-        poulaine::validate::validate(&store, &methods, &o, poulaine::parallel::threads(), &|| {
-            bar.inc(1)
-        })?;
+    let v = poulaine::validate::validate(
+        &store,
+        &configurations,
+        &o,
+        poulaine::parallel::threads(),
+        &|| bar.inc(1),
+    )?;
     bar.finish_and_clear();
     for l in &v.left_out {
         eprintln!(

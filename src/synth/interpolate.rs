@@ -51,6 +51,11 @@ pub struct StoredWalk {
     pub frames: (i64, [i64; 4]),
     /// The walk's own dimensionless speed v* on the profile's grid.
     pub v_star: Vec<f64>,
+    /// Its v* over each segment P(k)→P(k+1), on the same grid of the
+    /// segment's own time.
+    pub v_star_segments: [Vec<f64>; 4],
+    /// Walking speed, m/s.
+    pub speed_m_s: f64,
 }
 
 /// Reads the walks of `version` (default: current) of `db`.
@@ -104,7 +109,14 @@ pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbEr
             cycle: r.cycle,
             subject: r.subject.clone(),
             frames: (r.first_frame, r.point_frames()),
+            v_star_segments: [
+                m.v_star_segment1,
+                m.v_star_segment2,
+                m.v_star_segment3,
+                m.v_star_segment4,
+            ],
             v_star: m.v_star,
+            speed_m_s: r.speed_m_s,
         });
     }
     Ok(out)
@@ -131,6 +143,11 @@ pub enum Method {
     Nearest,
     /// The k nearest, inverse-distance weighted.
     Knn(usize),
+    /// Every knot coordinate, tangent and time share, as a fraction of
+    /// the leg length, regressed linearly over the whole database on the
+    /// dimensionless hypotheses (stride and width over the leg length, the
+    /// posture) and evaluated at the ones asked ([`regress`]).
+    Regression,
 }
 
 /// `--method nearest|knn` on the command line (written by hand: `Knn`
@@ -138,13 +155,14 @@ pub enum Method {
 /// (4 by default) in its place.
 impl clap::ValueEnum for Method {
     fn value_variants<'a>() -> &'a [Self] {
-        &[Method::Nearest, Method::Knn(4)]
+        &[Method::Nearest, Method::Knn(4), Method::Regression]
     }
 
     fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
         Some(clap::builder::PossibleValue::new(match self {
             Method::Nearest => "nearest",
             Method::Knn(_) => "knn",
+            Method::Regression => "regression",
         }))
     }
 }
@@ -287,6 +305,7 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
     let k = match method {
         Method::Nearest => 1,
         Method::Knn(k) => k.max(1),
+        Method::Regression => walks.len(),
     };
     let mut warnings = Vec::new();
     // Candidates per axis: (index, distance, the walk's scaled value).
@@ -385,6 +404,9 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
             pick(values, d, "posture (mm)", &mut warnings)?
         }
     };
+    if method == Method::Regression {
+        return regress(&walks, h, warnings);
+    }
     // Blend each axis of the scaled models.
     let blend = |sel: &[(usize, f64, f64)], axis: usize| {
         let mut pts = [0.0; 4];
@@ -485,4 +507,249 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
         duration_s,
         warnings,
     })
+}
+
+/// The dimensionless hypotheses the regression is fitted on, for a walk
+/// of leg length `leg_mm`, stride `stride_mm`, width `width_mm` and
+/// posture `posture` (angles, or a distance): stride / leg, width / leg,
+/// and the hip and knee angles at P3 in radians, or the distance over the
+/// leg.
+fn regression_features(leg_mm: f64, step_mm: f64, width_mm: f64, posture: &Posture) -> Vec<f64> {
+    let mut f = vec![2.0 * step_mm / leg_mm, width_mm / leg_mm];
+    match posture {
+        Posture::Angles { hip_deg, knee_deg } => {
+            f.push(hip_deg.to_radians());
+            f.push(knee_deg.to_radians());
+        }
+        Posture::Distance(d) => f.push(d / leg_mm),
+    }
+    f
+}
+
+/// The ridge of the model regression, on standardised features.
+const REGRESSION_RIDGE: f64 = 1e-3;
+
+/// [`Method::Regression`]: the model of the walk of hypotheses `h`,
+/// every coordinate of its knots and tangents over the leg length, its
+/// time shares and its dimensionless duration T √(g / L) fitted linearly
+/// on [`regression_features`] over `walks` (those with a step length, and
+/// a hip angle when angles are asked), then scaled to `h`'s leg. The fit
+/// has no walk to pick, so the poulaine meets the step asked only as well
+/// as the database's walks follow a linear law; every walk is a source,
+/// with equal weight.
+pub fn regress(
+    walks: &[&StoredWalk],
+    h: &Hypotheses,
+    warnings: Vec<String>,
+) -> Result<Interpolated, InterpolateError> {
+    let leg = h.femur_mm + h.tibia_mm;
+    let mut used: Vec<&StoredWalk> = Vec::new();
+    let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
+        .iter()
+        .filter_map(|w| {
+            let step = w.step_length_mm?;
+            let posture = match h.posture {
+                Posture::Angles { .. } => Posture::Angles {
+                    hip_deg: w.posture_deg.0?,
+                    knee_deg: w.posture_deg.1,
+                },
+                Posture::Distance(_) => Posture::Distance(w.posture_mm),
+            };
+            let f = regression_features(w.leg_mm, step, w.step_width_mm, &posture);
+            let mut o = Vec::with_capacity(29);
+            for k in 0..4 {
+                o.extend(w.model.points[k].iter().map(|c| c / w.leg_mm));
+            }
+            for k in 0..4 {
+                o.extend(w.model.tangents[k].iter().map(|c| c / w.leg_mm));
+            }
+            o.extend_from_slice(&w.model.spans);
+            o.push(w.duration_s * (crate::synth::timing::G / (w.leg_mm / 1000.0)).sqrt());
+            used.push(w);
+            Some((f, o))
+        })
+        .unzip();
+    let fit = crate::regression::LinearModel::fit(&x, &y, None, REGRESSION_RIDGE).ok_or_else(|| {
+        InterpolateError::Empty(
+            "no walk of the database has a step length (and a hip angle, for a posture in angles) to regress on".into(),
+        )
+    })?;
+    // Within the walks' range the fit answers; beyond it, it answers at
+    // the range's edge and the paper's exact rescaling carries the rest
+    // (x by the stride, y by the width, z by the posture's depth), so a
+    // hypothesis far outside is scaled from the nearest the database
+    // knows instead of extrapolated along a straight line.
+    let asked = regression_features(leg, h.step_length_mm, h.step_width_mm, &h.posture);
+    let clamped: Vec<f64> = asked
+        .iter()
+        .enumerate()
+        .map(|(j, &v)| {
+            let lo = x.iter().map(|r| r[j]).fold(f64::INFINITY, f64::min);
+            let hi = x.iter().map(|r| r[j]).fold(f64::NEG_INFINITY, f64::max);
+            v.clamp(lo, hi)
+        })
+        .collect();
+    let p = fit.predict(&clamped);
+    let fx = asked[0] / clamped[0];
+    let fy = asked[1] / clamped[1];
+    let fz = match h.posture {
+        Posture::Angles { hip_deg, knee_deg } => {
+            p3_depth_mm(h.femur_mm, h.tibia_mm, hip_deg, knee_deg)
+                / p3_depth_mm(
+                    h.femur_mm,
+                    h.tibia_mm,
+                    clamped[2].to_degrees(),
+                    clamped[3].to_degrees(),
+                )
+        }
+        Posture::Distance(_) => asked[2] / clamped[2],
+    };
+    if !(fx.is_finite() && fy.is_finite() && fz.is_finite() && fz > 0.0) {
+        return Err(InterpolateError::Empty(
+            "the hypotheses cannot be scaled from the database's range".into(),
+        ));
+    }
+    let factor = [fx, fy, fz];
+    let at = |i: usize| p[i] * leg;
+    let mut spans: [f64; 4] = std::array::from_fn(|k| p[24 + k].max(0.02));
+    let total: f64 = spans.iter().sum();
+    spans.iter_mut().for_each(|s| *s /= total);
+    let model = HermiteLoop {
+        points: std::array::from_fn(|k| std::array::from_fn(|a| factor[a] * at(3 * k + a))),
+        tangents: std::array::from_fn(|k| std::array::from_fn(|a| factor[a] * at(12 + 3 * k + a))),
+        spans,
+    };
+    if model.points[2][2].is_nan() || model.points[2][2] >= 0.0 {
+        return Err(InterpolateError::Empty(format!(
+            "the regression puts P3 {:.1} mm below the hips: not a poulaine",
+            -model.points[2][2]
+        )));
+    }
+    let duration_s = p[28] / (crate::synth::timing::G / (leg / 1000.0)).sqrt();
+    let weight = 1.0 / used.len() as f64;
+    let named: Vec<(String, f64)> = used.iter().map(|w| (w.walk.clone(), weight)).collect();
+    Ok(Interpolated {
+        model,
+        sources: [named.clone(), named.clone(), named],
+        duration_s,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A walk whose model follows an exact linear law of its dimensionless
+    /// hypotheses: every coordinate over the leg is a + b · stride/leg +
+    /// c · width/leg + d · knee (rad), one (a, b, c, d) per coordinate.
+    fn walk(i: usize, leg: f64, step: f64, width: f64, knee_deg: f64) -> StoredWalk {
+        let f = [2.0 * step / leg, width / leg, 0.3, knee_deg.to_radians()];
+        let law = |j: usize| {
+            let j = j as f64;
+            let base = [0.2 * (j * 0.7).sin(), 0.1 + 0.05 * j.cos(), 0.02 * j, -0.03];
+            base[0] + base[1] * f[0] + base[2] * f[1] + base[3] * f[3]
+        };
+        let mut points: [[f64; 3]; 4] =
+            std::array::from_fn(|k| std::array::from_fn(|a| leg * law(3 * k + a)));
+        for p in &mut points {
+            p[2] -= 0.9 * leg; // below the hips
+        }
+        StoredWalk {
+            walk: format!("w{i}"),
+            model: HermiteLoop {
+                points,
+                tangents: std::array::from_fn(|k| {
+                    std::array::from_fn(|a| leg * law(12 + 3 * k + a))
+                }),
+                spans: [0.25; 4],
+            },
+            step_length_mm: Some(step),
+            step_width_mm: width,
+            posture_mm: 0.9 * leg,
+            posture_deg: (Some(0.3f64.to_degrees()), knee_deg),
+            leg_mm: leg,
+            duration_s: 1.1,
+            femur_mm: 0.52 * leg,
+            tibia_mm: 0.48 * leg,
+            trial: format!("t{i}"),
+            side: "L".into(),
+            cycle: 0,
+            subject: None,
+            frames: (1, [1, 2, 3, 4]),
+            v_star: vec![1.0; crate::profile::GRID],
+            v_star_segments: std::array::from_fn(|_| vec![1.0; crate::profile::GRID]),
+            speed_m_s: 1.2,
+        }
+    }
+
+    fn walks() -> Vec<StoredWalk> {
+        (0..30)
+            .map(|i| {
+                let t = i as f64;
+                walk(
+                    i,
+                    800.0 + 10.0 * (t * 1.3).sin() * 10.0,
+                    500.0 + 11.0 * t,
+                    80.0 + 3.0 * ((t * 0.9).cos() * 10.0),
+                    -10.0 - (t * 2.1).sin().abs() * 20.0,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_regression_recovers_a_linear_law_and_scales_beyond_the_range() {
+        let pool = walks();
+        // A walk the pool does not hold, inside its range: the law exactly
+        // (the nearest walk per axis is not).
+        let truth = walk(99, 850.0, 640.0, 95.0, -18.0);
+        let h = Hypotheses {
+            femur_mm: truth.femur_mm,
+            tibia_mm: truth.tibia_mm,
+            step_length_mm: 640.0,
+            step_width_mm: 95.0,
+            posture: Posture::Angles {
+                hip_deg: truth.posture_deg.0.unwrap(),
+                knee_deg: -18.0,
+            },
+        };
+        let r = interpolate(&pool, &h, Method::Regression).unwrap();
+        let n = interpolate(&pool, &h, Method::Nearest).unwrap();
+        let err = |m: &HermiteLoop| {
+            (0..4)
+                .flat_map(|k| (0..3).map(move |a| (k, a)))
+                .map(|(k, a)| (m.points[k][a] - truth.model.points[k][a]).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(err(&r.model) < 0.05, "{}", err(&r.model));
+        assert!(err(&n.model) > 1.0, "{}", err(&n.model));
+        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+        assert_eq!(r.sources[0].len(), pool.len());
+        // Twice the longest stride: the fit at the range's edge, x scaled
+        // by the stride ratio; a warning says how far outside.
+        let longest = pool
+            .iter()
+            .map(|w| w.step_length_mm.unwrap() / w.leg_mm)
+            .fold(0.0, f64::max);
+        let far = Hypotheses {
+            step_length_mm: 2.0 * longest * 850.0,
+            ..h
+        };
+        let edge = Hypotheses {
+            step_length_mm: longest * 850.0,
+            ..h
+        };
+        let rf = interpolate(&pool, &far, Method::Regression).unwrap();
+        let re = interpolate(&pool, &edge, Method::Regression).unwrap();
+        for k in 0..4 {
+            assert!((rf.model.points[k][0] - 2.0 * re.model.points[k][0]).abs() < 1e-6);
+            assert!((rf.model.points[k][1] - re.model.points[k][1]).abs() < 1e-6);
+        }
+        assert!(
+            rf.warnings.iter().any(|w| w.contains("outside")),
+            "{:?}",
+            rf.warnings
+        );
+    }
 }

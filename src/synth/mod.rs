@@ -44,6 +44,8 @@ pub struct Request {
     pub pace: Pace,
     /// Interpolation method.
     pub method: Method,
+    /// How the poulaine is timed.
+    pub timing: timing::Timing,
     /// Cycles to write.
     pub cycles: usize,
     /// Frame rate, Hz.
@@ -111,6 +113,7 @@ impl Request {
             hip_width_mm: None,
             pace: Pace::FromDatabase,
             method: Method::Nearest,
+            timing: timing::Timing::Paper,
             cycles: 1,
             rate: 100.0,
         }
@@ -247,7 +250,21 @@ pub fn synthesise_from(
         .unwrap_or(0.19 * (h.femur_mm + h.tibia_mm));
     let model = request.species.model(h.femur_mm, h.tibia_mm, hip_width);
     let cycles = request.cycles.max(1);
-    let targets = walk::ankle_targets(&interp.model, coefficients, frames, cycles);
+    let plan = match request.timing {
+        timing::Timing::Paper => timing::TimingPlan::Cycle(coefficients.clone()),
+        timing::Timing::Segments => {
+            let pool: Vec<&interpolate::StoredWalk> = p.walks.iter().collect();
+            timing::TimingPlan::Segments(
+                timing::predict_segment_timing(&pool, h, stride_mm / 1000.0 / duration)
+                    .ok_or_else(|| {
+                        SynthError::Request(
+                            "no walk of the database has a speed and a step length to time the synthesis by (--timing paper uses the mean profile)".into(),
+                        )
+                    })?,
+            )
+        }
+    };
+    let targets = walk::ankle_targets(&interp.model, &plan, frames, cycles);
     let o = ik::solve::SolveOptions {
         alpha: request.species.alpha,
         ..ik::solve::SolveOptions::default()

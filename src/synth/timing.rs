@@ -4,9 +4,211 @@
 //! profile's speed whatever the loop's parametrisation.
 
 use crate::curve::{HermiteLoop, chebyshev};
+use crate::profile;
+use crate::regression::LinearModel;
+
+use super::interpolate::{Hypotheses, Posture, StoredWalk};
 
 /// Points per segment of the arc-length table.
 const TABLE: usize = 2000;
+
+/// How the interpolated poulaine is timed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Timing {
+    /// The paper's: one whole-cycle profile v*(t*), the database's mean,
+    /// run along the whole loop from P1.
+    Paper,
+    /// Per segment (the paper's outlook): each segment P(k)→P(k+1) takes
+    /// a share of the cycle and runs at a profile of its own, both
+    /// predicted from the walks by regression on the walking speed over
+    /// √(g · leg length) and the stride over the leg length; P1..P4 fall
+    /// at their predicted instants.
+    Segments,
+}
+
+impl Timing {
+    /// Its name in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Timing::Paper => "paper",
+            Timing::Segments => "segments",
+        }
+    }
+}
+
+/// Standard gravity, m/s², for the dimensionless speed.
+pub const G: f64 = 9.81;
+
+/// The dimensionless speed v / √(g · L) of a walk at `speed_m_s` on legs
+/// of `leg_mm` (femur plus tibia): walks of geometrically similar bodies
+/// at one value are dynamically similar (Alexander's hypothesis).
+pub fn dimensionless_speed(speed_m_s: f64, leg_mm: f64) -> f64 {
+    speed_m_s / (G * leg_mm / 1000.0).sqrt()
+}
+
+/// What the per-segment timing is conditioned on, for a walk of
+/// hypotheses `h` at `speed_m_s`: the dimensionless speed v / √(g · L)
+/// and the stride (two steps) over the leg length L, the two that set a
+/// walk's duty factor across body sizes. (The knee angle at P3 was tried
+/// too: it helps on the synthetic walkers, whose stance share is drawn
+/// with their posture, and costs 3 mm on the real captures, so it is not
+/// used.)
+pub fn timing_features(h: &Hypotheses, speed_m_s: f64) -> Vec<f64> {
+    let leg = h.femur_mm + h.tibia_mm;
+    vec![
+        dimensionless_speed(speed_m_s, leg),
+        2.0 * h.step_length_mm / leg,
+    ]
+}
+
+/// The [`timing_features`] of stored walk `w`; None without a step
+/// length, a speed or a segment profile.
+fn walk_features(w: &StoredWalk) -> Option<Vec<f64>> {
+    let step = w.step_length_mm?;
+    if !(w.speed_m_s.is_finite() && w.speed_m_s > 0.0)
+        || w.v_star_segments.iter().any(|s| s.len() != profile::GRID)
+    {
+        return None;
+    }
+    let h = Hypotheses {
+        femur_mm: w.femur_mm,
+        tibia_mm: w.tibia_mm,
+        step_length_mm: step,
+        step_width_mm: w.step_width_mm,
+        posture: Posture::Distance(w.posture_mm),
+    };
+    Some(timing_features(&h, w.speed_m_s))
+}
+
+/// A cycle's timing by segment: each segment's share of the cycle (P1 at
+/// t* = 0, P(k+1) at the sum of the first k+1 shares) and its
+/// dimensionless speed over its own time, on [`profile::grid`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentTiming {
+    /// Shares of the cycle's duration, P1→P2 .. P4→P1; positive, sum 1.
+    pub shares: [f64; 4],
+    /// v* of each segment over its own time and path, on the grid.
+    pub profiles: [Vec<f64>; 4],
+}
+
+/// Least share a segment is given, whatever the regression says.
+const MIN_SHARE: f64 = 0.02;
+
+/// The ridge of the timing regressions (on standardised features): small,
+/// so a feature the pool spans is used and one it does not is dropped.
+const RIDGE: f64 = 1e-3;
+
+/// The per-segment timing predicted for a walk of hypotheses `h` at
+/// `speed_m_s` from `walks`: each share and each profile value regressed
+/// linearly on the [`timing_features`] over the walks that have them.
+/// None when no walk has them.
+pub fn predict_segment_timing(
+    walks: &[&StoredWalk],
+    h: &Hypotheses,
+    speed_m_s: f64,
+) -> Option<SegmentTiming> {
+    let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
+        .iter()
+        .filter_map(|w| {
+            let f = walk_features(w)?;
+            let mut o = w.model.spans.to_vec();
+            for s in &w.v_star_segments {
+                o.extend_from_slice(s);
+            }
+            Some((f, o))
+        })
+        .unzip();
+    let fit = LinearModel::fit(&x, &y, None, RIDGE)?;
+    let p = fit.predict(&timing_features(h, speed_m_s));
+    let mut shares: [f64; 4] = std::array::from_fn(|k| p[k].max(MIN_SHARE));
+    let total: f64 = shares.iter().sum();
+    shares.iter_mut().for_each(|s| *s /= total);
+    let g = profile::GRID;
+    let profiles = std::array::from_fn(|k| p[4 + k * g..4 + (k + 1) * g].to_vec());
+    Some(SegmentTiming { shares, profiles })
+}
+
+/// The loop's points at `frames` instants t* = i / frames of one cycle
+/// timed by segment: segment k runs from the sum of the shares before it
+/// for its share, its arc length following the cumulative integral of
+/// its profile (clamped at 0, normalised to 1), so that P1..P4 fall at the
+/// shares' instants whatever the profiles.
+pub fn timed_loop_segments(model: &HermiteLoop, t: &SegmentTiming, frames: usize) -> Vec<[f64; 3]> {
+    let frames = frames.max(1);
+    // Per segment: arc length at u = j / TABLE.
+    let tables: [Vec<f64>; 4] = std::array::from_fn(|k| {
+        let mut s = 0.0;
+        let mut prev = model.point(k, 0.0);
+        let mut out = Vec::with_capacity(TABLE + 1);
+        out.push(0.0);
+        for j in 1..=TABLE {
+            let p = model.point(k, j as f64 / TABLE as f64);
+            s += (0..3).map(|a| (p[a] - prev[a]).powi(2)).sum::<f64>().sqrt();
+            out.push(s);
+            prev = p;
+        }
+        out
+    });
+    // Per segment: the cumulative integral of its profile on the grid.
+    let cumulative: [Vec<f64>; 4] = std::array::from_fn(|k| {
+        let v = &t.profiles[k];
+        let n = v.len();
+        let mut c = vec![0.0; n.max(1)];
+        for i in 1..n {
+            c[i] = c[i - 1] + (v[i - 1].max(0.0) + v[i].max(0.0)) / 2.0;
+        }
+        c
+    });
+    let mut starts = [0.0; 5];
+    for k in 0..4 {
+        starts[k + 1] = starts[k] + t.shares[k];
+    }
+    (0..frames)
+        .map(|f| {
+            let time = f as f64 / frames as f64 * starts[4];
+            let k = (0..4).rfind(|&k| time >= starts[k]).unwrap_or(0);
+            let u = ((time - starts[k]) / t.shares[k]).clamp(0.0, 1.0);
+            let c = &cumulative[k];
+            let fraction = if c.len() > 1 && c[c.len() - 1] > 0.0 {
+                let x = u * (c.len() - 1) as f64;
+                let i = (x.floor() as usize).min(c.len() - 2);
+                (c[i] + (c[i + 1] - c[i]) * (x - i as f64)) / c[c.len() - 1]
+            } else {
+                u
+            };
+            let table = &tables[k];
+            let target = fraction * table[TABLE];
+            let j = table.partition_point(|&s| s < target).clamp(1, TABLE);
+            let (s0, s1) = (table[j - 1], table[j]);
+            let w = if s1 > s0 {
+                (target - s0) / (s1 - s0)
+            } else {
+                0.0
+            };
+            model.point(k, (j as f64 - 1.0 + w) / TABLE as f64)
+        })
+        .collect()
+}
+
+/// How a synthesis times its poulaine: what [`Timing`] chose, with its
+/// data.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TimingPlan {
+    /// The whole-cycle profile's Chebyshev coefficients on [0, 1].
+    Cycle(Vec<f64>),
+    /// Per segment.
+    Segments(SegmentTiming),
+}
+
+impl TimingPlan {
+    /// The loop's points at `frames` instants of one cycle, from P1.
+    pub fn timed_loop(&self, model: &HermiteLoop, frames: usize) -> Vec<[f64; 3]> {
+        match self {
+            TimingPlan::Cycle(c) => timed_loop(model, c, frames),
+            TimingPlan::Segments(s) => timed_loop_segments(model, s, frames),
+        }
+    }
+}
 
 /// The loop's points at `frames` instants t* = i / frames of one cycle
 /// (i = 0 .. frames − 1, P1 at t* = 0), timed by the speed profile of
@@ -104,6 +306,42 @@ mod tests {
 
     fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
         (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn segment_timing_puts_each_point_at_its_share_and_follows_its_profile() {
+        let l = ellipse_loop();
+        let n = 400;
+        let shares = [0.1, 0.2, 0.3, 0.4];
+        let flat = vec![1.0; profile::GRID];
+        // Segment 3 runs twice as fast in its second half.
+        let ramp: Vec<f64> = profile::grid()
+            .iter()
+            .map(|&u| if u < 0.5 { 2.0 / 3.0 } else { 4.0 / 3.0 })
+            .collect();
+        let t = SegmentTiming {
+            shares,
+            profiles: [flat.clone(), flat.clone(), ramp, flat],
+        };
+        let p = timed_loop_segments(&l, &t, n);
+        let mut start = 0.0;
+        for (k, share) in shares.iter().enumerate() {
+            let f = (start * n as f64).round() as usize;
+            assert!(dist(&p[f], &l.points[k]) < 1e-6, "P{} at frame {f}", k + 1);
+            start += share;
+        }
+        // Within segment 1 (frames 40..120), constant speed along the arc.
+        let steps: Vec<f64> = (40..119).map(|i| dist(&p[i], &p[i + 1])).collect();
+        let mean = steps.iter().sum::<f64>() / steps.len() as f64;
+        assert!(
+            steps.iter().all(|s| (s - mean).abs() < 0.01 * mean),
+            "{steps:?}"
+        );
+        // Segment 3 (frames 120..240): the second half's steps are about
+        // twice the first's.
+        let first: f64 = (125..175).map(|i| dist(&p[i], &p[i + 1])).sum();
+        let second: f64 = (185..235).map(|i| dist(&p[i], &p[i + 1])).sum();
+        assert!((second / first - 2.0).abs() < 0.05, "{}", second / first);
     }
 
     #[test]

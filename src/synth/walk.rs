@@ -4,7 +4,7 @@
 
 use super::ik::solve::{FrameReport, SolveOptions, solve_frame};
 use super::ik::{Data, Model, Q, X};
-use super::timing::timed_loop;
+use super::timing::TimingPlan;
 use crate::curve::HermiteLoop;
 
 /// The warm-up stops when the pose at the cycle's end moves less than
@@ -41,15 +41,15 @@ pub struct Walk {
 }
 
 /// The targets of `cycles` cycles (plus one frame) of `frames` frames: the
-/// left ankle runs `model` timed by the profile `coefficients` from P1,
-/// the right runs it mirrored in y half a cycle later.
+/// left ankle runs `model` timed by `timing` from P1, the right runs it
+/// mirrored in y half a cycle later.
 pub fn ankle_targets(
     model: &HermiteLoop,
-    coefficients: &[f64],
+    timing: &TimingPlan,
     frames: usize,
     cycles: usize,
 ) -> Vec<X> {
-    let path = timed_loop(model, coefficients, frames);
+    let path = timing.timed_loop(model, frames);
     let half = frames / 2;
     (0..frames * cycles + 1)
         .map(|f| {

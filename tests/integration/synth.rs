@@ -467,6 +467,75 @@ fn validation_leaves_the_walk_out_and_reports_every_measure() {
 }
 
 #[test]
+fn leaving_subjects_out_the_regression_and_segment_timing_beat_the_papers_method() {
+    // Issue 19: the paper's configuration beside the default one, every
+    // walk of the fixtures' database with its whole subject left out.
+    let db = database("validate-configurations");
+    let o = poulaine(&[
+        "validate",
+        db.to_str().unwrap(),
+        "--leave-subject-out",
+        "--no-angles",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let s = v["summary"].as_array().unwrap();
+    assert_eq!(s.len(), 2, "{s:?}");
+    let (paper, new) = (&s[0], &s[1]);
+    assert_eq!(
+        (paper["method"].as_str(), paper["timing"].as_str()),
+        (Some("nearest"), Some("paper"))
+    );
+    assert_eq!(
+        (new["method"].as_str(), new["timing"].as_str()),
+        (Some("regression"), Some("segments"))
+    );
+    let f = |m: &serde_json::Value, k: &str| m[k].as_f64().unwrap();
+    assert_eq!(paper["walks"], new["walks"]);
+    assert!(
+        f(new, "poulaine_rms_mm_mean") < 0.8 * f(paper, "poulaine_rms_mm_mean"),
+        "{s:?}"
+    );
+    assert!(
+        f(new, "point_error_mm_mean") < f(paper, "point_error_mm_mean"),
+        "{s:?}"
+    );
+    // The floor of a trial's own scatter: every walk of a trial of two or
+    // more walks has one, and the summary's ratio is the ratio of the
+    // means over those walks.
+    let walks = v["walks"].as_array().unwrap();
+    for m in s {
+        let mine: Vec<&serde_json::Value> = walks
+            .iter()
+            .filter(|w| w["method"] == m["method"] && w["timing"] == m["timing"])
+            .collect();
+        let with: Vec<(f64, f64)> = mine
+            .iter()
+            .filter_map(|w| {
+                Some((
+                    w["poulaine_rms_mm"].as_f64()?,
+                    w["scatter_rms_mm"].as_f64()?,
+                ))
+            })
+            .collect();
+        assert!(
+            with.len() * 10 >= mine.len() * 9,
+            "{} of {}",
+            with.len(),
+            mine.len()
+        );
+        assert!(with.iter().all(|p| p.1 > 0.0 && p.1 < 100.0));
+        let n = with.len() as f64;
+        let ratio = with.iter().map(|p| p.0).sum::<f64>() / with.iter().map(|p| p.1).sum::<f64>();
+        assert!((f(m, "poulaine_over_scatter") - ratio).abs() < 1e-9);
+        assert!(
+            (f(m, "scatter_rms_mm_mean") - with.iter().map(|p| p.1).sum::<f64>() / n).abs() < 1e-9
+        );
+    }
+}
+
+#[test]
 fn sweep_writes_its_grid_tables_and_heat_maps() {
     let db = database("sweep");
     let out = tmp("sweep-out");
