@@ -763,11 +763,7 @@ pub fn validate(
 }
 
 fn method_name(m: Method) -> String {
-    match m {
-        Method::Nearest => "nearest".into(),
-        Method::Knn(k) => format!("knn{k}"),
-        Method::Regression => "regression".into(),
-    }
+    m.name()
 }
 
 /// The validation as a readable table.

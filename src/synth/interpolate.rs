@@ -150,6 +150,17 @@ pub enum Method {
     Regression,
 }
 
+impl Method {
+    /// Its name in reports: "nearest", "knn<k>" or "regression".
+    pub fn name(self) -> String {
+        match self {
+            Method::Nearest => "nearest".into(),
+            Method::Knn(k) => format!("knn{k}"),
+            Method::Regression => "regression".into(),
+        }
+    }
+}
+
 /// `--method nearest|knn` on the command line (written by hand: `Knn`
 /// holds its k). `knn` parses as `Knn(4)`; the commands put their `--k`
 /// (4 by default) in its place.

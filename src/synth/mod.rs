@@ -390,6 +390,8 @@ pub fn synthesise_from(
             posture,
         },
         sources: report::SourcesReport { x, y, z },
+        method: request.method.name(),
+        timing: request.timing.name().to_string(),
         database: p.database.clone(),
         database_version: p.version,
         criteria: report::CRITERIA,

@@ -52,8 +52,13 @@ pub struct Report {
     pub normative: RangesReport,
     /// The hypotheses as solved.
     pub hypotheses: HypothesesReport,
-    /// The stored walks each axis of the poulaine came from, with weights.
+    /// The stored walks each axis of the poulaine came from, with weights
+    /// (every walk the fit used, for the regression).
     pub sources: SourcesReport,
+    /// The interpolation: "nearest", "knn<k>" or "regression".
+    pub method: String,
+    /// The timing: "paper" or "segments".
+    pub timing: String,
     /// The database's folder.
     pub database: String,
     /// The database version read.
