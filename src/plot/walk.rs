@@ -1,13 +1,20 @@
-//! The synthesised walk seen walking: `walk.svg`, a strobe of one cycle
-//! (the lower-limb chain every few frames, earlier poses fainter, the
-//! ankles' traces), sagittal (x–z) and frontal (y–z) views side by side at
-//! one scale, the ground and the direction of travel drawn. Drawn from
-//! plain data ([`WalkFrames`]), for papers.
+//! The walk seen walking: `walk.svg`, a strobe of one cycle (the
+//! lower-limb chain every few frames, earlier poses fainter, each pose's
+//! time and the legs in stance written at it, the ankles' traces), and
+//! `walk.gif`, the cycle as an animation ([`gif`]); sagittal (x–z) and
+//! frontal (y–z) views side by side at one scale, the ground and the
+//! direction of travel drawn. Drawn from plain data ([`WalkFrames`]): of a
+//! synthesis in memory ([`WalkFrames::of`]), or read back from a synthesis
+//! folder or a capture ([`sources`]).
+
+pub mod gif;
+pub mod sources;
 
 use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::{DrawError, PlotError};
 use crate::synth::centres::{MARKERS, leg};
@@ -164,9 +171,10 @@ pub fn strobe_step(frames_per_cycle: usize) -> usize {
     (frames_per_cycle / 12).max(1)
 }
 
-/// Draws a synthesis's walk figure into its folder `out`: `walk.svg`, the
-/// strobe of its first cycle, F advanced at `speed_mm_s` as in
-/// `motion.c3d`. The error names the file.
+/// Draws a synthesis's walk figures into its folder `out`: `walk.svg`, the
+/// strobe of its first cycle, and `walk.gif`, the cycle's animation, F
+/// advanced at `speed_mm_s` as in `motion.c3d`, titled with the folder's
+/// name. The error names the file.
 pub fn draw_synthesis_walk(
     out: &Path,
     model: &crate::synth::ik::Model,
@@ -174,11 +182,23 @@ pub fn draw_synthesis_walk(
     speed_mm_s: f64,
 ) -> Result<(), PlotError> {
     let frames = WalkFrames::of(model, walk, speed_mm_s);
+    let name = out.file_name().map_or_else(
+        || "synthesis".to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    draw_walk(&frames, &format!("Synthesis {name}"), out).map(|_| ())
+}
+
+/// Draws `walk.svg` (the strobe, about twelve poses a cycle) and
+/// `walk.gif` (the animation, titled `title`) of `frames` into the folder
+/// `out`. The error names the file.
+pub fn draw_walk(frames: &WalkFrames, title: &str, out: &Path) -> Result<gif::GifStats, PlotError> {
     draw_strobe(
-        &frames,
-        strobe_step(walk.frames_per_cycle),
+        frames,
+        strobe_step(frames.centres.len()),
         &out.join("walk.svg"),
-    )
+    )?;
+    gif::draw_gif(frames, title, &out.join("walk.gif"))
 }
 
 impl super::Figure for Strobe<'_> {
@@ -190,7 +210,7 @@ impl super::Figure for Strobe<'_> {
         let dt_ms = 1e3 * self.every as f64 / f.rate;
         title.draw(&Text::new(
             format!(
-                "One cycle ({:.2} s): a pose every {} frames ({dt_ms:.0} ms), earlier poses fainter; left blue, right red, stance leg thick",
+                "One cycle ({:.2} s): a pose every {} frames ({dt_ms:.0} ms), earlier poses fainter, its time above; left blue, right red, stance leg thick, its letter below the ground",
                 n as f64 / f.rate,
                 self.every
             ),
@@ -308,6 +328,36 @@ impl Strobe<'_> {
                 3,
                 BLACK.mix(alpha).filled(),
             )))?;
+            // In the sagittal view, where the poses spread along the
+            // ground: the pose's time above it (two rows, alternately, so
+            // that neighbours do not overlap) and the letters of the legs
+            // in stance below the ground.
+            if axis == 0 && c[0][0].is_finite() {
+                let zr = l.z.end - l.z.start;
+                let row = if k % 2 == 0 { 0.115 } else { 0.155 };
+                let centred = |colour: &RGBColor| {
+                    ("sans-serif", 12)
+                        .into_font()
+                        .color(colour)
+                        .pos(Pos::new(HPos::Center, VPos::Center))
+                };
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{:.2} s", i as f64 / f.rate),
+                    (c[0][0], l.z.end - row * zr),
+                    centred(&BLACK),
+                )))?;
+                let on = f.stance.get(i).copied().unwrap_or([false; 2]);
+                let below = (c[0][0], ground - 0.45 * (ground - l.z.start));
+                for (side, (letter, dx)) in [("L", -4), ("R", 4)].into_iter().enumerate() {
+                    if on[side] {
+                        let dx = if on[1 - side] { dx } else { 0 };
+                        chart.draw_series(std::iter::once(
+                            EmptyElement::at(below)
+                                + Text::new(letter, (dx, 0), centred(&SIDES[side])),
+                        ))?;
+                    }
+                }
+            }
         }
         Ok(())
     }
