@@ -58,6 +58,22 @@ pub enum Command {
         #[arg(short = 'o', long = "out")]
         output: PathBuf,
     },
+    /// The walk seen walking: walk.svg (a strobe of one cycle) and walk.gif (its animation,
+    /// looping), sagittal and frontal views at one scale, of a synthesis folder's first cycle or
+    /// of a capture's first complete gait cycle (its joint centres as `extract` finds them).
+    Walk {
+        /// A folder written by `poulaine synth` (motion.c3d, metrics.json), or a C3D capture.
+        input: PathBuf,
+        /// For a capture, the marker set: auto (chosen from its labels among the built-in
+        /// ones), plug-in-gait, helen-hayes, isb-cast, opensim, qualisys-lower-body, or a JSON
+        /// file.
+        #[arg(long, default_value = "auto")]
+        markerset: String,
+        /// The folder to draw walk.svg and walk.gif into (made if missing; each file appears
+        /// whole or not at all).
+        #[arg(short = 'o', long = "out")]
+        output: PathBuf,
+    },
 }
 
 /// Draws the figure asked for and says on stdout what it shows and where.
@@ -124,6 +140,46 @@ pub fn run(what: Command) -> anyhow::Result<()> {
                 "{} cycles of trial {trial} drawn in {}",
                 cycles.len(),
                 output.display()
+            );
+        }
+        Command::Walk {
+            input,
+            markerset,
+            output,
+        } => {
+            use poulaine::plot::walk::{draw_walk, sources};
+            let (frames, title, what) = if input.is_dir() {
+                let frames = sources::from_synthesis(&input)?;
+                let name = input.file_name().map_or_else(
+                    || input.display().to_string(),
+                    |n| n.to_string_lossy().into_owned(),
+                );
+                let what = format!("the first cycle of synthesis {}", input.display());
+                (frames, format!("Synthesis {name}"), what)
+            } else {
+                let set = super::common::load_markerset(&markerset)?;
+                let cycle = sources::from_capture(&input, &set)?;
+                let name = input.file_name().map_or_else(
+                    || input.display().to_string(),
+                    |n| n.to_string_lossy().into_owned(),
+                );
+                let side = ["left", "right"][cycle.side];
+                let (a, b) = cycle.file_frames;
+                let what = format!(
+                    "the first complete gait cycle of {} ({side}, frames {a}-{b})",
+                    input.display()
+                );
+                (cycle.frames, format!("{name}, {side} cycle"), what)
+            };
+            std::fs::create_dir_all(&output).map_err(|e| {
+                anyhow::anyhow!("{}: cannot create the folder: {e}", output.display())
+            })?;
+            let stats = draw_walk(&frames, &title, &output)?;
+            emitln!(
+                "{what}: {} frames drawn in {} and {}",
+                stats.frames,
+                output.join("walk.svg").display(),
+                output.join("walk.gif").display()
             );
         }
     }

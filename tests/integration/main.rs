@@ -25,4 +25,5 @@ mod nothing_lost;
 mod roundtrip;
 mod synth;
 mod tables;
+mod walk_gif;
 mod walker;

@@ -1,0 +1,316 @@
+//! The walk seen walking (issue 21): `walk.gif` as `synth` writes it and
+//! as `plot walk` draws it for a synthesis folder and for real captures,
+//! decoded with the `gif` crate and checked against the motion it shows.
+
+use crate::common::{ok, poulaine, root, s, tmp};
+use std::path::Path;
+
+/// The ankles' dots, left and right (`plot::walk::gif::ANKLE_DOTS`),
+/// written here again: a change of colour should be seen.
+const LEFT_ANKLE: [u8; 3] = [8, 48, 107];
+
+/// A decoded animation: its size, each frame composited over the ones
+/// before (RGB), each frame's delay, and the file's bytes.
+struct Decoded {
+    width: usize,
+    height: usize,
+    frames: Vec<Vec<u8>>,
+    delays: Vec<u16>,
+    bytes: Vec<u8>,
+}
+
+/// Decodes `path` with the `gif` crate, compositing each frame (its
+/// rectangle, transparent pixels left as they were) over the canvas.
+fn decode(path: &Path) -> Decoded {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut d = options.read_info(&bytes[..]).unwrap();
+    let (width, height) = (usize::from(d.width()), usize::from(d.height()));
+    let mut canvas = vec![255u8; 3 * width * height];
+    let (mut frames, mut delays) = (Vec::new(), Vec::new());
+    while let Some(f) = d.read_next_frame().unwrap() {
+        let (l, t, w) = (
+            usize::from(f.left),
+            usize::from(f.top),
+            usize::from(f.width),
+        );
+        for (k, px) in f.buffer.chunks_exact(4).enumerate() {
+            if px[3] == 0 {
+                continue;
+            }
+            let (x, y) = (l + k % w, t + k / w);
+            let i = 3 * (y * width + x);
+            canvas[i..i + 3].copy_from_slice(&px[..3]);
+        }
+        frames.push(canvas.clone());
+        delays.push(f.delay);
+    }
+    Decoded {
+        width,
+        height,
+        frames,
+        delays,
+        bytes,
+    }
+}
+
+/// The centroids of the pixels of colour `rgb` in `frame`, split into the
+/// sagittal (left) and frontal (right) panels at the widest gap between
+/// their columns; None when fewer than two clusters are found.
+fn dots(frame: &[u8], width: usize, rgb: [u8; 3]) -> Option<[(f64, f64); 2]> {
+    let mut px: Vec<(usize, usize)> = frame
+        .chunks_exact(3)
+        .enumerate()
+        .filter(|(_, p)| *p == rgb)
+        .map(|(k, _)| (k % width, k / width))
+        .collect();
+    px.sort();
+    let cut = px
+        .windows(2)
+        .enumerate()
+        .max_by_key(|(_, w)| w[1].0 - w[0].0)
+        .filter(|(_, w)| w[1].0 - w[0].0 > 20)?
+        .0;
+    let centroid = |s: &[(usize, usize)]| {
+        let n = s.len() as f64;
+        (
+            s.iter().map(|p| p.0 as f64).sum::<f64>() / n,
+            s.iter().map(|p| p.1 as f64).sum::<f64>() / n,
+        )
+    };
+    Some([centroid(&px[..=cut]), centroid(&px[cut + 1..])])
+}
+
+/// The least-squares line y = a + b x through the points, and the largest
+/// distance of a point from it.
+fn line(points: &[(f64, f64)]) -> (f64, f64, f64) {
+    let n = points.len() as f64;
+    let (mx, my) = (
+        points.iter().map(|p| p.0).sum::<f64>() / n,
+        points.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let b = sxy / sxx;
+    let a = my - b * mx;
+    let worst = points
+        .iter()
+        .map(|p| (p.1 - a - b * p.0).abs())
+        .fold(0.0, f64::max);
+    (a, b, worst)
+}
+
+/// The `motion.trc` points `label` per frame, in F's axes (x, y, z) from
+/// OpenSim's (X = x, Y = z, Z = −y), read as a text file.
+fn trc(path: &Path, label: &str) -> Vec<[f64; 3]> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let names: Vec<&str> = lines[3].split('\t').collect();
+    let col = names.iter().position(|n| *n == label).unwrap();
+    lines[5..]
+        .iter()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split('\t').map(|c| c.trim().parse().unwrap()).collect();
+            [v[col], -v[col + 2], v[col + 1]]
+        })
+        .collect()
+}
+
+/// The paper's subject 3 synthesised into `out` from a database built in
+/// `db`.
+fn subject_3(db: &Path, out: &Path) {
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(db),
+        s(&root().join("fixtures/walks")),
+    ]));
+    ok(&poulaine(&[
+        "synth",
+        "--db",
+        s(db),
+        "--femur",
+        "479",
+        "--tibia",
+        "458",
+        "--step-length",
+        "477",
+        "--step-width",
+        "105",
+        "--posture-angles",
+        "22.2,-45.5",
+        "-o",
+        s(out),
+    ]));
+}
+
+#[test]
+fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot_walk_redraws_it() {
+    let work = tmp("walk-gif");
+    let out = work.join("subject3");
+    subject_3(&work.join("db"), &out);
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let per_cycle = metrics["frames_per_cycle"].as_u64().unwrap() as usize;
+    let rate = metrics["rate_hz"].as_f64().unwrap();
+    let g = decode(&out.join("walk.gif"));
+    assert_eq!((g.width, g.height), (800, 400));
+    assert_eq!(
+        g.frames.len(),
+        per_cycle,
+        "one frame per frame of the cycle"
+    );
+    // Looping forever: the NETSCAPE2.0 extension with a loop count of 0.
+    assert!(
+        g.bytes
+            .windows(16)
+            .any(|w| w == b"NETSCAPE2.0\x03\x01\x00\x00"),
+        "no infinite-loop extension"
+    );
+    // 100 Hz: 2/100 s a frame (browsers show shorter ones for 1/10 s).
+    assert!(rate > 90.0 && rate < 110.0, "{rate}");
+    assert!(g.delays.iter().all(|&d| d == 2), "{:?}", &g.delays[..5]);
+    // Every frame shows something new (its time, at least).
+    for k in 1..g.frames.len() {
+        assert_ne!(
+            g.frames[k],
+            g.frames[k - 1],
+            "frame {k} repeats frame {}",
+            k - 1
+        );
+    }
+    // The left ankle's dot is where the motion puts the left ankle: its
+    // centroid follows motion.trc's LAJC on a line, one scale along x
+    // and z, in both panels, wherever the right ankle's dot does not
+    // cover it.
+    let left = trc(&out.join("motion.trc"), "LAJC");
+    let right = trc(&out.join("motion.trc"), "RAJC");
+    let (mut sx, mut sz, mut fy) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, frame) in g.frames.iter().enumerate() {
+        let (l, r) = (left[k], right[k]);
+        let apart = (l[0] - r[0]).abs().max((l[2] - r[2]).abs()) > 60.0;
+        let d = dots(frame, g.width, LEFT_ANKLE).unwrap_or_else(|| panic!("frame {k}: no ankle"));
+        if apart {
+            sx.push((l[0], d[0].0));
+            sz.push((l[2], d[0].1));
+        }
+        fy.push((l[1], d[1].0));
+    }
+    assert!(sx.len() > per_cycle / 2, "{} frames apart", sx.len());
+    let (_, bx, wx) = line(&sx);
+    let (_, bz, wz) = line(&sz);
+    assert!(bx > 0.1, "the dot moves forward with the ankle: {bx} px/mm");
+    assert!(wx < 1.5 && wz < 1.5, "off the line by {wx}, {wz} px");
+    assert!(
+        (bz + bx).abs() < 0.03 * bx,
+        "one scale: {bx} px/mm across, {} up",
+        -bz
+    );
+    // The drawn ankle travels as far as the ankle does.
+    let travel = left
+        .iter()
+        .take(per_cycle)
+        .map(|p| p[0])
+        .fold(f64::NEG_INFINITY, f64::max)
+        - left
+            .iter()
+            .take(per_cycle)
+            .map(|p| p[0])
+            .fold(f64::INFINITY, f64::min);
+    assert!(travel > 500.0, "{travel} mm");
+    let (_, by, wy) = line(&fy);
+    assert!(
+        (by - bx).abs() < 0.1 * bx,
+        "the frontal view at the same scale: {by} against {bx}"
+    );
+    assert!(wy < 1.5, "{wy}");
+    // The strobe says each pose's time.
+    let svg = std::fs::read_to_string(out.join("walk.svg")).unwrap();
+    assert!(svg.contains(">0.00 s<"), "no time at the first pose");
+
+    // plot walk on the synthesis folder: the same animation from its files.
+    let again = work.join("again");
+    let said = ok(&poulaine(&["plot", "walk", s(&out), "-o", s(&again)]));
+    assert!(said.contains(&format!("{per_cycle} frames")), "{said}");
+    let h = decode(&again.join("walk.gif"));
+    assert_eq!(h.frames.len(), g.frames.len());
+    for (k, (a, b)) in g.frames.iter().zip(&h.frames).enumerate() {
+        let differ = a
+            .chunks_exact(3)
+            .zip(b.chunks_exact(3))
+            .filter(|(p, q)| p != q)
+            .count();
+        assert!(differ < 400, "frame {k}: {differ} pixels differ");
+    }
+    assert!(again.join("walk.svg").is_file());
+    // A folder without its metrics: named.
+    let bare = work.join("bare");
+    std::fs::create_dir_all(&bare).unwrap();
+    let o = poulaine(&["plot", "walk", s(&bare), "-o", s(&work.join("x"))]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&bare.join("metrics.json").display().to_string()),
+        "{err}"
+    );
+}
+
+#[test]
+fn plot_walk_draws_the_first_cycle_of_real_captures() {
+    let work = tmp("walk-gif-captures");
+    let gait = root().join("../shared/data/gait");
+    for (file, tag) in [
+        ("opensim/walking2.c3d", "opensim"),
+        ("biomechzoo/HC002D06.c3d", "biomechzoo"),
+        ("gaitalytics/treadmill_events.c3d", "treadmill"),
+    ] {
+        let capture = gait.join(file);
+        assert!(capture.is_file(), "missing {}", capture.display());
+        let out = work.join(tag);
+        let said = ok(&poulaine(&["plot", "walk", s(&capture), "-o", s(&out)]));
+        // "…(left, frames A-B): N frames drawn in …"
+        let frames: usize = said
+            .split(" frames drawn")
+            .next()
+            .and_then(|h| h.rsplit(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("{said}"));
+        let span = said.split("frames ").nth(1).unwrap();
+        let (a, b) = span.split_once('-').unwrap();
+        let a: usize = a.parse().unwrap();
+        let b: usize = b.split(')').next().unwrap().parse().unwrap();
+        assert_eq!(frames, b - a + 1, "{said}");
+        let g = decode(&out.join("walk.gif"));
+        assert_eq!((g.width, g.height), (800, 400), "{file}");
+        assert_eq!(g.frames.len(), frames, "{file}");
+        // The left ankle's dot is drawn and moves over the cycle (a
+        // cycle is a stride: the foot travels).
+        let xs: Vec<f64> = g
+            .frames
+            .iter()
+            .filter_map(|f| dots(f, g.width, LEFT_ANKLE))
+            .map(|d| d[0].0)
+            .collect();
+        assert!(
+            xs.len() > frames / 2,
+            "{file}: ankle seen in {} frames",
+            xs.len()
+        );
+        let range = xs.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x))
+            - xs.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+        assert!(range > 40.0, "{file}: the ankle moves {range} px");
+        let svg = std::fs::read_to_string(out.join("walk.svg")).unwrap();
+        assert!(svg.starts_with("<svg"));
+    }
+    // A capture that is not there: named.
+    let missing = work.join("nothing.c3d");
+    let o = poulaine(&["plot", "walk", s(&missing), "-o", s(&work.join("y"))]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains(&missing.display().to_string()),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
