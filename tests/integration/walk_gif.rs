@@ -166,7 +166,7 @@ fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot
     assert!(
         g.bytes
             .windows(16)
-            .any(|w| w == b"NETSCAPE2.0\x03\x01\x00\x00"),
+            .any(|w| w == b"NETSCAPE2.0\x03\x01\x00\x00\x00"),
         "no infinite-loop extension"
     );
     // 100 Hz: 2/100 s a frame (browsers show shorter ones for 1/10 s).
@@ -228,7 +228,34 @@ fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot
     assert!(wy < 1.5, "{wy}");
     // The strobe says each pose's time.
     let svg = std::fs::read_to_string(out.join("walk.svg")).unwrap();
-    assert!(svg.contains(">0.00 s<"), "no time at the first pose");
+    let texts: Vec<&str> = svg
+        .split("<text")
+        .skip(1)
+        .map(|t| {
+            t.split('>')
+                .nth(1)
+                .unwrap_or("")
+                .split("</text")
+                .next()
+                .unwrap()
+                .trim()
+        })
+        .collect();
+    let step = (per_cycle / 12).max(1);
+    let times = texts
+        .iter()
+        .filter(|t| t.ends_with(" s") && t.len() < 8)
+        .count();
+    assert_eq!(times, per_cycle.div_ceil(step), "{texts:?}");
+    assert!(
+        texts.contains(&"0.00 s"),
+        "no time at the first pose: {texts:?}"
+    );
+    let second = format!("{:.2} s", step as f64 / rate);
+    assert!(
+        texts.contains(&second.as_str()),
+        "{second} missing: {texts:?}"
+    );
 
     // plot walk on the synthesis folder: the same animation from its files.
     let again = work.join("again");
