@@ -423,3 +423,100 @@ pub fn bench_sweep(
             .fold(0.0, f64::max),
     })
 }
+
+/// What `poulaine bench walk-gif` measures: the animation of the paper's
+/// subject 3 (one cycle at 100 Hz), drawn and written as `walk.gif`.
+#[derive(Debug, Clone, Serialize)]
+pub struct WalkGifBench {
+    /// Frames of the animation (the cycle's).
+    pub frames: usize,
+    /// Its width and height, pixels.
+    pub size: (u32, u32),
+    /// Bytes of the file.
+    pub bytes: u64,
+    /// Animations drawn and timed.
+    pub iterations: u64,
+    /// Wall time of one animation, drawing, palette, encoding and the
+    /// file's writing included, the fastest of the iterations, s.
+    pub seconds_min: f64,
+    /// The mean over the iterations, s.
+    pub seconds_mean: f64,
+    /// The same animation through plotters' own GIF backend (every frame
+    /// drawn whole and quantised by NeuQuant), once, s; None unless asked.
+    pub plotters_seconds: Option<f64>,
+    /// The bytes of that file.
+    pub plotters_bytes: Option<u64>,
+}
+
+/// Why `bench walk-gif` could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum WalkGifBenchError {
+    /// The built-in human species.
+    #[error(transparent)]
+    Species(#[from] crate::synth::species::SpeciesError),
+    /// The synthesis of subject 3.
+    #[error(transparent)]
+    Synth(#[from] crate::synth::SynthError),
+    /// Drawing or writing the animation.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// The folder the animations are written into.
+    #[error("{path}: {message}")]
+    Folder {
+        /// The folder.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// Synthesises the paper's subject 3 (step 477 × 105 mm) from `prepared`,
+/// then draws its `walk.gif` into the folder `out` at least 3 times and
+/// for at least `min_seconds`, and once through plotters' GIF backend
+/// (`walk-plotters.gif`) when `plotters` is set.
+pub fn bench_walk_gif(
+    prepared: &crate::synth::Prepared,
+    out: &Path,
+    min_seconds: f64,
+    plotters: bool,
+) -> Result<WalkGifBench, WalkGifBenchError> {
+    use crate::plot::walk::{WalkFrames, gif};
+    use crate::synth::{Request, species::Species};
+    std::fs::create_dir_all(out).map_err(|e| WalkGifBenchError::Folder {
+        path: out.display().to_string(),
+        message: format!("cannot create: {e}"),
+    })?;
+    let request = Request::paper_subject3(Species::load("human")?, 477.0, 105.0);
+    let s = crate::synth::synthesise_prepared(prepared, &request)?;
+    let frames = WalkFrames::of(&s.model, &s.walk, s.speed_mm_s);
+    let path = out.join("walk.gif");
+    let min = Duration::from_secs_f64(min_seconds.max(0.0));
+    let (mut times, mut stats) = (Vec::new(), None);
+    let start = Instant::now();
+    while times.len() < 3 || start.elapsed() < min {
+        let t = Instant::now();
+        stats = Some(gif::draw_gif(&frames, "Subject 3", &path)?);
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let (plotters_seconds, plotters_bytes) = if plotters {
+        let p = out.join("walk-plotters.gif");
+        let t = Instant::now();
+        gif::encode_with_plotters(&frames, "Subject 3", &p)?;
+        let secs = t.elapsed().as_secs_f64();
+        let bytes = std::fs::metadata(&p).map(|m| m.len()).ok();
+        (Some(secs), bytes)
+    } else {
+        (None, None)
+    };
+    let (frames_n, size, bytes) = stats.map_or((0, (0, 0), 0), |s| (s.frames, s.size, s.bytes));
+    Ok(WalkGifBench {
+        frames: frames_n,
+        size,
+        bytes,
+        iterations: times.len() as u64,
+        seconds_min: times.iter().copied().fold(f64::INFINITY, f64::min),
+        seconds_mean: times.iter().sum::<f64>() / times.len() as f64,
+        plotters_seconds,
+        plotters_bytes,
+    })
+}

@@ -36,6 +36,26 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Animation speed: the paper's subject 3 synthesised (one cycle at 100 Hz), then its
+    /// walk.gif (800 x 400 px) drawn and written repeatedly; with --plotters, once more through
+    /// plotters' own GIF backend, to compare.
+    WalkGif {
+        /// The walk database (e.g. `poulaine db build DB fixtures/walks`).
+        #[arg(long)]
+        db: PathBuf,
+        /// The folder the animations are written into (default: a temporary one, removed).
+        #[arg(short = 'o', long = "out")]
+        output: Option<PathBuf>,
+        /// Minimum time spent drawing, in seconds (at least 3 animations).
+        #[arg(long, value_parser = bench_seconds, default_value_t = 1.0)]
+        seconds: f64,
+        /// Also time plotters' own GIF backend (every frame quantised; slow).
+        #[arg(long)]
+        plotters: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// C3D read throughput: each file read and decoded repeatedly in-process.
     Read {
         /// The C3D files.
@@ -107,6 +127,40 @@ pub fn run(what: Command) -> anyhow::Result<()> {
                     r.reachable,
                     r.c2_max
                 );
+            }
+        }
+        Command::WalkGif {
+            db,
+            output,
+            seconds,
+            plotters,
+            json,
+        } => {
+            let prepared = poulaine::synth::prepare(&poulaine::db::Db::at(&db))?;
+            let dir = output.clone().unwrap_or_else(|| {
+                std::env::temp_dir().join(format!("poulaine-bench-walk-gif-{}", std::process::id()))
+            });
+            let r = bench::bench_walk_gif(&prepared, &dir, seconds, plotters);
+            if output.is_none() {
+                std::fs::remove_dir_all(&dir).ok();
+            }
+            let r = r?;
+            if json {
+                emitln!("{}", serde_json::to_string(&r)?);
+            } else {
+                emitln!(
+                    "walk.gif of subject 3: {} frames, {} x {} px, {} bytes, in {:.3} s (fastest of {}; mean {:.3} s)",
+                    r.frames,
+                    r.size.0,
+                    r.size.1,
+                    r.bytes,
+                    r.seconds_min,
+                    r.iterations,
+                    r.seconds_mean
+                );
+                if let (Some(t), Some(b)) = (r.plotters_seconds, r.plotters_bytes) {
+                    emitln!("through plotters' GIF backend: {t:.3} s, {b} bytes");
+                }
             }
         }
         Command::Ik { frames, json } => {
