@@ -387,7 +387,13 @@ impl<'a> Scene<'a> {
             (a1, below),
             ("sans-serif", 12).into_font().color(&GREY),
         ))?;
-        let bar = (500.0 * g.px_per_mm).round() as i32;
+        // The scale: the longest round length within 30 % of the panel,
+        // clear of its caption.
+        let mm = [1000.0, 500.0, 200.0, 100.0, 50.0]
+            .into_iter()
+            .find(|mm| mm * g.px_per_mm <= 0.3 * f64::from(b0 - a0))
+            .unwrap_or(50.0);
+        let bar = (mm * g.px_per_mm).round() as i32;
         let (bx1, by) = (b0, below + 7);
         root.draw(&PathElement::new(
             vec![
@@ -399,8 +405,8 @@ impl<'a> Scene<'a> {
             GREY.stroke_width(1),
         ))?;
         root.draw(&Text::new(
-            "500 mm",
-            (bx1 - bar - 52, by - 8),
+            format!("{mm:.0} mm"),
+            (bx1 - bar - 56, by - 8),
             ("sans-serif", 12).into_font().color(&GREY),
         ))?;
         Ok(())
