@@ -568,10 +568,20 @@ pub fn run(
         rows,
     ));
     r.push(Block::Paragraph(
-        "Joint angles (Figure 10) and against the normative ranges (Figure 11); each folder under `synth/` also holds `angles.parquet`, `metrics.json` (with its warnings), `motion.c3d` and `motion.mot`.".into(),
+        "Each walk seen walking (`walk.gif`: one cycle looping, sagittal and frontal views at one scale, each frame's time and each leg's phase written on it; `walk.svg`: a strobe of the same cycle), then its joint angles (Figure 10) and against the normative ranges (Figure 11); each folder under `synth/` also holds `angles.parquet`, `metrics.json` (with its warnings), `motion.c3d`, `motion.mot` and `motion.trc`.".into(),
     ));
     for (name, _) in &figures {
         r.push(Block::Heading(3, (*name).to_string()));
+        r.push(Block::Figures(vec![
+            (
+                "the walk, animated".into(),
+                format!("synth/{name}/walk.gif"),
+            ),
+            (
+                "the walk, a strobe".into(),
+                format!("synth/{name}/walk.svg"),
+            ),
+        ]));
         r.push(Block::Figures(vec![
             ("joint angles".into(), format!("synth/{name}/angles.svg")),
             (
