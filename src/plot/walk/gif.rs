@@ -60,7 +60,7 @@ const LEVELS: usize = 32;
 /// The palette entry no colour maps to: the pixels a frame leaves as the
 /// previous one showed them.
 const TRANSPARENT: u8 = 255;
-const _: () = assert!(1 + INKS.len() * LEVELS <= TRANSPARENT as usize);
+const _: () = assert!(INKS.len() * LEVELS < TRANSPARENT as usize);
 
 /// Where the animation puts a millimetre: one scale for both panels and
 /// both axes.
@@ -445,11 +445,11 @@ impl<'a> Scene<'a> {
         let finite = |p: &[f64; 3]| p.iter().all(|v| v.is_finite());
         for panel in 0..2 {
             // The poulaines, about the pelvis where it is now.
-            for side in 0..2 {
+            for (side, poulaine) in self.loops.iter().enumerate() {
                 let pelvis = c[0];
                 let mut run: Vec<(i32, i32)> = Vec::new();
                 let mut runs = Vec::new();
-                for r in self.loops[side].iter().chain(self.loops[side].first()) {
+                for r in poulaine.iter().chain(poulaine.first()) {
                     let p = add(pelvis, *r);
                     if finite(&p) {
                         run.push(g.px(panel, &p));
