@@ -301,6 +301,10 @@ pub struct IkBench {
     pub ankle_error_max_mm_dls: f64,
     /// Mean secondary-cost evaluations per frame.
     pub evaluations_per_frame: f64,
+    /// The secondary cost α1 f1 + α2 f2 + α3 f3 at each frame's solution
+    /// with the null-space search, its mean over the frames: what the
+    /// search lowers, to check that a faster solve solves as well.
+    pub secondary_cost_mean: f64,
 }
 
 /// Solves `frames` frames of a reachable walk-like ankle path (120 frames
@@ -318,22 +322,24 @@ pub fn bench_ik(frames: usize) -> IkBench {
     let mut d = Data::default();
     let run = |o: &SolveOptions, d: &mut Data| {
         let mut q = qs[0];
-        let (mut worst, mut evals) = (0.0f64, 0usize);
+        let (mut worst, mut evals, mut cost) = (0.0f64, 0usize, 0.0);
         let t = Instant::now();
         for f in 0..frames {
             let (next, r) = solve_frame(&m, d, &q, &xs[(f + 1) % xs.len()], 0.01, o);
             worst = worst.max(r.error_mm);
             evals += r.evaluations;
+            cost += r.cost;
             q = next;
         }
-        (frames as f64 / t.elapsed().as_secs_f64(), worst, evals)
+        let fps = frames as f64 / t.elapsed().as_secs_f64();
+        (fps, worst, evals, cost / frames as f64)
     };
-    let (fps_mds, worst_mds, evals) = run(&SolveOptions::default(), &mut d);
+    let (fps_mds, worst_mds, evals, cost_mds) = run(&SolveOptions::default(), &mut d);
     let plain = SolveOptions {
         mds: None,
         ..SolveOptions::default()
     };
-    let (fps_dls, worst_dls, _) = run(&plain, &mut d);
+    let (fps_dls, worst_dls, _, _) = run(&plain, &mut d);
     let reps = 200_000;
     let dx = X::new(1.0, -0.5, 0.8, -0.6, 0.4, 1.2);
     let t = Instant::now();
@@ -369,6 +375,7 @@ pub fn bench_ik(frames: usize) -> IkBench {
         ankle_error_max_mm: worst_mds,
         ankle_error_max_mm_dls: worst_dls,
         evaluations_per_frame: evals as f64 / frames as f64,
+        secondary_cost_mean: cost_mds,
     }
 }
 
