@@ -106,55 +106,107 @@ fn sigma(s: usize) -> f64 {
     if s == 0 { -1.0 } else { 1.0 }
 }
 
-fn rx(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
-    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+/// The sign each DOF's angle takes in its elementary rotation: the
+/// pelvis's three as they are, flexion and knee negated (R_y(−θ)), the
+/// adduction and rotation by σ (−1 left, +1 right).
+pub const ROTATION_SIGN: [f64; DOF] = [1.0, 1.0, 1.0, -1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0, -1.0];
+
+/// The sines and cosines of the elementary rotations of a configuration:
+/// entry i is of `ROTATION_SIGN[i] · θ[i]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointTrig {
+    /// sin of each elementary rotation's angle.
+    pub sin: [f64; DOF],
+    /// cos of each elementary rotation's angle.
+    pub cos: [f64; DOF],
 }
 
-fn ry(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
-    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+impl Default for JointTrig {
+    fn default() -> JointTrig {
+        JointTrig {
+            sin: [0.0; DOF],
+            cos: [1.0; DOF],
+        }
+    }
 }
 
-fn rz(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+/// The sines and cosines of the elementary rotations at `q`.
+pub fn joint_trig(q: &Q) -> JointTrig {
+    let mut t = JointTrig::default();
+    for i in 0..DOF {
+        let (s, c) = (ROTATION_SIGN[i] * q[i]).sin_cos();
+        t.sin[i] = s;
+        t.cos[i] = c;
+    }
+    t
+}
+
+/// R_z of the angle whose sine and cosine are `s`, `c`.
+fn rz(s: f64, c: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// m · R_x: columns 1 and 2 mixed, the products and sums in the order of
+/// the full 3 × 3 product (whose other terms are exact zeros), so the
+/// result is the same to the bit.
+fn mul_rx(m: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[c0.into_owned(), c1 * c + c2 * s, c1 * -s + c2 * c])
+}
+
+/// m · R_y: columns 0 and 2 mixed (as [`mul_rx`]).
+fn mul_ry(m: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[c0 * c + c2 * -s, c1.into_owned(), c0 * s + c2 * c])
+}
+
+/// m · R_z: columns 0 and 1 mixed (as [`mul_rx`]).
+fn mul_rz(m: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[c0 * c + c1 * s, c0 * -s + c1 * c, c2.into_owned()])
+}
+
+/// Orients every segment in `data` from the sines and cosines `t` of a
+/// configuration ([`joint_trig`]): the pelvis, thigh and shank frames and
+/// the DOFs' axes, not the joint centres (what f2 needs).
+pub fn frame_kinematics(data: &mut Data, t: &JointTrig) {
+    let (s, c) = (&t.sin, &t.cos);
+    let rot_z = rz(s[2], c[2]);
+    let rot_zx = mul_rx(&rot_z, s[1], c[1]);
+    let pelvis = mul_ry(&rot_zx, s[0], c[0]);
+    data.pelvis = pelvis;
+    data.axes[2] = Vector3::z();
+    data.axes[1] = rot_z.column(0).into_owned();
+    data.axes[0] = rot_zx.column(1).into_owned();
+    for side in 0..2 {
+        let b = 3 + 4 * side;
+        let sg = sigma(side);
+        let f = mul_ry(&pelvis, s[b], c[b]);
+        let fa = mul_rx(&f, s[b + 1], c[b + 1]);
+        let thigh = mul_rz(&fa, s[b + 2], c[b + 2]);
+        let shank = mul_ry(&thigh, s[b + 3], c[b + 3]);
+        data.axes[b] = -pelvis.column(1);
+        data.axes[b + 1] = sg * f.column(0);
+        data.axes[b + 2] = sg * fa.column(2);
+        data.axes[b + 3] = -thigh.column(1);
+        data.thighs[side] = thigh;
+        data.shanks[side] = shank;
+    }
 }
 
 /// Places every segment of `model` at configuration `q` in `data`: frames,
 /// joint centres, ankles and the DOFs' axes.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &Q) {
-    let ex = Vector3::x();
-    let ey = Vector3::y();
-    let ez = Vector3::z();
-    let rot_z = rz(q[2]);
-    let rot_zx = rot_z * rx(q[1]);
-    let pelvis = rot_zx * ry(q[0]);
-    data.pelvis = pelvis;
-    data.axes[2] = ez;
-    data.axes[1] = rot_z * ex;
-    data.axes[0] = rot_zx * ey;
+    frame_kinematics(data, &joint_trig(q));
     let half = model.hip_width_mm / 2.0;
     for s in 0..2 {
-        let b = 3 + 4 * s;
-        let sg = sigma(s);
         let offset = Vector3::new(0.0, if s == 0 { half } else { -half }, 0.0);
-        let hip = pelvis * offset;
-        let f = pelvis * ry(-q[b]);
-        let fa = f * rx(sg * q[b + 1]);
-        let thigh = fa * rz(sg * q[b + 2]);
-        let knee = hip + thigh * Vector3::new(0.0, 0.0, -model.femur_mm);
-        let shank = thigh * ry(-q[b + 3]);
-        let ankle = knee + shank * Vector3::new(0.0, 0.0, -model.tibia_mm);
-        data.axes[b] = -(pelvis * ey);
-        data.axes[b + 1] = sg * (f * ex);
-        data.axes[b + 2] = sg * (fa * ez);
-        data.axes[b + 3] = -(thigh * ey);
+        let hip = data.pelvis * offset;
+        let knee = hip + data.thighs[s] * Vector3::new(0.0, 0.0, -model.femur_mm);
+        let ankle = knee + data.shanks[s] * Vector3::new(0.0, 0.0, -model.tibia_mm);
         data.hips[s] = hip;
         data.knees[s] = knee;
         data.ankles[s] = ankle;
-        data.thighs[s] = thigh;
-        data.shanks[s] = shank;
     }
 }
 

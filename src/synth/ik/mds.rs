@@ -30,6 +30,52 @@ pub struct MdsResult<const N: usize> {
     pub evaluations: usize,
 }
 
+/// The n + 1 vertices of a simplex (or their values), on the stack:
+/// vertex 0 apart from the n others, since `[T; N + 1]` cannot be
+/// written for a generic N.
+#[derive(Clone, Copy)]
+struct Vertices<T: Copy, const N: usize> {
+    first: T,
+    rest: [T; N],
+}
+
+impl<T: Copy, const N: usize> Vertices<T, N> {
+    fn new(fill: T) -> Self {
+        Vertices {
+            first: fill,
+            rest: [fill; N],
+        }
+    }
+}
+
+impl<T: Copy, const N: usize> std::ops::Index<usize> for Vertices<T, N> {
+    type Output = T;
+    fn index(&self, i: usize) -> &T {
+        if i == 0 {
+            &self.first
+        } else {
+            &self.rest[i - 1]
+        }
+    }
+}
+
+impl<T: Copy, const N: usize> std::ops::IndexMut<usize> for Vertices<T, N> {
+    fn index_mut(&mut self, i: usize) -> &mut T {
+        if i == 0 {
+            &mut self.first
+        } else {
+            &mut self.rest[i - 1]
+        }
+    }
+}
+
+/// The first vertex of least value (ties to the lowest index).
+fn best_of<const N: usize>(fv: &Vertices<f64, N>) -> usize {
+    (0..=N)
+        .min_by(|&a, &b| fv[a].total_cmp(&fv[b]))
+        .unwrap_or(0)
+}
+
 /// Minimises `f` from `x0` by multidirectional search. The best value
 /// never increases from one iteration to the next, and is at most f(x0).
 pub fn multidirectional_search<const N: usize>(
@@ -37,37 +83,44 @@ pub fn multidirectional_search<const N: usize>(
     x0: [f64; N],
     o: &MdsOptions,
 ) -> MdsResult<N> {
+    let f0 = f(&x0);
+    let mut r = multidirectional_search_from(f, x0, f0, o);
+    r.evaluations += 1;
+    r
+}
+
+/// [`multidirectional_search`] from `x0` whose value `f0` = f(x0) is
+/// already known (not evaluated again, nor counted). No heap allocation.
+pub fn multidirectional_search_from<const N: usize>(
+    f: &mut dyn FnMut(&[f64; N]) -> f64,
+    x0: [f64; N],
+    f0: f64,
+    o: &MdsOptions,
+) -> MdsResult<N> {
     // Vertices: x0 and x0 + h e_i.
-    let mut v: Vec<[f64; N]> = (0..=N)
-        .map(|i| {
-            let mut p = x0;
-            if i > 0 {
-                p[i - 1] += o.initial_step;
-            }
-            p
-        })
-        .collect();
-    let mut fv: Vec<f64> = v.iter().map(&mut *f).collect();
-    let mut evaluations = N + 1;
+    let mut v = Vertices::<[f64; N], N>::new(x0);
+    let mut fv = Vertices::<f64, N>::new(f0);
+    for i in 1..=N {
+        v[i][i - 1] += o.initial_step;
+        fv[i] = f(&v[i]);
+    }
+    let mut evaluations = N;
     let mut iterations = 0;
-    let best_of = |fv: &[f64]| {
-        (0..fv.len())
-            .min_by(|&a, &b| fv[a].total_cmp(&fv[b]))
-            .unwrap_or(0)
-    };
     let mut b = best_of(&fv);
-    let mut trial = vec![[0.0; N]; N + 1];
-    let mut ft = vec![0.0; N + 1];
+    let mut trial = Vertices::<[f64; N], N>::new([0.0; N]);
+    let mut ft = Vertices::<f64, N>::new(0.0);
+    let mut expanded = Vertices::<[f64; N], N>::new([0.0; N]);
+    let mut fe = Vertices::<f64, N>::new(f64::INFINITY);
     while iterations < o.max_iterations {
-        let size = v
-            .iter()
-            .map(|p| {
-                p.iter()
-                    .zip(&v[b])
-                    .map(|(a, c)| (a - c).abs())
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max);
+        let mut size = 0.0;
+        for i in 0..=N {
+            let d = v[i]
+                .iter()
+                .zip(&v[b])
+                .map(|(a, c)| (a - c).abs())
+                .fold(0.0, f64::max);
+            size = f64::max(size, d);
+        }
         if size < o.tolerance {
             break;
         }
@@ -87,11 +140,10 @@ pub fn multidirectional_search<const N: usize>(
         }
         if reflected_min < fbest {
             // Expansion: e_i = 3 v_b − 2 v_i.
-            let mut expanded = vec![[0.0; N]; N + 1];
-            let mut fe = vec![f64::INFINITY; N + 1];
             let mut expanded_min = f64::INFINITY;
             for i in 0..=N {
                 if i == b {
+                    fe[i] = f64::INFINITY;
                     continue;
                 }
                 expanded[i] = std::array::from_fn(|k| 3.0 * best[k] - 2.0 * v[i][k]);

@@ -4,11 +4,15 @@
 //! chosen in an orthonormal basis of the null space (5 dimensions) by
 //! multidirectional search on α1 f1 + α2 f2 + α3 f3.
 
+use nalgebra::SVector;
+
 use super::chain::{
     Data, Model, Q, X, compute_jacobian, damped_pseudo_inverse_step, effectors, forward_kinematics,
     null_space_basis,
 };
-use super::mds::{MdsOptions, multidirectional_search};
+#[cfg(test)]
+use super::mds::multidirectional_search;
+use super::mds::{MdsOptions, multidirectional_search_from};
 use super::tasks::{
     joint_limit_cost, joint_limit_derivatives, rest_posture_cost, rotational_inertia_matrix,
     rotational_kinetic_energy,
@@ -102,16 +106,17 @@ pub const REACH: f64 = 0.9995;
 /// Moves `q` until the ankles are within the tolerance of `target`, or of
 /// its [`reachable_target`] when it is out of reach (or the corrections
 /// run out); returns the corrections made. `data` holds the kinematics
-/// and Jacobian of the final `q`.
+/// of the final `q` (its Jacobian only where a correction was made from
+/// it: the caller computes it when it needs it).
 fn reach(model: &Model, data: &mut Data, q: &mut Q, target: &X, o: &SolveOptions) -> usize {
     let mut n = 0;
     loop {
         forward_kinematics(model, data, q);
-        compute_jacobian(data);
         let goal = reachable_target(model, data, target);
         if ankle_error(data, &goal) < o.tolerance_mm || n >= o.max_corrections {
             return n;
         }
+        compute_jacobian(data);
         let mut dx = goal - effectors(data);
         let norm = dx.norm();
         if norm > o.max_step_mm {
@@ -194,23 +199,25 @@ pub fn solve_frame(
         ..FrameReport::default()
     };
     if let Some(mds) = &o.mds {
+        compute_jacobian(data);
         let basis = null_space_basis(&data.jacobian);
         let base = q;
         let mut work = data.clone();
         let mut cost = |d: &[f64; 5]| {
-            let qd = base + basis * nalgebra::SVector::<f64, 5>::from_column_slice(d);
+            let qd = base + basis * SVector::<f64, 5>::from_column_slice(d);
             forward_kinematics(model, &mut work, &qd);
             secondary_cost(model, &work, &qd, q_prev, dt, &o.alpha)
         };
         let newton = quadratic_model_minimiser(model, data, &q, q_prev, dt, &o.alpha, &basis);
-        let x0 = if cost(&newton) < cost(&[0.0; 5]) {
-            newton
+        let (at_newton, at_zero) = (cost(&newton), cost(&[0.0; 5]));
+        let (x0, f0) = if at_newton < at_zero {
+            (newton, at_newton)
         } else {
-            [0.0; 5]
+            ([0.0; 5], at_zero)
         };
-        let r = multidirectional_search(&mut cost, x0, mds);
+        let r = multidirectional_search_from(&mut cost, x0, f0, mds);
         report.evaluations = r.evaluations + 2;
-        q = base + basis * nalgebra::SVector::<f64, 5>::from_column_slice(&r.x);
+        q = base + basis * SVector::<f64, 5>::from_column_slice(&r.x);
         // The null space is the tangent space: a finite move along it
         // shifts the ankles at second order; bring them back.
         report.corrections += reach(model, data, &mut q, target, o);
