@@ -4,18 +4,18 @@
 //! chosen in an orthonormal basis of the null space (5 dimensions) by
 //! multidirectional search on α1 f1 + α2 f2 + α3 f3.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use super::chain::{
-    Data, Model, Q, X, compute_jacobian, damped_pseudo_inverse_step, effectors, forward_kinematics,
-    null_space_basis,
+    DOF, Data, JointTrig, Model, Q, ROTATION_SIGN, X, compute_jacobian, damped_pseudo_inverse_step,
+    effectors, forward_kinematics, joint_trig, null_space_basis,
 };
 #[cfg(test)]
 use super::mds::multidirectional_search;
 use super::mds::{MdsOptions, multidirectional_search_from};
 use super::tasks::{
     joint_limit_cost, joint_limit_derivatives, rest_posture_cost, rotational_inertia_matrix,
-    rotational_kinetic_energy,
+    rotational_kinetic_energy, rotational_kinetic_energy_in_body_frames,
 };
 
 /// How a frame is solved.
@@ -46,8 +46,13 @@ impl Default for SolveOptions {
             tolerance_mm: 1e-4,
             max_corrections: 12,
             max_step_mm: 25.0,
+            // A first simplex of 5·10⁻⁴ rad from the quadratic model's
+            // minimiser: with 10⁻³ (before issue 19's speed work) bench
+            // ik's mean secondary cost was the same to ten digits and
+            // subject 3's angles to the bit, for one contraction, ten
+            // evaluations, more.
             mds: Some(MdsOptions {
-                initial_step: 0.001,
+                initial_step: 0.0005,
                 tolerance: 1e-4,
                 max_iterations: 12,
             }),
@@ -142,6 +147,170 @@ pub fn secondary_cost(
         + alpha[2] * rest_posture_cost(model, q)
 }
 
+/// The null-space search's workspace for one frame: what the secondary
+/// cost at base + B δ needs that does not depend on δ, computed once per
+/// frame by [`prepare_null_space_search`].
+#[derive(Clone, Debug, Default)]
+pub struct SearchData {
+    /// The pose the search moves from (the ankles on their targets).
+    pub base: Q,
+    /// The previous frame's pose, for f2's rates.
+    pub q_prev: Q,
+    /// The frame's duration, s.
+    pub dt: f64,
+    /// The weights of f1, f2, f3.
+    pub alpha: [f64; 3],
+    /// The orthonormal basis B of the null space at `base`.
+    pub basis: SMatrix<f64, DOF, 5>,
+    /// The sines and cosines of `base`'s elementary rotations.
+    pub trig: JointTrig,
+    /// f1's two exponentials at `base`, exp((θ − upper)/w) and
+    /// exp((lower − θ)/w), per DOF.
+    pub limit_exp: [Q; 2],
+    /// 1/w per DOF, w f1's width (a fortieth of the range).
+    pub limit_inv_width: Q,
+}
+
+/// Fills `search` for a search from `base` (whose null-space basis is
+/// `basis`) coming from `q_prev` in `dt`.
+pub fn prepare_null_space_search(
+    model: &Model,
+    search: &mut SearchData,
+    base: &Q,
+    q_prev: &Q,
+    dt: f64,
+    alpha: &[f64; 3],
+    basis: &SMatrix<f64, DOF, 5>,
+) {
+    search.base = *base;
+    search.q_prev = *q_prev;
+    search.dt = dt;
+    search.alpha = *alpha;
+    search.basis = *basis;
+    search.trig = joint_trig(base);
+    for i in 0..DOF {
+        let (l, u) = (model.lower[i], model.upper[i]);
+        let w = (u - l).abs().max(1e-6) / 40.0;
+        search.limit_exp[0][i] = ((base[i] - u) / w).exp();
+        search.limit_exp[1][i] = ((l - base[i]) / w).exp();
+        search.limit_inv_width[i] = 1.0 / w;
+    }
+}
+
+/// sin(a + e) and cos(a + e) from `s` = sin a and `c` = cos a: the
+/// addition formulas, sin e and cos e − 1 by their Taylor series below
+/// 0.1 rad (the first term left out is below 2·10⁻²³), libm's beyond.
+fn sin_cos_offset(s: f64, c: f64, e: f64) -> (f64, f64) {
+    let a = e.abs();
+    let e2 = e * e;
+    let (se, cm1) = if a < 0.02 {
+        // Terms left out below 2·10⁻²¹ of e.
+        let se =
+            e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0))));
+        let cm1 = -e2
+            * 0.5
+            * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0) * (1.0 - e2 * (1.0 / 56.0))));
+        (se, cm1)
+    } else if a < 0.1 {
+        let se = e
+            * (1.0
+                - e2 * (1.0 / 6.0)
+                    * (1.0
+                        - e2 * (1.0 / 20.0)
+                            * (1.0
+                                - e2 * (1.0 / 42.0)
+                                    * (1.0 - e2 * (1.0 / 72.0) * (1.0 - e2 * (1.0 / 110.0))))));
+        let cm1 = -e2
+            * 0.5
+            * (1.0
+                - e2 * (1.0 / 12.0)
+                    * (1.0
+                        - e2 * (1.0 / 30.0)
+                            * (1.0
+                                - e2 * (1.0 / 56.0)
+                                    * (1.0 - e2 * (1.0 / 90.0) * (1.0 - e2 * (1.0 / 132.0))))));
+        (se, cm1)
+    } else {
+        let (se, ce) = e.sin_cos();
+        (se, ce - 1.0)
+    };
+    (s + (s * cm1 + c * se), c + (c * cm1 - s * se))
+}
+
+/// 1/k! for k = 0..=17.
+const INVERSE_FACTORIALS: [f64; 18] = {
+    let mut a = [1.0; 18];
+    let mut k = 1;
+    while k < 18 {
+        a[k] = a[k - 1] / k as f64;
+        k += 1;
+    }
+    a
+};
+
+/// cosh x and sinh x by their Taylor series below |x| = 0.5, to x¹⁶
+/// and x¹⁷ (to x⁸, x⁹ below 0.03 and x¹², x¹³ below 0.125: the first
+/// terms left out below 10⁻¹⁹ of cosh x), so that exp(±x) = cosh x ±
+/// sinh x come together without a division; None beyond.
+fn cosh_sinh_near_zero(x: f64) -> Option<(f64, f64)> {
+    let a = x.abs();
+    let n = if a < 0.03 {
+        4
+    } else if a < 0.125 {
+        6
+    } else if a < 0.5 {
+        8
+    } else {
+        return None;
+    };
+    let y = x * x;
+    let (mut even, mut odd) = (INVERSE_FACTORIALS[2 * n], INVERSE_FACTORIALS[2 * n + 1]);
+    for k in (0..n).rev() {
+        even = even * y + INVERSE_FACTORIALS[2 * k];
+        odd = odd * y + INVERSE_FACTORIALS[2 * k + 1];
+    }
+    Some((even, odd * x))
+}
+
+/// The secondary cost α1 f1 + α2 f2 + α3 f3 at base + B δ (`search` from
+/// [`prepare_null_space_search`]): [`secondary_cost`] to a few ulps, with
+/// the sines and cosines from the base's by the addition formulas, f1's
+/// exponentials from the base's times exp(±φ/w), φ = B δ, and f2 carried
+/// down the chain in the segments' own frames (no frame nor joint centre
+/// placed).
+pub fn null_space_secondary_cost(model: &Model, search: &mut SearchData, delta: &[f64; 5]) -> f64 {
+    let phi = search.basis * SVector::<f64, 5>::from_column_slice(delta);
+    let q = search.base + phi;
+    let mut t = JointTrig::default();
+    for i in 0..DOF {
+        let (s, c) = sin_cos_offset(
+            search.trig.sin[i],
+            search.trig.cos[i],
+            ROTATION_SIGN[i] * phi[i],
+        );
+        t.sin[i] = s;
+        t.cos[i] = c;
+    }
+    let a = &search.alpha;
+    let mut f1 = 0.0;
+    for i in 0..DOF {
+        // exp((θ − upper)/w) = exp((base − upper)/w) · exp(φ/w), and
+        // exp((lower − θ)/w) = exp((lower − base)/w) · exp(−φ/w).
+        let x = phi[i] * search.limit_inv_width[i];
+        let (up, low) = (search.limit_exp[0][i], search.limit_exp[1][i]);
+        f1 += match cosh_sinh_near_zero(x) {
+            Some((ch, sh)) => up * (ch + sh) + low * (ch - sh),
+            None => {
+                let e = x.exp();
+                up * e + low / e
+            }
+        };
+    }
+    a[0] * f1
+        + a[1] * rotational_kinetic_energy_in_body_frames(model, &t, &q, &search.q_prev, search.dt)
+        + a[2] * rest_posture_cost(model, &q)
+}
+
 /// The minimiser in the null space (coordinates in `basis`) of the
 /// secondary cost's quadratic model at `q` (kinematics in `data`): f1's
 /// gradient and diagonal curvature, f2 = ½ θ̇ᵀ M θ̇ with M frozen at `q`,
@@ -202,12 +371,9 @@ pub fn solve_frame(
         compute_jacobian(data);
         let basis = null_space_basis(&data.jacobian);
         let base = q;
-        let mut work = data.clone();
-        let mut cost = |d: &[f64; 5]| {
-            let qd = base + basis * SVector::<f64, 5>::from_column_slice(d);
-            forward_kinematics(model, &mut work, &qd);
-            secondary_cost(model, &work, &qd, q_prev, dt, &o.alpha)
-        };
+        let mut search = SearchData::default();
+        prepare_null_space_search(model, &mut search, &base, q_prev, dt, &o.alpha, &basis);
+        let mut cost = |d: &[f64; 5]| null_space_secondary_cost(model, &mut search, d);
         let newton = quadratic_model_minimiser(model, data, &q, q_prev, dt, &o.alpha, &basis);
         let (at_newton, at_zero) = (cost(&newton), cost(&[0.0; 5]));
         let (x0, f0) = if at_newton < at_zero {
@@ -294,6 +460,37 @@ mod tests {
                 at_newton - best <= 0.2 * (at_zero - best),
                 "frame {f}: Newton {at_newton}, zero {at_zero}, optimum {best}"
             );
+        }
+    }
+
+    #[test]
+    fn the_null_space_cost_is_the_secondary_cost() {
+        // At poses along a walk and points of the null space near and far
+        // (beyond the series' ranges, where libm takes over), the
+        // precomputed evaluation gives the secondary cost to rounding.
+        let m = Model::human(479.0, 458.0, 180.0, 70.0);
+        let (qs, _) = sinusoidal_walk(&m, 24);
+        let (dt, alpha) = (0.01, SolveOptions::default().alpha);
+        let mut d = Data::default();
+        let mut search = SearchData::default();
+        for f in 1..qs.len() {
+            let (q_prev, q) = (qs[f - 1], qs[f]);
+            forward_kinematics(&m, &mut d, &q);
+            compute_jacobian(&mut d);
+            let basis = null_space_basis(&d.jacobian);
+            prepare_null_space_search(&m, &mut search, &q, &q_prev, dt, &alpha, &basis);
+            for (k, scale) in [0.0, 1e-4, 3e-3, 0.03, 0.3].iter().enumerate() {
+                let delta: [f64; 5] =
+                    std::array::from_fn(|i| scale * ((f * 5 + i + k) as f64 * 1.7).sin());
+                let qd = q + basis * SVector::<f64, 5>::from_column_slice(&delta);
+                forward_kinematics(&m, &mut d, &qd);
+                let want = secondary_cost(&m, &d, &qd, &q_prev, dt, &alpha);
+                let got = null_space_secondary_cost(&m, &mut search, &delta);
+                assert!(
+                    (got - want).abs() <= 1e-13 * want.abs().max(1e-3),
+                    "frame {f}, scale {scale}: {got} vs {want}"
+                );
+            }
         }
     }
 

@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
-use super::chain::{DOF, Data, Model, Q};
+use super::chain::{DOF, Data, JointTrig, Model, Q, ROTATION_SIGN};
 
 /// f1: per DOF, exp((θ − upper)/w) + exp((lower − θ)/w), w a fortieth of
 /// its range: near 0 inside the range, rising steeply at either limit
@@ -51,6 +51,59 @@ pub fn rotational_kinetic_energy(model: &Model, data: &Data, q: &Q, q_prev: &Q, 
         let w_shank = w_thigh + data.axes[b + 3] * rate[b + 3];
         e += energy(&w_thigh, &data.thighs[s], 1 + s);
         e += energy(&w_shank, &data.shanks[s], 3 + s);
+    }
+    e
+}
+
+/// f2 as [`rotational_kinetic_energy`] at `q` (the sines and cosines of
+/// its elementary rotations in `trig`, [`joint_trig`](super::chain::joint_trig))
+/// coming from `q_prev` in `dt`, each segment's angular velocity carried
+/// down the chain in the segments' own frames, ω_child = R_jointᵀ
+/// ω_parent + e ȧ (e the joint's axis, ȧ its angle's rate): the same
+/// energy without the segments' frames, the principal moments applied
+/// directly.
+pub fn rotational_kinetic_energy_in_body_frames(
+    model: &Model,
+    trig: &JointTrig,
+    q: &Q,
+    q_prev: &Q,
+    dt: f64,
+) -> f64 {
+    let (s, c) = (&trig.sin, &trig.cos);
+    let rate = |i: usize| ROTATION_SIGN[i] * ((q[i] - q_prev[i]) / dt);
+    // Rᵀ w for the elementary rotations of angle i.
+    let rx_t = |w: Vector3<f64>, i: usize| {
+        Vector3::new(w.x, c[i] * w.y + s[i] * w.z, c[i] * w.z - s[i] * w.y)
+    };
+    let ry_t = |w: Vector3<f64>, i: usize| {
+        Vector3::new(c[i] * w.x - s[i] * w.z, w.y, s[i] * w.x + c[i] * w.z)
+    };
+    let rz_t = |w: Vector3<f64>, i: usize| {
+        Vector3::new(c[i] * w.x + s[i] * w.y, c[i] * w.y - s[i] * w.x, w.z)
+    };
+    let energy = |b: &Vector3<f64>, k: usize| {
+        let i = model.segments[k].moments_kg_m2;
+        0.5 * (i[0] * b.x * b.x + i[1] * b.y * b.y + i[2] * b.z * b.z)
+    };
+    // Pelvis: R_z(2) R_x(1) R_y(0).
+    let mut w = Vector3::new(0.0, 0.0, rate(2));
+    w = rx_t(w, 1);
+    w.x += rate(1);
+    w = ry_t(w, 0);
+    w.y += rate(0);
+    let mut e = energy(&w, 0);
+    for side in 0..2 {
+        let b = 3 + 4 * side;
+        let mut t = ry_t(w, b);
+        t.y += rate(b);
+        t = rx_t(t, b + 1);
+        t.x += rate(b + 1);
+        t = rz_t(t, b + 2);
+        t.z += rate(b + 2);
+        let mut k = ry_t(t, b + 3);
+        k.y += rate(b + 3);
+        e += energy(&t, 1 + side);
+        e += energy(&k, 3 + side);
     }
     e
 }
@@ -162,6 +215,18 @@ mod tests {
             "{quadratic} {direct}"
         );
         assert!((mi - mi.transpose()).norm() < 1e-12);
+        // The same energy carried down the chain in the segments' frames.
+        let body = rotational_kinetic_energy_in_body_frames(
+            &m,
+            &super::super::chain::joint_trig(&q),
+            &q,
+            &q_prev,
+            dt,
+        );
+        assert!(
+            (body - direct).abs() < 1e-12 * direct.max(1.0),
+            "{body} {direct}"
+        );
         // f1 near a limit, where it is steep.
         let mut near = q;
         near[6] = m.lower[6] + 0.02;
