@@ -151,7 +151,7 @@ pub enum Method {
 }
 
 impl Method {
-    /// Its name in reports: "nearest", "knn<k>" or "regression".
+    /// Its name in reports: `nearest`, `knn<k>` or `regression`.
     pub fn name(self) -> String {
         match self {
             Method::Nearest => "nearest".into(),
@@ -521,7 +521,7 @@ pub fn interpolate<W: std::borrow::Borrow<StoredWalk>>(
 }
 
 /// The dimensionless hypotheses the regression is fitted on, for a walk
-/// of leg length `leg_mm`, stride `stride_mm`, width `width_mm` and
+/// of leg length `leg_mm`, step `step_mm`, width `width_mm` and
 /// posture `posture` (angles, or a distance): stride / leg, width / leg,
 /// and the hip and knee angles at P3 in radians, or the distance over the
 /// leg.
@@ -543,7 +543,8 @@ const REGRESSION_RIDGE: f64 = 1e-3;
 /// [`Method::Regression`]: the model of the walk of hypotheses `h`,
 /// every coordinate of its knots and tangents over the leg length, its
 /// time shares and its dimensionless duration T √(g / L) fitted linearly
-/// on [`regression_features`] over `walks` (those with a step length, and
+/// on the dimensionless hypotheses (stride and width over the leg, the
+/// posture) over `walks` (those with a step length, and
 /// a hip angle when angles are asked), then scaled to `h`'s leg. The fit
 /// has no walk to pick, so the poulaine meets the step asked only as well
 /// as the database's walks follow a linear law; every walk is a source,

@@ -55,7 +55,7 @@ pub struct Report {
     /// The stored walks each axis of the poulaine came from, with weights
     /// (every walk the fit used, for the regression).
     pub sources: SourcesReport,
-    /// The interpolation: "nearest", "knn<k>" or "regression".
+    /// The interpolation: `nearest`, `knn<k>` or `regression`.
     pub method: String,
     /// The timing: "paper" or "segments".
     pub timing: String,
