@@ -692,7 +692,7 @@ pub fn validate(
             let names = |k: usize| interp.sources[k].iter().map(|s| s.0.clone()).collect();
             Ok(WalkValidation {
                 walk: w.walk.clone(),
-                method: method_name(method),
+                method: method.name(),
                 poulaine_rms_mm: rms,
                 point_errors_mm: point_errors,
                 timing_rms_mm: timing,
@@ -711,13 +711,13 @@ pub fn validate(
     for (r, &(i, c)) in results.into_iter().zip(&jobs) {
         match r {
             Ok(v) => walks_out.push(v),
-            Err(why) => leave(&walks[i].walk, method_name(c.method), why),
+            Err(why) => leave(&walks[i].walk, c.method.name(), why),
         }
     }
     let summary = configurations
         .iter()
         .map(|&c| {
-            let name = method_name(c.method);
+            let name = c.method.name();
             let v: Vec<&WalkValidation> = walks_out
                 .iter()
                 .filter(|w| w.method == name && w.timing == c.timing.name())
@@ -762,16 +762,12 @@ pub fn validate(
     })
 }
 
-fn method_name(m: Method) -> String {
-    m.name()
-}
-
 /// The validation as a readable table.
 pub fn render(v: &Validation) -> String {
     let mut s = String::from(
         "method     timing    walks  poulaine RMS mean / max (mm)  P1..P4 error (mm)  timing RMS (mm)  hip, knee RMS (deg)  all 7 DOF (deg)  over the trials' scatter\n",
     );
-    let opt = |x: Option<f64>, unit: &str| x.map_or("-".to_string(), |a| format!("{a:.1}{unit}"));
+    let opt = |x: Option<f64>| x.map_or("-".to_string(), |a| format!("{a:.1}"));
     for m in &v.summary {
         s.push_str(&format!(
             "{:<10} {:<8} {:>6}  {:>12.1} / {:<12.1}  {:>17.1}  {:>15.1}  {:>19}  {:>15}  {:>24}\n",
@@ -782,8 +778,8 @@ pub fn render(v: &Validation) -> String {
             m.poulaine_rms_mm_max,
             m.point_error_mm_mean,
             m.timing_rms_mm_mean,
-            opt(m.angle_rms_deg_mean, ""),
-            opt(m.angle_rms_all_deg_mean, ""),
+            opt(m.angle_rms_deg_mean),
+            opt(m.angle_rms_all_deg_mean),
             match (m.poulaine_over_scatter, m.scatter_rms_mm_mean) {
                 (Some(r), Some(f)) => format!("{r:.2}x of {f:.1} mm"),
                 _ => "-".to_string(),

@@ -623,9 +623,7 @@ pub fn regress(
     }
     let factor = [fx, fy, fz];
     let at = |i: usize| p[i] * leg;
-    let mut spans: [f64; 4] = std::array::from_fn(|k| p[24 + k].max(0.02));
-    let total: f64 = spans.iter().sum();
-    spans.iter_mut().for_each(|s| *s /= total);
+    let spans = crate::synth::timing::normalised_shares(std::array::from_fn(|k| p[24 + k]));
     let model = HermiteLoop {
         points: std::array::from_fn(|k| std::array::from_fn(|a| factor[a] * at(3 * k + a))),
         tangents: std::array::from_fn(|k| std::array::from_fn(|a| factor[a] * at(12 + 3 * k + a))),

@@ -94,6 +94,16 @@ pub struct SegmentTiming {
 /// Least share a segment is given, whatever the regression says.
 const MIN_SHARE: f64 = 0.02;
 
+/// Four regressed time shares made usable: each at least 0.02,
+/// then scaled to sum to 1. The per-segment timing's shares and the
+/// regressed model's spans both pass through it.
+pub fn normalised_shares(raw: [f64; 4]) -> [f64; 4] {
+    let mut shares = raw.map(|s| s.max(MIN_SHARE));
+    let total: f64 = shares.iter().sum();
+    shares.iter_mut().for_each(|s| *s /= total);
+    shares
+}
+
 /// The ridge of the timing regressions (on standardised features): small,
 /// so a feature the pool spans is used and one it does not is dropped.
 const RIDGE: f64 = 1e-3;
@@ -120,9 +130,7 @@ pub fn predict_segment_timing(
         .unzip();
     let fit = LinearModel::fit(&x, &y, None, RIDGE)?;
     let p = fit.predict(&timing_features(h, speed_m_s));
-    let mut shares: [f64; 4] = std::array::from_fn(|k| p[k].max(MIN_SHARE));
-    let total: f64 = shares.iter().sum();
-    shares.iter_mut().for_each(|s| *s /= total);
+    let shares = normalised_shares(std::array::from_fn(|k| p[k]));
     let g = profile::GRID;
     let profiles = std::array::from_fn(|k| p[4 + k * g..4 + (k + 1) * g].to_vec());
     Some(SegmentTiming { shares, profiles })
