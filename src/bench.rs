@@ -325,7 +325,7 @@ pub fn bench_ik(frames: usize) -> IkBench {
         let (mut worst, mut evals, mut cost) = (0.0f64, 0usize, 0.0);
         let t = Instant::now();
         for f in 0..frames {
-            let (next, r) = solve_frame(&m, d, &q, &xs[(f + 1) % xs.len()], 0.01, o);
+            let (next, r) = solve_frame(&m, d, &q, &xs[(f + 1) % xs.len()], 0.01, o, &m.rest);
             worst = worst.max(r.error_mm);
             evals += r.evaluations;
             cost += r.cost;

@@ -427,6 +427,7 @@ pub fn run(
         Configuration {
             method: Method::Knn(4),
             timing: crate::synth::timing::Timing::Paper,
+            prior: crate::synth::prior::Prior::Rest,
         },
         Configuration::DEFAULT,
     ];
@@ -497,7 +498,7 @@ pub fn run(
         rows,
     ));
     r.push(Block::Paragraph(
-        "Angles against each synthetic walker's truth (a real capture's own model angles for hip and knee), solved with the species' rest posture: the walkers tilt their pelvis about 10° forward, which the hips then carry; `poulaine validate db --rest-from-truth` solves with each walker's own posture instead. Per walk: `validation.json`.".into(),
+        "Angles against each synthetic walker's truth (a real capture's own model angles for hip and knee). The paper's method and knn solve with the species' constant rest posture: the walkers tilt their pelvis about 10° forward, which the hips then carry. The default draws each frame towards the posture prior, θ_r(t*) regressed from the other subjects' angles as their markers measured them (`--prior database`). Per walk: `validation.json`.".into(),
     ));
 
     progress(Progress::Stage("syntheses", SYNTHESES.len() as u64));
@@ -527,6 +528,8 @@ pub fn run(
             pace: Pace::FromDatabase,
             method: Method::Nearest,
             timing: crate::synth::timing::Timing::Paper,
+            // The paper's Figures 10 and 11: its constant rest posture too.
+            prior: crate::synth::prior::Prior::Rest,
             cycles: 1,
             rate: 100.0,
         };

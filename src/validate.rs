@@ -17,6 +17,7 @@ use crate::db::{Db, DbError, read_table};
 use crate::model;
 use crate::profile;
 use crate::synth::interpolate::{self, Hypotheses, Method, Posture, StoredWalk};
+use crate::synth::prior::{Prior, load_angle_curves, predict_prior, rest_path};
 use crate::synth::timing::{Timing, TimingPlan, predict_segment_timing, timed_loop};
 use crate::tables::rows::{ModelRow, TrialRow};
 
@@ -55,6 +56,13 @@ pub struct WalkValidation {
     pub sources: [Vec<String>; 3],
     /// How the synthesis was timed: "paper" or "segments".
     pub timing: String,
+    /// The posture prior asked: "database" (θ_r(t*) from the walks
+    /// drawn on, `synth::prior`) or "rest" (the species' constant one).
+    pub prior: String,
+    /// Whether f3 drew towards the database's θ_r(t*): false with
+    /// `--prior rest`, without angles solved, or when no walk drawn on
+    /// has its angles stored (then the constant rest posture was used).
+    pub prior_applied: bool,
     /// The scatter no method can beat: RMS distance between this walk's
     /// captured poulaine and the mean of the other walks of its trial
     /// (either side, right ones mirrored), sample by sample in t* from
@@ -83,6 +91,10 @@ pub struct Summary {
     pub angle_rms_all_deg_mean: Option<f64>,
     /// "paper" or "segments".
     pub timing: String,
+    /// The prior asked: "database" or "rest".
+    pub prior: String,
+    /// Walks whose synthesis drew towards the database's θ_r(t*).
+    pub prior_applied: usize,
     /// Walks whose trial has another walk (those with a scatter).
     pub scatter_walks: usize,
     /// Mean of `scatter_rms_mm` over them.
@@ -135,26 +147,31 @@ pub struct ValidateOptions {
 }
 
 /// One way of synthesising a walk a validation measures: an
-/// interpolation method and a timing.
+/// interpolation method, a timing and a posture prior.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Configuration {
     /// Interpolation.
     pub method: Method,
     /// Timing.
     pub timing: Timing,
+    /// Posture prior.
+    pub prior: Prior,
 }
 
 impl Configuration {
-    /// The paper's method: the nearest walk per axis, the mean profile.
+    /// The paper's method: the nearest walk per axis, the mean profile,
+    /// the constant rest posture.
     pub const PAPER: Configuration = Configuration {
         method: Method::Nearest,
         timing: Timing::Paper,
+        prior: Prior::Rest,
     };
     /// The default since issue 19: the regression over the database, the
-    /// per-segment timing.
+    /// per-segment timing, the posture prior from the database's walks.
     pub const DEFAULT: Configuration = Configuration {
         method: Method::Regression,
         timing: Timing::Segments,
+        prior: Prior::Database,
     };
 }
 
@@ -562,6 +579,12 @@ pub fn validate(
     }
     let subject_of = |w: &StoredWalk| w.subject.clone().unwrap_or_else(|| w.trial.clone());
     let scatter = trial_scatter(&walks, &samples);
+    // The walks' measured angles, for the posture prior.
+    let curves = if o.angles && configurations.iter().any(|c| c.prior == Prior::Database) {
+        load_angle_curves(db, None, &walks)?
+    } else {
+        HashMap::new()
+    };
     // The chain's limits, rest posture and weights, read once.
     let human = crate::synth::species::Species::load("human").ok();
     let jobs: Vec<(usize, Configuration)> = targets
@@ -666,7 +689,24 @@ pub fn validate(
                         alpha: species.alpha,
                         ..Default::default()
                     };
-                    let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so, None);
+                    // The walker's own rest posture, when asked, stands
+                    // in place of any prior.
+                    let path = match (c.prior, o.rest_from_truth && truth.is_some()) {
+                        (Prior::Database, false) => {
+                            predict_prior(&pool, &curves, &h, &interp, method)
+                                .map(|curve| rest_path(&curve, &chain, n))
+                        }
+                        _ => None,
+                    };
+                    let walk = crate::synth::walk::solve_walk(
+                        &chain,
+                        &targets,
+                        n,
+                        rate,
+                        &so,
+                        None,
+                        path.as_deref(),
+                    );
                     let mut sq = 0.0;
                     for (q, t) in walk.angles.iter().zip(&reference) {
                         sq += (q[3].to_degrees() - t[0]).powi(2)
@@ -684,7 +724,7 @@ pub fn validate(
                         let all = (per_dof.iter().sum::<f64>() / (7.0 * n as f64)).sqrt();
                         (all, per_dof.map(|v| (v / n as f64).sqrt()))
                     });
-                    Some(((sq / (2.0 * n as f64)).sqrt(), kind, all))
+                    Some(((sq / (2.0 * n as f64)).sqrt(), kind, all, path.is_some()))
                 })
             } else {
                 None
@@ -702,6 +742,8 @@ pub fn validate(
                 angle_rms_per_dof_deg: angle_rms.and_then(|a| a.2.map(|x| x.1)),
                 sources: [names(0), names(1), names(2)],
                 timing: c.timing.name().to_string(),
+                prior: c.prior.name().to_string(),
+                prior_applied: angle_rms.is_some_and(|a| a.3),
                 scatter_rms_mm: scatter.get(&w.walk).copied(),
             })
         },
@@ -720,7 +762,9 @@ pub fn validate(
             let name = c.method.name();
             let v: Vec<&WalkValidation> = walks_out
                 .iter()
-                .filter(|w| w.method == name && w.timing == c.timing.name())
+                .filter(|w| {
+                    w.method == name && w.timing == c.timing.name() && w.prior == c.prior.name()
+                })
                 .collect();
             let n = v.len().max(1) as f64;
             let angles: Vec<f64> = v.iter().filter_map(|w| w.angle_rms_deg).collect();
@@ -747,6 +791,8 @@ pub fn validate(
                 angle_rms_all_deg_mean: (!all.is_empty())
                     .then(|| all.iter().sum::<f64>() / all.len() as f64),
                 timing: c.timing.name().to_string(),
+                prior: c.prior.name().to_string(),
+                prior_applied: v.iter().filter(|w| w.prior_applied).count(),
                 scatter_walks: scattered.len(),
                 scatter_rms_mm_mean: scatter_mean,
                 poulaine_over_scatter: scatter_mean

@@ -11,6 +11,7 @@ use poulaine::gait::extract::{EventSource, ExtractOptions};
 use poulaine::gait::frame::Vertical;
 use poulaine::gait::treadmill::Belt;
 use poulaine::synth::interpolate::{Hypotheses, Method, Posture};
+use poulaine::synth::prior::Prior;
 use poulaine::synth::timing::Timing;
 use poulaine::synth::{Pace, Request};
 
@@ -62,6 +63,12 @@ pub struct WalkArgs {
     /// paper's one mean profile over the whole cycle.
     #[arg(long, value_enum, default_value_t = Timing::Segments)]
     timing: Timing,
+    /// Posture prior: f3's rest posture a θ_r(t*) predicted from the database's walks'
+    /// measured joint angles (`database`), or the species' constant rest posture (`rest`,
+    /// the paper's). Default: `database` for the human species, `rest` for any other (no
+    /// captured motion of a fossil skeleton exists).
+    #[arg(long, value_enum)]
+    prior: Option<Prior>,
     /// k of --method knn.
     #[arg(long, default_value_t = 4)]
     k: usize,
@@ -105,6 +112,9 @@ impl WalkArgs {
         let species = poulaine::synth::species::Species::load(&self.species)
             .map_err(|e| anyhow::anyhow!("--species: {e}"))?;
         Ok(Request {
+            prior: self
+                .prior
+                .unwrap_or_else(|| Prior::default_for(&species.name)),
             species,
             hypotheses: Hypotheses {
                 femur_mm: self.femur,

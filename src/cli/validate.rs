@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use poulaine::synth::interpolate::Method;
+use poulaine::synth::prior::Prior;
 use poulaine::synth::timing::Timing;
 use poulaine::validate::Configuration;
 
@@ -42,6 +43,12 @@ pub struct Args {
     /// profile regressed on the walking speed) or `paper` (the whole-cycle mean profile).
     #[arg(long, value_enum)]
     timing: Option<Timing>,
+    /// Posture prior of every configuration validated: `database` (f3's rest posture a
+    /// θ_r(t*) predicted from the walks' measured angles) or `rest` (the species' constant
+    /// one, the paper's). Default: the paper's configuration with `rest`, the default one
+    /// with `database`.
+    #[arg(long, value_enum)]
+    prior: Option<Prior>,
     /// Print one JSON object: `walks` and `summary`.
     #[arg(long)]
     json: bool,
@@ -60,13 +67,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         keep_walk,
         rest_from_truth,
         timing,
+        prior,
         json,
     } = args;
     anyhow::ensure!(
         k >= 1 || matches!(method, Some(Method::Nearest)),
         "--k must be at least 1 (the k nearest walks blended), not 0"
     );
-    // Each of --method and --timing fixes its axis of the two default
+    // Each of --method, --timing and --prior fixes its axis of the two default
     // configurations (the paper's, and the default one).
     let mut configurations: Vec<Configuration> = Vec::new();
     for c in [Configuration::PAPER, Configuration::DEFAULT] {
@@ -77,6 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 None => c.method,
             },
             timing: timing.unwrap_or(c.timing),
+            prior: prior.unwrap_or(c.prior),
         };
         if !configurations.contains(&c) {
             configurations.push(c);

@@ -51,6 +51,13 @@ pub struct JointCentres {
     pub knee: [Vec<Option<V3>>; 2],
     /// Ankle joint centres.
     pub ankle: [Vec<Option<V3>>; 2],
+    /// The knee's flexion axis per frame, pointing left on both sides
+    /// (not of unit length): from the knee joint centre to the lateral
+    /// knee marker on the left, the other way on the right. It is the line
+    /// of the epicondyles when a medial marker makes the centre their
+    /// midpoint, the Plug-in Gait chord's axis otherwise; for the joint
+    /// angles (`gait::angles`).
+    pub knee_axis: [Vec<Option<V3>>; 2],
     /// The pelvis frame per frame (x anterior, y left, z up), when ASIS
     /// and PSIS or SACR are there.
     pub pelvis: Vec<Option<nalgebra::Matrix3<f64>>>,
@@ -197,6 +204,7 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
         hip: [vec![None; n], vec![None; n]],
         knee: [vec![None; n], vec![None; n]],
         ankle: [vec![None; n], vec![None; n]],
+        knee_axis: [vec![None; n], vec![None; n]],
         pelvis: vec![None; n],
         notes: Vec::new(),
     };
@@ -323,6 +331,11 @@ pub fn joint_centres(g: &GaitInput, hip: HipMethod) -> Result<JointCentres, Cent
                 g.body.knee_width[s],
             );
             out.knee[s][f] = kjc;
+            out.knee_axis[s][f] = match (at("KNE"), kjc) {
+                (Some(lateral), Some(k)) if s == 0 => Some(lateral - k),
+                (Some(lateral), Some(k)) => Some(k - lateral),
+                _ => None,
+            };
             out.ankle[s][f] = joint(
                 sources[s][1],
                 kjc,

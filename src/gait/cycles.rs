@@ -75,6 +75,11 @@ pub struct Cycle {
     pub duration_s: f64,
     /// Horizontal direction of travel over the cycle (F's x), lab frame.
     pub direction: V3,
+    /// The joint angles the markers give (`gait::angles`, the chain's
+    /// conventions, radians), one per frame of `first..next`; None when a
+    /// frame lacks a marker they need (no lateral knee marker, no pelvis
+    /// frame).
+    pub angles: Option<Vec<super::angles::ChainAngles>>,
 }
 
 /// A cycle left out, and why.
@@ -243,6 +248,7 @@ pub fn extract_straight_cycles(
             let poulaine: Vec<V3> = (a..b)
                 .filter_map(|f| Some(f_frame * (ankle[f]? - mid_hip(f)?)))
                 .collect();
+            let angles = super::angles::cycle_angles(c, &f_frame, a, b);
             let by = |key: &dyn Fn(&V3) -> f64| {
                 (0..poulaine.len())
                     .max_by(|&i, &j| key(&poulaine[i]).total_cmp(&key(&poulaine[j])))
@@ -344,6 +350,7 @@ pub fn extract_straight_cycles(
                 cadence: 120.0 / duration_s,
                 duration_s,
                 direction: dir,
+                angles,
             });
         }
     }

@@ -500,7 +500,7 @@ pub fn extract_capture(
         });
         let n = cy.poulaine.len();
         for (i, v) in cy.poulaine.iter().enumerate() {
-            out.poulaines.push(PoulaineRow {
+            let mut row = PoulaineRow {
                 trial: id.clone(),
                 side: side.to_string(),
                 cycle: cy.index as i64,
@@ -511,7 +511,15 @@ pub fn extract_capture(
                 y_mm: v.y,
                 z_mm: v.z,
                 filled: filled[cy.side][cy.first + i],
-            });
+                ..PoulaineRow::default()
+            };
+            row.set_angles_deg(
+                cy.angles
+                    .as_ref()
+                    .and_then(|a| a.get(i))
+                    .map(|a| a.map(f64::to_degrees)),
+            );
+            out.poulaines.push(row);
         }
     }
     Ok(())

@@ -7,6 +7,7 @@
 //! [`centres::joint_centres`] → [`events::detect_events`] (or the file's, completed by [`events::complete_events`]) →
 //! [`cycles::extract_cycles`].
 
+pub mod angles;
 pub mod centres;
 pub mod cycles;
 pub mod events;

@@ -537,6 +537,38 @@ fn regression_features(leg_mm: f64, step_mm: f64, width_mm: f64, posture: &Postu
     f
 }
 
+/// The regression's dimensionless features (stride / leg, width / leg,
+/// the P3 hip and knee angles in radians or the P3 distance / leg) of the
+/// stored walk `w`, its posture taken in the kind `like` asks for (angles or a distance); None without a step
+/// length, or without a hip angle when angles are asked.
+pub fn walk_features(w: &StoredWalk, like: &Posture) -> Option<Vec<f64>> {
+    let step = w.step_length_mm?;
+    let posture = match like {
+        Posture::Angles { .. } => Posture::Angles {
+            hip_deg: w.posture_deg.0?,
+            knee_deg: w.posture_deg.1,
+        },
+        Posture::Distance(_) => Posture::Distance(w.posture_mm),
+    };
+    Some(regression_features(
+        w.leg_mm,
+        step,
+        w.step_width_mm,
+        &posture,
+    ))
+}
+
+/// The regression's dimensionless features of the hypotheses `h` (as
+/// [`walk_features`] gives a stored walk's).
+pub fn hypotheses_features(h: &Hypotheses) -> Vec<f64> {
+    regression_features(
+        h.femur_mm + h.tibia_mm,
+        h.step_length_mm,
+        h.step_width_mm,
+        &h.posture,
+    )
+}
+
 /// The ridge of the model regression, on standardised features.
 const REGRESSION_RIDGE: f64 = 1e-3;
 
@@ -559,15 +591,7 @@ pub fn regress(
     let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
         .iter()
         .filter_map(|w| {
-            let step = w.step_length_mm?;
-            let posture = match h.posture {
-                Posture::Angles { .. } => Posture::Angles {
-                    hip_deg: w.posture_deg.0?,
-                    knee_deg: w.posture_deg.1,
-                },
-                Posture::Distance(_) => Posture::Distance(w.posture_mm),
-            };
-            let f = regression_features(w.leg_mm, step, w.step_width_mm, &posture);
+            let f = walk_features(w, &h.posture)?;
             let mut o = Vec::with_capacity(29);
             for k in 0..4 {
                 o.extend(w.model.points[k].iter().map(|c| c / w.leg_mm));
@@ -591,7 +615,7 @@ pub fn regress(
     // (x by the stride, y by the width, z by the posture's depth), so a
     // hypothesis far outside is scaled from the nearest the database
     // knows instead of extrapolated along a straight line.
-    let asked = regression_features(leg, h.step_length_mm, h.step_width_mm, &h.posture);
+    let asked = hypotheses_features(h);
     let clamped: Vec<f64> = asked
         .iter()
         .enumerate()

@@ -9,6 +9,7 @@ pub mod interpolate;
 pub mod metrics;
 pub mod norms;
 pub mod output;
+pub mod prior;
 pub mod report;
 pub mod species;
 pub mod sweep;
@@ -46,6 +47,8 @@ pub struct Request {
     pub method: Method,
     /// How the poulaine is timed.
     pub timing: timing::Timing,
+    /// Where f3's rest posture comes from.
+    pub prior: prior::Prior,
     /// Cycles to write.
     pub cycles: usize,
     /// Frame rate, Hz.
@@ -114,6 +117,7 @@ impl Request {
             pace: Pace::FromDatabase,
             method: Method::Nearest,
             timing: timing::Timing::Paper,
+            prior: prior::Prior::Rest,
             cycles: 1,
             rate: 100.0,
         }
@@ -145,6 +149,9 @@ pub struct Prepared {
     pub walks: Vec<interpolate::StoredWalk>,
     /// The whole-cycle speed profile's Chebyshev coefficients.
     pub coefficients: Vec<f64>,
+    /// The walks' measured joint angles over their cycles, for the
+    /// posture prior (walks without them are not here).
+    pub angle_curves: std::collections::HashMap<String, prior::AngleCurve>,
     /// The version read.
     pub version: u32,
     /// The database's folder, for the record.
@@ -161,8 +168,10 @@ pub fn prepare(db: &crate::db::Db) -> Result<Prepared, SynthError> {
         .find(|p| p.profile == "cycle")
         .ok_or_else(|| SynthError::Request("the database has no speed profile (no walks)".into()))?
         .coefficients;
+    let angle_curves = prior::load_angle_curves(db, Some(m.version), &walks)?;
     Ok(Prepared {
         walks,
+        angle_curves,
         coefficients,
         version: m.version,
         database: db.root.display().to_string(),
@@ -269,8 +278,21 @@ pub fn synthesise_from(
         alpha: request.species.alpha,
         ..ik::solve::SolveOptions::default()
     };
-    let w = walk::solve_walk(&model, &targets, frames, rate, &o, start);
     let mut warnings = interp.warnings.clone();
+    let path = match request.prior {
+        prior::Prior::Database => {
+            let pool: Vec<&interpolate::StoredWalk> = p.walks.iter().collect();
+            let curve = prior::predict_prior(&pool, &p.angle_curves, h, &interp, request.method);
+            if curve.is_none() {
+                warnings.push(
+                    "--prior database: no walk the synthesis draws on has its joint angles stored (a database built before they were, or captures without a lateral knee marker); the species' constant rest posture was used".into(),
+                );
+            }
+            curve.map(|c| prior::rest_path(&c, &model, frames))
+        }
+        prior::Prior::Rest => None,
+    };
+    let w = walk::solve_walk(&model, &targets, frames, rate, &o, start, path.as_deref());
     let error_max = w.reports.iter().map(|r| r.error_mm).fold(0.0, f64::max);
     // Reach: a target farther from its hip than the leg is long.
     let leg = h.femur_mm + h.tibia_mm;
@@ -392,6 +414,13 @@ pub fn synthesise_from(
         sources: report::SourcesReport { x, y, z },
         method: request.method.name(),
         timing: request.timing.name().to_string(),
+        prior: if path.is_some() {
+            prior::Prior::Database
+        } else {
+            prior::Prior::Rest
+        }
+        .name()
+        .to_string(),
         database: p.database.clone(),
         database_version: p.version,
         criteria: report::CRITERIA,

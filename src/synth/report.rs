@@ -59,6 +59,9 @@ pub struct Report {
     pub method: String,
     /// The timing: "paper" or "segments".
     pub timing: String,
+    /// f3's rest posture as solved: "database" (θ_r(t*) predicted from
+    /// the walks' measured angles) or "rest" (the species' constant one).
+    pub prior: String,
     /// The database's folder.
     pub database: String,
     /// The database version read.

@@ -79,7 +79,10 @@ pub fn foot_strike_frame(w: &Walk) -> usize {
 /// first pose when a sweep continues from it) the first target is
 /// reached, then warm-up cycles run until the cycle settles
 /// ([`WARM_UP_TOLERANCE`], [`WARM_UP_STALL`], at most [`MAX_WARM_UP`];
-/// their frames dropped), then every frame is solved and kept.
+/// their frames dropped), then every frame is solved and kept. f3 draws
+/// each frame towards `prior`'s pose at its frame of the cycle (one pose
+/// per frame of the cycle: a time-varying rest posture, `synth::prior`)
+/// or, when None, towards the model's constant rest posture (the paper's).
 pub fn solve_walk(
     model: &Model,
     targets: &[X],
@@ -87,6 +90,7 @@ pub fn solve_walk(
     rate: f64,
     o: &SolveOptions,
     start: Option<&Q>,
+    prior: Option<&[Q]>,
 ) -> Walk {
     let t0 = std::time::Instant::now();
     let dt = 1.0 / rate;
@@ -97,26 +101,30 @@ pub fn solve_walk(
         mds: None,
         ..*o
     };
-    let mut q = start.copied().unwrap_or(model.rest);
+    let n = frames_per_cycle.max(1);
+    let rest = |i: usize| match prior {
+        Some(p) if !p.is_empty() => &p[i % n % p.len()],
+        _ => &model.rest,
+    };
+    let mut q = start.copied().unwrap_or(*rest(0));
     if let Some(x) = targets.first() {
-        q = solve_frame(model, &mut data, &q, x, dt, &first).0;
+        q = solve_frame(model, &mut data, &q, x, dt, &first, rest(0)).0;
     }
     // Warm-up cycles (frames 1 .. n − 1, then 0 .. n − 1) until the pose
     // at the cycle's last frame settles: the null-space solution depends
     // on where it comes from, and a walk starts from its own steady
     // state. The recorded frame 0 is then solved from frame n − 1, as
     // every other frame from its predecessor.
-    let n = frames_per_cycle.max(1);
-    for x in targets.iter().skip(1).take(n.saturating_sub(1)) {
-        q = solve_frame(model, &mut data, &q, x, dt, o).0;
+    for (i, x) in targets.iter().enumerate().skip(1).take(n.saturating_sub(1)) {
+        q = solve_frame(model, &mut data, &q, x, dt, o, rest(i)).0;
     }
     let mut warm_up = 0;
     let mut best = f64::INFINITY;
     let mut since_best = 0;
     loop {
         let previous = q;
-        for x in targets.iter().take(n) {
-            q = solve_frame(model, &mut data, &q, x, dt, o).0;
+        for (i, x) in targets.iter().enumerate().take(n) {
+            q = solve_frame(model, &mut data, &q, x, dt, o, rest(i)).0;
         }
         warm_up += 1;
         let change = (q - previous).norm();
@@ -132,8 +140,8 @@ pub fn solve_walk(
     }
     let mut angles = Vec::with_capacity(targets.len());
     let mut reports = Vec::with_capacity(targets.len());
-    for x in targets {
-        let (next, r) = solve_frame(model, &mut data, &q, x, dt, o);
+    for (i, x) in targets.iter().enumerate() {
+        let (next, r) = solve_frame(model, &mut data, &q, x, dt, o, rest(i));
         angles.push(next);
         reports.push(r);
         q = next;

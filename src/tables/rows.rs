@@ -137,7 +137,7 @@ macro_rules! row {
         }
     ) => {
         $(#[$meta])*
-        #[derive(Clone, Debug, PartialEq)]
+        #[derive(Clone, Debug, Default, PartialEq)]
         pub struct $row {
             $( $(#[$fmeta])* pub $field: $ty, )*
         }
@@ -425,6 +425,39 @@ row! {
         z_mm: f64,
         /// Whether a marker it was made from was filled.
         filled: bool,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        pelvis_tilt_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        pelvis_obliquity_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        pelvis_rotation_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        hip_flexion_l_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        hip_adduction_l_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        hip_rotation_l_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        knee_angle_l_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        hip_flexion_r_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        hip_adduction_r_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        hip_rotation_r_deg: Option<f64>,
+        /// The markers' joint angle at this frame, degrees
+        /// (`gait::angles`, the chain's conventions).
+        knee_angle_r_deg: Option<f64>,
     }
 }
 
@@ -866,6 +899,40 @@ impl PoulaineRow {
     /// The walk id of the cycle this sample belongs to.
     pub fn walk_id(&self) -> String {
         walk_id(&self.trial, &self.side, self.cycle)
+    }
+
+    /// The sample's eleven joint angles, degrees, in the chain's order
+    /// (`gait::angles::ANGLE_NAMES`); None when any is null.
+    pub fn angles_deg(&self) -> Option<[f64; 11]> {
+        Some([
+            self.pelvis_tilt_deg?,
+            self.pelvis_obliquity_deg?,
+            self.pelvis_rotation_deg?,
+            self.hip_flexion_l_deg?,
+            self.hip_adduction_l_deg?,
+            self.hip_rotation_l_deg?,
+            self.knee_angle_l_deg?,
+            self.hip_flexion_r_deg?,
+            self.hip_adduction_r_deg?,
+            self.hip_rotation_r_deg?,
+            self.knee_angle_r_deg?,
+        ])
+    }
+
+    /// Sets the sample's joint angles from `a`, degrees in the chain's
+    /// order, or nulls them.
+    pub fn set_angles_deg(&mut self, a: Option<[f64; 11]>) {
+        self.pelvis_tilt_deg = a.map(|a| a[0]);
+        self.pelvis_obliquity_deg = a.map(|a| a[1]);
+        self.pelvis_rotation_deg = a.map(|a| a[2]);
+        self.hip_flexion_l_deg = a.map(|a| a[3]);
+        self.hip_adduction_l_deg = a.map(|a| a[4]);
+        self.hip_rotation_l_deg = a.map(|a| a[5]);
+        self.knee_angle_l_deg = a.map(|a| a[6]);
+        self.hip_flexion_r_deg = a.map(|a| a[7]);
+        self.hip_adduction_r_deg = a.map(|a| a[8]);
+        self.hip_rotation_r_deg = a.map(|a| a[9]);
+        self.knee_angle_r_deg = a.map(|a| a[10]);
     }
 }
 

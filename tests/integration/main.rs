@@ -19,6 +19,7 @@ mod gait;
 mod golden;
 mod hostile;
 mod ingest_long;
+mod joint_angles;
 mod lab_folders;
 mod model;
 mod nothing_lost;

@@ -787,3 +787,87 @@ fn repair_leaves_a_sound_current_as_it_is() {
         "v0002"
     );
 }
+
+#[test]
+fn a_version_written_before_the_joint_angles_were_stored_is_read_and_synthesised_from() {
+    // A database as poulaine wrote it before `poulaines` had the markers'
+    // joint angles: its parts rewritten by pyarrow without the eleven
+    // `*_deg` columns, under the earlier schema id.
+    let db = tmp("earlier-poulaines-db");
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S01_W1.c3d")),
+        s(&fixture("walks/S02_W1.c3d")),
+    ]));
+    let script = r#"
+import hashlib, json, pathlib, sys
+import pyarrow.parquet as pq, pyarrow as pa
+db = pathlib.Path(sys.argv[1])
+mpath = db / "versions" / "v0001.json"
+m = json.loads(mpath.read_text())
+e = m["tables"]["poulaines"]
+for part in e["parts"]:
+    t = pq.read_table(db / "objects" / f"{part['object']}.parquet")
+    t = t.drop_columns([c for c in t.column_names if c.endswith("_deg")])
+    sink = pa.BufferOutputStream()
+    pq.write_table(t, sink)
+    data = sink.getvalue().to_pybytes()
+    sha = hashlib.sha256(data).hexdigest()
+    (db / "objects" / f"{sha}.parquet").write_bytes(data)
+    part["object"] = sha
+e["schema"] = "poulaines@8389c6ea9143"
+mpath.write_text(json.dumps(m, indent=2))
+"#;
+    ok(&common::python(script, &[s(&db)]));
+    let v = ok(&poulaine(&["db", "verify", s(&db)]));
+    assert!(v.contains("earlier schema poulaines@8389c6ea9143"), "{v}");
+    let synth = |out: &std::path::Path| {
+        poulaine(&[
+            "synth",
+            "--db",
+            s(&db),
+            "--femur",
+            "450",
+            "--tibia",
+            "430",
+            "--step-length",
+            "650",
+            "--step-width",
+            "80",
+            "--posture-angles",
+            "20,-40",
+            "--prior",
+            "database",
+            "-o",
+            s(out),
+        ])
+    };
+    // No walk has angles: the synthesis says so and solves with the
+    // species' rest posture.
+    let out = tmp("earlier-poulaines-synth");
+    let o = synth(&out);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--prior database") && err.contains("rest posture"),
+        "{err}"
+    );
+    let metrics = |out: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap()
+    };
+    assert_eq!(metrics(&out)["prior"], "rest");
+    // A new version on top: the new subject's walks have their angles,
+    // and the prior draws on them.
+    ok(&poulaine(&[
+        "db",
+        "build",
+        s(&db),
+        s(&fixture("walks/S03_W1.c3d")),
+    ]));
+    ok(&poulaine(&["db", "verify", s(&db)]));
+    let out = tmp("earlier-poulaines-synth-2");
+    ok(&synth(&out));
+    assert_eq!(metrics(&out)["prior"], "database");
+}

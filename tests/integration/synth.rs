@@ -210,6 +210,8 @@ fn synth_writes_every_output_and_meets_its_targets() {
     }
     assert!(m["ankle_error_max_mm"].as_f64().unwrap() < 0.01, "{m}");
     assert!(m["c2"].as_f64().unwrap() <= 0.003, "{m}");
+    // A human's default prior: the database's walks' angles.
+    assert_eq!(m["prior"], "database", "{m}");
     assert_eq!(m["limits_respected"], true, "{m}");
     let frames = m["frames"].as_u64().unwrap() as usize;
     let per_cycle = m["frames_per_cycle"].as_u64().unwrap() as usize;
@@ -342,8 +344,15 @@ fn synth_writes_every_output_and_meets_its_targets() {
     assert!(!out.exists());
     // The hominin template runs too.
     let t = root().join("species/hominin-template.json");
-    let o = subject_3(&db, &tmp("synth-t"), &["--species", t.to_str().unwrap()]);
+    let out_t = tmp("synth-t");
+    let o = subject_3(&db, &out_t, &["--species", t.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A fossil template's default prior: the constant rest posture (no
+    // captured motion of such a skeleton exists).
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_t.join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["prior"], "rest", "{m}");
 }
 
 #[test]
@@ -533,6 +542,56 @@ fn leaving_subjects_out_the_regression_and_segment_timing_beat_the_papers_method
             (f(m, "scatter_rms_mm_mean") - with.iter().map(|p| p.1).sum::<f64>() / n).abs() < 1e-9
         );
     }
+}
+
+#[test]
+fn the_posture_prior_from_the_other_subjects_brings_the_angles_to_the_walkers_truth() {
+    // Issue 19, part 4: each subject left out, its walks synthesised by
+    // the default interpolation and timing, f3 drawn towards the species'
+    // constant rest posture, then towards θ_r(t*) regressed from the
+    // other subjects' angles as their markers measured them. The
+    // reference is each walker's truth file: the generator's own angles,
+    // not the markers.
+    let db = database("validate-prior");
+    let run = |prior: &str| {
+        let o = poulaine(&[
+            "validate",
+            db.to_str().unwrap(),
+            "--leave-subject-out",
+            "--method",
+            "regression",
+            "--timing",
+            "segments",
+            "--prior",
+            prior,
+            "--limit",
+            "12",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let s = v["summary"].as_array().unwrap();
+        assert_eq!(s.len(), 1, "{s:?}");
+        s[0].clone()
+    };
+    let (rest, database) = (run("rest"), run("database"));
+    assert_eq!(rest["prior"], "rest");
+    assert_eq!(rest["prior_applied"], 0);
+    assert_eq!(database["prior"], "database");
+    assert_eq!(database["prior_applied"], database["walks"]);
+    let f = |m: &serde_json::Value, k: &str| m[k].as_f64().unwrap();
+    // The walkers tilt their pelvis about 10 degrees forward; the
+    // constant rest posture leaves that tilt to the hips.
+    assert!(f(&rest, "angle_rms_all_deg_mean") > 8.0, "{rest}");
+    assert!(
+        f(&database, "angle_rms_all_deg_mean") < 4.0 && f(&database, "angle_rms_deg_mean") < 5.0,
+        "{database}"
+    );
+    // The prior moves the angles only: the poulaine is the same.
+    assert_eq!(
+        rest["poulaine_rms_mm_mean"],
+        database["poulaine_rms_mm_mean"]
+    );
 }
 
 #[test]

@@ -133,7 +133,7 @@ fn reach(model: &Model, data: &mut Data, q: &mut Q, target: &X, o: &SolveOptions
 }
 
 /// The secondary cost α1 f1 + α2 f2 + α3 f3 at `q` (kinematics in `data`)
-/// coming from `q_prev` in `dt`.
+/// coming from `q_prev` in `dt`, f3 towards the rest posture `rest`.
 pub fn secondary_cost(
     model: &Model,
     data: &Data,
@@ -141,10 +141,11 @@ pub fn secondary_cost(
     q_prev: &Q,
     dt: f64,
     alpha: &[f64; 3],
+    rest: &Q,
 ) -> f64 {
     alpha[0] * joint_limit_cost(model, q)
         + alpha[1] * rotational_kinetic_energy(model, data, q, q_prev, dt)
-        + alpha[2] * rest_posture_cost(model, q)
+        + alpha[2] * rest_posture_cost(rest, q)
 }
 
 /// The null-space search's workspace for one frame: what the secondary
@@ -160,6 +161,8 @@ pub struct SearchData {
     pub dt: f64,
     /// The weights of f1, f2, f3.
     pub alpha: [f64; 3],
+    /// The rest posture f3 draws towards at this frame.
+    pub rest: Q,
     /// The orthonormal basis B of the null space at `base`.
     pub basis: SMatrix<f64, DOF, 5>,
     /// The sines and cosines of `base`'s elementary rotations.
@@ -172,7 +175,8 @@ pub struct SearchData {
 }
 
 /// Fills `search` for a search from `base` (whose null-space basis is
-/// `basis`) coming from `q_prev` in `dt`.
+/// `basis`) coming from `q_prev` in `dt`, f3 towards `rest`.
+#[allow(clippy::too_many_arguments)]
 pub fn prepare_null_space_search(
     model: &Model,
     search: &mut SearchData,
@@ -181,7 +185,9 @@ pub fn prepare_null_space_search(
     dt: f64,
     alpha: &[f64; 3],
     basis: &SMatrix<f64, DOF, 5>,
+    rest: &Q,
 ) {
+    search.rest = *rest;
     search.base = *base;
     search.q_prev = *q_prev;
     search.dt = dt;
@@ -308,7 +314,7 @@ pub fn null_space_secondary_cost(model: &Model, search: &mut SearchData, delta: 
     }
     a[0] * f1
         + a[1] * rotational_kinetic_energy_in_body_frames(model, &t, &q, &search.q_prev, search.dt)
-        + a[2] * rest_posture_cost(model, &q)
+        + a[2] * rest_posture_cost(&search.rest, &q)
 }
 
 /// The minimiser in the null space (coordinates in `basis`) of the
@@ -318,6 +324,7 @@ pub fn null_space_secondary_cost(model: &Model, search: &mut SearchData, delta: 
 /// smooth, and f2's curvature (α2 M / Δt²) differs between null-space
 /// directions by orders of magnitude, a valley a simplex started at 0
 /// creeps along. Zero when the model's curvature is not positive.
+#[allow(clippy::too_many_arguments)]
 pub fn quadratic_model_minimiser(
     model: &Model,
     data: &Data,
@@ -326,12 +333,12 @@ pub fn quadratic_model_minimiser(
     dt: f64,
     alpha: &[f64; 3],
     basis: &nalgebra::SMatrix<f64, { super::DOF }, 5>,
+    rest: &Q,
 ) -> [f64; 5] {
     let inertia = rotational_inertia_matrix(model, data);
     let (g1, h1) = joint_limit_derivatives(model, q);
     let rate = (q - q_prev) / dt;
-    let gradient =
-        alpha[0] * g1 + (alpha[1] / dt) * (inertia * rate) + 2.0 * alpha[2] * (q - model.rest);
+    let gradient = alpha[0] * g1 + (alpha[1] / dt) * (inertia * rate) + 2.0 * alpha[2] * (q - rest);
     let mut hessian = (alpha[1] / (dt * dt)) * inertia;
     for i in 0..super::DOF {
         hessian[(i, i)] += alpha[0] * h1[i] + 2.0 * alpha[2];
@@ -353,7 +360,8 @@ pub fn quadratic_model_minimiser(
 
 /// Solves one frame: from the previous frame's `q_prev`, the pose whose
 /// ankles are at `target` (F, mm) `dt` seconds later, the null space spent
-/// on the secondary cost.
+/// on the secondary cost, f3 towards `rest` (the model's rest posture, or
+/// the frame's of a posture prior).
 pub fn solve_frame(
     model: &Model,
     data: &mut Data,
@@ -361,6 +369,7 @@ pub fn solve_frame(
     target: &X,
     dt: f64,
     o: &SolveOptions,
+    rest: &Q,
 ) -> (Q, FrameReport) {
     let mut q = *q_prev;
     let mut report = FrameReport {
@@ -372,9 +381,18 @@ pub fn solve_frame(
         let basis = null_space_basis(&data.jacobian);
         let base = q;
         let mut search = SearchData::default();
-        prepare_null_space_search(model, &mut search, &base, q_prev, dt, &o.alpha, &basis);
+        prepare_null_space_search(
+            model,
+            &mut search,
+            &base,
+            q_prev,
+            dt,
+            &o.alpha,
+            &basis,
+            rest,
+        );
         let mut cost = |d: &[f64; 5]| null_space_secondary_cost(model, &mut search, d);
-        let newton = quadratic_model_minimiser(model, data, &q, q_prev, dt, &o.alpha, &basis);
+        let newton = quadratic_model_minimiser(model, data, &q, q_prev, dt, &o.alpha, &basis, rest);
         let (at_newton, at_zero) = (cost(&newton), cost(&[0.0; 5]));
         let (x0, f0) = if at_newton < at_zero {
             (newton, at_newton)
@@ -389,7 +407,7 @@ pub fn solve_frame(
         report.corrections += reach(model, data, &mut q, target, o);
     }
     report.error_mm = ankle_error(data, target);
-    report.cost = secondary_cost(model, data, &q, q_prev, dt, &o.alpha);
+    report.cost = secondary_cost(model, data, &q, q_prev, dt, &o.alpha, rest);
     (q, report)
 }
 
@@ -441,12 +459,13 @@ mod tests {
             forward_kinematics(&m, &mut d, &q);
             compute_jacobian(&mut d);
             let basis = null_space_basis(&d.jacobian);
-            let newton = quadratic_model_minimiser(&m, &d, &q, &q_prev, dt, &alpha, &basis);
+            let newton =
+                quadratic_model_minimiser(&m, &d, &q, &q_prev, dt, &alpha, &basis, &m.rest);
             let mut work = d.clone();
             let mut cost = |x: &[f64; 5]| {
                 let qd = q + basis * nalgebra::SVector::<f64, 5>::from_column_slice(x);
                 forward_kinematics(&m, &mut work, &qd);
-                secondary_cost(&m, &work, &qd, &q_prev, dt, &alpha)
+                secondary_cost(&m, &work, &qd, &q_prev, dt, &alpha, &m.rest)
             };
             let (at_zero, at_newton) = (cost(&[0.0; 5]), cost(&newton));
             assert!(at_newton < at_zero, "frame {f}: {at_newton} vs {at_zero}");
@@ -478,13 +497,13 @@ mod tests {
             forward_kinematics(&m, &mut d, &q);
             compute_jacobian(&mut d);
             let basis = null_space_basis(&d.jacobian);
-            prepare_null_space_search(&m, &mut search, &q, &q_prev, dt, &alpha, &basis);
+            prepare_null_space_search(&m, &mut search, &q, &q_prev, dt, &alpha, &basis, &m.rest);
             for (k, scale) in [0.0, 1e-4, 3e-3, 0.03, 0.3].iter().enumerate() {
                 let delta: [f64; 5] =
                     std::array::from_fn(|i| scale * ((f * 5 + i + k) as f64 * 1.7).sin());
                 let qd = q + basis * SVector::<f64, 5>::from_column_slice(&delta);
                 forward_kinematics(&m, &mut d, &qd);
-                let want = secondary_cost(&m, &d, &qd, &q_prev, dt, &alpha);
+                let want = secondary_cost(&m, &d, &qd, &q_prev, dt, &alpha, &m.rest);
                 let got = null_space_secondary_cost(&m, &mut search, &delta);
                 assert!(
                     (got - want).abs() <= 1e-13 * want.abs().max(1e-3),
@@ -508,7 +527,16 @@ mod tests {
         let target = X::new(far.x, far.y, far.z, right[3], right[4], right[5]);
         let mut q = m.rest;
         for _ in 0..30 {
-            q = solve_frame(&m, &mut d, &q, &target, 0.01, &SolveOptions::default()).0;
+            q = solve_frame(
+                &m,
+                &mut d,
+                &q,
+                &target,
+                0.01,
+                &SolveOptions::default(),
+                &m.rest,
+            )
+            .0;
         }
         assert!(q.iter().all(|v| v.is_finite()));
         forward_kinematics(&m, &mut d, &q);
@@ -543,7 +571,7 @@ mod tests {
             let mut total = 0.0;
             let mut worst: f64 = 0.0;
             for x in &xs[1..] {
-                let (next, r) = solve_frame(&m, d, &q, x, dt, o);
+                let (next, r) = solve_frame(&m, d, &q, x, dt, o, &m.rest);
                 worst = worst.max(r.error_mm);
                 total += r.cost;
                 q = next;

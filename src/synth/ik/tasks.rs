@@ -155,9 +155,11 @@ pub fn joint_limit_derivatives(model: &Model, q: &Q) -> (Q, Q) {
     (g, h)
 }
 
-/// f3: the squared distance to the rest posture, rad².
-pub fn rest_posture_cost(model: &Model, q: &Q) -> f64 {
-    (q - model.rest).norm_squared()
+/// f3: the squared distance to the rest posture `rest`, rad²: the
+/// model's constant one (`Model::rest`, the paper's) or the frame's of a
+/// time-varying posture prior (`synth::prior`).
+pub fn rest_posture_cost(rest: &Q, q: &Q) -> f64 {
+    (q - rest).norm_squared()
 }
 
 #[cfg(test)]
@@ -176,7 +178,7 @@ mod tests {
         assert!(within_limits(&m, &mid) && within_limits(&m, &near));
         near[6] = m.lower[6] - 0.01;
         assert!(!within_limits(&m, &near));
-        assert_eq!(rest_posture_cost(&m, &m.rest), 0.0);
+        assert_eq!(rest_posture_cost(&m.rest, &m.rest), 0.0);
         // A thigh alone swinging at ω about its lateral axis: ½ I_yy ω².
         let mut d = Data::default();
         let q0 = Q::zeros();
