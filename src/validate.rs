@@ -698,6 +698,13 @@ pub fn validate(
                         }
                         _ => None,
                     };
+                    let so = match (&path, species.alpha_prior) {
+                        (Some(_), Some(a)) => crate::synth::ik::solve::SolveOptions {
+                            alpha: [so.alpha[0], so.alpha[1], a],
+                            ..so
+                        },
+                        _ => so,
+                    };
                     let walk = crate::synth::walk::solve_walk(
                         &chain,
                         &targets,

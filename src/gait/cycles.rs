@@ -98,6 +98,14 @@ pub struct Skipped {
     pub missing: Option<(usize, usize)>,
 }
 
+/// The pelvis's heading: its anterior axis (the frame's first column,
+/// lab coordinates) made horizontal against `up`; None when it is
+/// vertical.
+fn pelvis_heading(pelvis: &nalgebra::Matrix3<f64>, up: V3) -> Option<V3> {
+    let x: V3 = pelvis.column(0).into_owned();
+    (x - up * x.dot(&up)).try_normalize(1e-9)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -227,10 +235,7 @@ pub fn extract_straight_cycles(
             // gait a stride apart, so the pelvis's own rotation and sway
             // within the stride cancel out, where the mid-hip's path over the
             // cycle's halves would count the sway as a turn.
-            let heading = |f: usize| {
-                let x = c.pelvis.get(f).copied().flatten()?.row(0).transpose();
-                (x - up * x.dot(&up)).try_normalize(1e-9)
-            };
+            let heading = |f: usize| pelvis_heading(&c.pelvis.get(f).copied().flatten()?, up);
             let turn_deg = match (heading(a), heading(b)) {
                 (Some(p), Some(q)) => p.dot(&q).clamp(-1.0, 1.0).acos().to_degrees(),
                 _ => 0.0,
@@ -430,4 +435,30 @@ pub fn extract_straight_cycles(
         };
     }
     (cycles, skipped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::{rot_x, rot_y, rot_z};
+
+    #[test]
+    fn a_turn_is_the_angle_between_the_pelvis_headings_in_either_vertical() {
+        // A pelvis tilted 12° and dropped 4° on one side, walking along x,
+        // then turned by 30° about the vertical: in a z-up lab, and in a
+        // y-up lab (x forward, y up, z to the right).
+        let posture = rot_y(12f64.to_radians()) * rot_x(0.07);
+        let y_up = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0);
+        for (lab, up) in [(nalgebra::Matrix3::identity(), V3::z()), (y_up, V3::y())] {
+            let before = lab * posture;
+            let after = lab * rot_z(30f64.to_radians()) * posture;
+            let (a, b) = (
+                pelvis_heading(&before, up).unwrap(),
+                pelvis_heading(&after, up).unwrap(),
+            );
+            let turn = a.dot(&b).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!((turn - 30.0).abs() < 1e-9, "{up}: {turn}");
+            assert!((a - lab * V3::x()).norm() < 1e-9, "{up}: {a}");
+        }
+    }
 }

@@ -292,6 +292,14 @@ pub fn synthesise_from(
         }
         prior::Prior::Rest => None,
     };
+    // The prior's own weight for f3 (the species file's alpha_prior).
+    let o = match (&path, request.species.alpha_prior) {
+        (Some(_), Some(a)) => ik::solve::SolveOptions {
+            alpha: [o.alpha[0], o.alpha[1], a],
+            ..o
+        },
+        _ => o,
+    };
     let w = walk::solve_walk(&model, &targets, frames, rate, &o, start, path.as_deref());
     let error_max = w.reports.iter().map(|r| r.error_mm).fold(0.0, f64::max);
     // Reach: a target farther from its hip than the leg is long.

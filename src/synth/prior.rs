@@ -198,21 +198,51 @@ pub fn predict_prior(
     }
 }
 
+/// Harmonics of the cycle the prior keeps: a walk's joint angles are
+/// smooth and periodic, and what lies above is the markers' noise and the
+/// resampling's kinks, which f3 would hand to the walk as jerk (C1 goes
+/// as the cube of a harmonic's frequency).
+pub const PRIOR_HARMONICS: usize = 6;
+
 /// The rest posture of each of a cycle's `frames` frames from `curve`
-/// (frame i at t* = i / frames, linearly between samples, round the
-/// cycle), within `model`'s limits.
+/// (its samples taken as one period), within `model`'s limits: the
+/// curve's Fourier series up to [`PRIOR_HARMONICS`] evaluated at frame i's
+/// t* = i / frames, so that the posture f3 draws towards is smooth.
 pub fn rest_path(curve: &AngleCurve, model: &Model, frames: usize) -> Vec<Q> {
     let m = curve.len();
     if m == 0 {
         return vec![model.rest; frames];
     }
+    let tau = std::f64::consts::TAU;
+    let harmonics = PRIOR_HARMONICS.min((m - 1) / 2);
+    // Per DOF: the mean, then (cos, sin) coefficients of each harmonic.
+    let mut coef = vec![[[0.0f64; 2]; 11]; harmonics + 1];
+    for (j, v) in curve.iter().enumerate() {
+        for (h, c) in coef.iter_mut().enumerate() {
+            let (sn, cs) = (tau * (h * j) as f64 / m as f64).sin_cos();
+            for (cd, vd) in c.iter_mut().zip(v) {
+                cd[0] += vd * cs;
+                cd[1] += vd * sn;
+            }
+        }
+    }
+    for (h, c) in coef.iter_mut().enumerate() {
+        let scale = if h == 0 { 1.0 } else { 2.0 } / m as f64;
+        for d in c.iter_mut() {
+            d[0] *= scale;
+            d[1] *= scale;
+        }
+    }
     (0..frames)
         .map(|i| {
-            let u = i as f64 * m as f64 / frames.max(1) as f64;
-            let k = u.floor() as usize;
-            let f = u - k as f64;
-            let (a, b) = (&curve[k % m], &curve[(k + 1) % m]);
-            let q = Q::from_fn(|d, _| a[d] + f * (b[d] - a[d]));
+            let t = i as f64 / frames.max(1) as f64;
+            let mut q = Q::zeros();
+            for (h, c) in coef.iter().enumerate() {
+                let (sn, cs) = (tau * h as f64 * t).sin_cos();
+                for d in 0..11 {
+                    q[d] += c[d][0] * cs + c[d][1] * sn;
+                }
+            }
             q.sup(&model.lower).inf(&model.upper)
         })
         .collect()
@@ -246,15 +276,31 @@ mod tests {
         assert_eq!(r[0][3], 110.0, "the right leg is the chain's left");
         assert!(curve_from_p1(&frames, 50, false).is_none());
         assert!(curve_from_p1(&frames, -1, false).is_none());
-        // A rest path of the curve's own length gives its samples back,
-        // within the limits.
+        // A curve made of the kept harmonics comes back at any frame
+        // count; a harmonic above them is dropped; within the limits.
         let m = Model::human(450.0, 430.0, 170.0, 70.0);
-        let small: AngleCurve = (0..SAMPLES).map(|i| [0.001 * i as f64; 11]).collect();
-        let path = rest_path(&small, &m, SAMPLES);
-        for (q, s) in path.iter().zip(&small) {
-            for d in 0..11 {
-                let want = s[d].clamp(m.lower[d], m.upper[d]);
-                assert!((q[d] - want).abs() < 1e-12);
+        let tau = std::f64::consts::TAU;
+        let low = |t: f64, d: usize| {
+            0.1 + 0.05 * (tau * t).sin() + 0.02 * (tau * 6.0 * t + d as f64).cos()
+        };
+        let curve: AngleCurve = (0..SAMPLES)
+            .map(|i| {
+                let t = i as f64 / SAMPLES as f64;
+                std::array::from_fn(|d| low(t, d) + 0.03 * (tau * 9.0 * t).sin())
+            })
+            .collect();
+        for frames in [37, 100, 160] {
+            let path = rest_path(&curve, &m, frames);
+            assert_eq!(path.len(), frames);
+            for (i, q) in path.iter().enumerate() {
+                for d in 0..11 {
+                    let want = low(i as f64 / frames as f64, d).clamp(m.lower[d], m.upper[d]);
+                    assert!(
+                        (q[d] - want).abs() < 1e-9,
+                        "{frames} {i} {d}: {} {want}",
+                        q[d]
+                    );
+                }
             }
         }
     }

@@ -21,6 +21,13 @@ pub struct Species {
     /// Weights of f1 (joint limits), f2 (rotational kinetic energy, J),
     /// f3 (distance to rest, rad²).
     pub alpha: [f64; 3],
+    /// f3's weight when its rest posture is the database's posture prior
+    /// (`--prior database`, `synth::prior`) instead of `alpha`'s third:
+    /// a posture measured on people walking deserves more trust than one
+    /// standing rest posture (leaving subjects out, 20 brings the synthetic
+    /// walkers' seven DOF from 2.6° at 1 to 1.4°). None: `alpha`'s third.
+    #[serde(default)]
+    pub alpha_prior: Option<f64>,
     /// Joint limits per DOF, degrees [lower, upper].
     pub limits_deg: BTreeMap<String, [f64; 2]>,
     /// Rest posture per DOF, degrees.
@@ -157,6 +164,12 @@ impl Species {
             return Err(FieldError::invalid(
                 "alpha",
                 "must be three non-negative numbers",
+            ));
+        }
+        if self.alpha_prior.is_some_and(|a| !a.is_finite() || a < 0.0) {
+            return Err(FieldError::invalid(
+                "alpha_prior",
+                "must be a non-negative number",
             ));
         }
         for n in DOF_NAMES {

@@ -583,8 +583,9 @@ fn the_posture_prior_from_the_other_subjects_brings_the_angles_to_the_walkers_tr
     // The walkers tilt their pelvis about 10 degrees forward; the
     // constant rest posture leaves that tilt to the hips.
     assert!(f(&rest, "angle_rms_all_deg_mean") > 8.0, "{rest}");
+    // Issue 19's goal is 2 degrees over the seven DOF.
     assert!(
-        f(&database, "angle_rms_all_deg_mean") < 4.0 && f(&database, "angle_rms_deg_mean") < 5.0,
+        f(&database, "angle_rms_all_deg_mean") < 2.5 && f(&database, "angle_rms_deg_mean") < 3.5,
         "{database}"
     );
     // The prior moves the angles only: the poulaine is the same.
