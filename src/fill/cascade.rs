@@ -6,6 +6,7 @@
 //! as the gap's expected error.
 
 use super::gaps::{Gap, find_gaps};
+use super::guard::{Bounds, Implausible, bounds, check};
 use super::markers::Markers;
 use super::probes::expected_errors;
 use super::{Method, Refusal};
@@ -57,6 +58,21 @@ pub struct GapFill {
     pub filled: Option<Filled>,
     /// Why it stays missing.
     pub refused: Option<Refusal>,
+    /// The methods tried and refused on this gap (whether or not another
+    /// one filled it), in the order tried.
+    pub refusals: Vec<MethodRefusal>,
+}
+
+/// A method the cascade tried on a gap and did not keep.
+#[derive(Clone, Debug)]
+pub struct MethodRefusal {
+    /// The method.
+    pub method: Method,
+    /// Why, in words.
+    pub reason: String,
+    /// When its fill broke the plausibility guard: the peaks against the
+    /// marker's bounds.
+    pub implausible: Option<Implausible>,
 }
 
 /// Length buckets of the expected-error table: lengths within a factor
@@ -69,42 +85,6 @@ fn bucket(len: usize) -> (i64, usize) {
 /// Second method averaged in when its expected error is within this
 /// factor of the best one's.
 pub const BLEND_RATIO: f64 = 1.5;
-
-/// Largest frame-to-frame displacement of `marker` over its measured
-/// samples.
-fn max_step(m: &Markers, marker: usize) -> f64 {
-    (1..m.frames)
-        .filter(|&f| m.is_valid(f, marker) && m.is_valid(f - 1, marker))
-        .map(|f| {
-            let (p, q) = (m.at(f, marker), m.at(f - 1, marker));
-            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-        })
-        .fold(0.0, f64::max)
-}
-
-/// Whether a fill moves no faster than 1.5 times the fastest the marker
-/// was measured (plus 2 mm a frame), joins at both ends included: a fill
-/// that flies off is refused and the next method tried.
-fn plausible(m: &Markers, gap: &Gap, p: &[[f64; 3]], limit: f64) -> bool {
-    let mut prev = gap
-        .first
-        .checked_sub(1)
-        .filter(|&f| m.is_valid(f, gap.marker))
-        .map(|f| m.at(f, gap.marker));
-    let next = Some(gap.last + 1)
-        .filter(|&f| f < m.frames && m.is_valid(f, gap.marker))
-        .map(|f| m.at(f, gap.marker));
-    for q in p.iter().copied().chain(next) {
-        if let Some(a) = prev {
-            let d = ((q[0] - a[0]).powi(2) + (q[1] - a[1]).powi(2) + (q[2] - a[2]).powi(2)).sqrt();
-            if d > limit || !d.is_finite() {
-                return false;
-            }
-        }
-        prev = Some(q);
-    }
-    true
-}
 
 /// Fills every gap of `m` it can, never touching a measured sample.
 ///
@@ -121,7 +101,8 @@ pub fn fill(m: &Markers, o: &FillOptions) -> Vec<GapFill> {
     order.sort_by_key(|&i| (gaps[i].len(), i));
     let mut xyz = m.xyz.to_vec();
     let mut valid = m.valid.to_vec();
-    let limits: Vec<f64> = (0..m.count).map(|k| 1.5 * max_step(m, k) + 2.0).collect();
+    // The bounds come from the measured samples only, never from fills.
+    let limits = bounds(m);
     let mut results: Vec<Option<GapFill>> = gaps.iter().map(|_| None).collect();
     for i in order {
         let gap = gaps[i];
@@ -160,7 +141,7 @@ fn fill_one(
     o: &FillOptions,
     max_frames: usize,
     table: &mut std::collections::HashMap<i64, [Option<f64>; 4]>,
-    limit: f64,
+    limit: Bounds,
 ) -> GapFill {
     let gap = *gap;
     if gap.len() == work.frames {
@@ -168,6 +149,7 @@ fn fill_one(
             gap,
             filled: None,
             refused: Some(Refusal::NoValidSample),
+            refusals: Vec::new(),
         };
     }
     if gap.len() > max_frames {
@@ -175,6 +157,7 @@ fn fill_one(
             gap,
             filled: None,
             refused: Some(Refusal::TooLong { max_s: o.max_gap_s }),
+            refusals: Vec::new(),
         };
     }
     let edge = gap.is_edge(work.frames);
@@ -198,27 +181,32 @@ fn fill_one(
         key(a).total_cmp(&key(b))
     });
     let mut candidates: Vec<Filled> = Vec::new();
-    let mut reasons = Vec::new();
+    let mut refusals: Vec<MethodRefusal> = Vec::new();
+    let refuse = |method: Method, reason: String, implausible: Option<Implausible>| MethodRefusal {
+        method,
+        reason,
+        implausible,
+    };
     for method in methods {
         if candidates.len() == 2 {
             break;
         }
         if edge && !method.uses_donors() {
-            reasons.push(format!("{}: {}", method.name(), Refusal::Edge));
+            refusals.push(refuse(method, Refusal::Edge.to_string(), None));
             continue;
         }
         let (positions, donors) = match method.run(work, &gap) {
             Ok(p) => p,
             Err(e) => {
-                reasons.push(format!("{}: {e}", method.name()));
+                refusals.push(refuse(method, e.to_string(), None));
                 continue;
             }
         };
-        if !plausible(work, &gap, &positions, limit) {
-            reasons.push(format!(
-                "{}: its fill moves faster than the marker ever does",
-                method.name()
-            ));
+        // Judged against the measured samples next to the gap (`work`
+        // holds only measured samples and earlier fills, and a gap's
+        // neighbours are measured or the trial's ends).
+        if let Err(e) = check(work, &gap, &positions, &limit) {
+            refusals.push(refuse(method, e.to_string(), Some(e)));
             continue;
         }
         candidates.push(Filled {
@@ -242,29 +230,44 @@ fn fill_one(
         && second.method != Method::Pattern
     {
         let (w1, w2) = (1.0 / (e1 * e1), 1.0 / (e2 * e2));
-        for (p, q) in b.positions.iter_mut().zip(&second.positions) {
+        let mut blend = b.positions.clone();
+        for (p, q) in blend.iter_mut().zip(&second.positions) {
             for k in 0..3 {
                 p[k] = (w1 * p[k] + w2 * q[k]) / (w1 + w2);
             }
         }
-        for d in &second.donors {
-            if !b.donors.contains(d) {
-                b.donors.push(*d);
+        // The average of two plausible fills moves no faster than the
+        // faster of them (the triangle inequality), but checked all the
+        // same: the guard is the last word on what is written.
+        if check(work, &gap, &blend, &limit).is_ok() {
+            b.positions = blend;
+            for d in &second.donors {
+                if !b.donors.contains(d) {
+                    b.donors.push(*d);
+                }
             }
+            b.blended = Some(second.method);
         }
-        b.blended = Some(second.method);
     }
     match best {
         Some(f) => GapFill {
             gap,
             filled: Some(f),
             refused: None,
+            refusals,
         },
-        None => GapFill {
-            gap,
-            filled: None,
-            refused: Some(Refusal::NoMethod(reasons.join("; "))),
-        },
+        None => {
+            let reasons: Vec<String> = refusals
+                .iter()
+                .map(|r| format!("{}: {}", r.method.name(), r.reason))
+                .collect();
+            GapFill {
+                gap,
+                filled: None,
+                refused: Some(Refusal::NoMethod(reasons.join("; "))),
+                refusals,
+            }
+        }
     }
 }
 

@@ -13,6 +13,7 @@ pub mod cascade;
 pub mod evaluate;
 pub mod file;
 pub mod gaps;
+pub mod guard;
 pub mod local_axes;
 pub mod markers;
 pub use crate::markerset;

@@ -67,6 +67,29 @@ pub struct GapReport {
     pub expected_error_mm: Option<f64>,
     /// Why it stays missing, or null.
     pub reason: Option<String>,
+    /// The methods tried on this gap and refused, in the order tried,
+    /// whether or not another one filled it.
+    pub refused_methods: Vec<RefusedMethod>,
+}
+
+/// A method tried on a gap and refused.
+#[derive(Clone, Debug, Serialize)]
+pub struct RefusedMethod {
+    /// Method name.
+    pub method: String,
+    /// Why, in words.
+    pub reason: String,
+    /// When its fill broke the plausibility guard: the fill's peak speed
+    /// (its joins with the measured samples included), mm/s; else null.
+    pub peak_speed_mm_s: Option<f64>,
+    /// The marker's speed bound, mm/s, or null.
+    pub speed_bound_mm_s: Option<f64>,
+    /// The fill's peak acceleration, mm/s², or null.
+    pub peak_accel_mm_s2: Option<f64>,
+    /// The marker's acceleration bound, mm/s², or null.
+    pub accel_bound_mm_s2: Option<f64>,
+    /// C3D frame where the first broken bound peaks, or null.
+    pub frame: Option<usize>,
 }
 
 /// Totals of one marker.
@@ -127,6 +150,26 @@ pub fn build(
                 .and_then(|f| f.expected_error_mm)
                 .map(|e| (e * 1000.0).round() / 1000.0),
             reason: g.refused.as_ref().map(|r| r.to_string()),
+            refused_methods: g
+                .refusals
+                .iter()
+                .map(|r| {
+                    let i = r.implausible.as_ref();
+                    let round = |x: f64| (x * 10.0).round() / 10.0;
+                    // Infinite peaks (a non-finite fill) are not JSON
+                    // numbers: null, the reason says why.
+                    let finite = |x: f64| x.is_finite().then(|| round(x));
+                    RefusedMethod {
+                        method: r.method.name().to_string(),
+                        reason: r.reason.clone(),
+                        peak_speed_mm_s: i.and_then(|i| finite(i.peak_speed_mm_s)),
+                        speed_bound_mm_s: i.and_then(|i| finite(i.speed_bound_mm_s)),
+                        peak_accel_mm_s2: i.and_then(|i| finite(i.peak_accel_mm_s2)),
+                        accel_bound_mm_s2: i.and_then(|i| finite(i.accel_bound_mm_s2)),
+                        frame: i.map(|i| frame(i.frame)),
+                    }
+                })
+                .collect(),
         })
         .collect();
     let mut markers: BTreeMap<usize, MarkerTotal> = BTreeMap::new();

@@ -14,6 +14,7 @@ mod corpus;
 mod db;
 mod errors;
 mod fill;
+mod fill_guard;
 mod fixtures;
 mod gait;
 mod golden;
