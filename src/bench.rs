@@ -95,14 +95,65 @@ pub struct FillBenchFile {
     pub path: PathBuf,
     /// Frames and markers used (the set's markers measured in every frame).
     pub frames: usize,
+    /// Frame rate, Hz.
+    pub rate: f64,
     /// Marker labels used.
     pub markers: Vec<String>,
+    /// What chose them: the marker set's name, or none (every trajectory
+    /// measured in every frame, segments from the data).
+    pub markers_by: String,
     /// Rows of [`crate::fill::evaluate::evaluate`].
     pub rows: Vec<crate::fill::evaluate::EvalRow>,
 }
 
+/// The markers a file is evaluated on, and what they were chosen by.
+///
+/// With a named set (`plug-in-gait` or a JSON file): the set's physical
+/// markers measured in every frame, segments from the set. With `auto`:
+/// the built-in set chosen for the file's labels, the same way, unless it
+/// knows fewer than [`MIN_EVAL_MARKERS`] of them; then, as with `none`,
+/// every trajectory (model outputs left out) measured in every frame,
+/// segments found from the data ([`crate::fill::evaluate::rigid_groups`]).
+/// The cascade itself never sees the set: its rigid donors come from the
+/// data in every case.
+fn eval_markers(
+    t: &crate::fill::Trajectories,
+    set: &crate::fill::markerset::MarkerSet,
+) -> (Vec<usize>, Option<Vec<Option<usize>>>, String) {
+    let m = t.markers();
+    let complete: Vec<usize> = (0..m.count)
+        .filter(|&k| m.valid_over(k, 0..m.frames))
+        .collect();
+    if set.name != "none" {
+        let chosen = set.for_labels(&t.labels);
+        let keep: Vec<usize> = complete
+            .iter()
+            .copied()
+            .filter(|&k| chosen.segment_of(&t.labels[k]).is_some())
+            .collect();
+        if !set.is_auto() || keep.len() >= MIN_EVAL_MARKERS {
+            let segments: Vec<String> = chosen.segments.keys().cloned().collect();
+            let segment = keep
+                .iter()
+                .map(|&k| {
+                    chosen
+                        .segment_of(&t.labels[k])
+                        .and_then(|s| segments.iter().position(|x| x == s))
+                })
+                .collect();
+            return (keep, Some(segment), chosen.name.clone());
+        }
+    }
+    (complete, None, "none (segments from the data)".to_string())
+}
+
+/// Fewest markers measured in every frame a trial needs to be evaluated
+/// by `auto` through its marker set (else every complete trajectory is).
+pub const MIN_EVAL_MARKERS: usize = 10;
+
 /// Runs the gap-filling evaluation on `files`, with the markers of `set`
-/// that are measured in every frame.
+/// that are measured in every frame (`auto`: the built-in set the labels
+/// fit; `none`: every complete trajectory, see `eval_markers`).
 pub fn bench_fill(
     files: &[PathBuf],
     set: &crate::fill::markerset::MarkerSet,
@@ -113,25 +164,16 @@ pub fn bench_fill(
     for path in files {
         let c = crate::c3d::read_file(path)?;
         let t = markers::trajectories(&c);
-        let m = t.markers();
-        let keep: Vec<usize> = (0..m.count)
-            .filter(|&k| set.segment_of(&t.labels[k]).is_some() && m.valid_over(k, 0..m.frames))
-            .collect();
+        let (keep, segment, by) = eval_markers(&t, set);
         let t = t.select(&keep);
-        let segments: Vec<String> = set.segments.keys().cloned().collect();
-        let segment: Vec<Option<usize>> = t
-            .labels
-            .iter()
-            .map(|l| {
-                set.segment_of(l)
-                    .and_then(|s| segments.iter().position(|x| x == s))
-            })
-            .collect();
+        let segment = segment.unwrap_or_else(|| evaluate::rigid_groups(&t.markers()));
         let rows = evaluate::evaluate(&t.markers(), &segment, windows, 1);
         out.push(FillBenchFile {
             path: path.clone(),
             frames: t.frames,
+            rate: t.rate,
             markers: t.labels.clone(),
+            markers_by: by,
             rows,
         });
     }
@@ -155,6 +197,7 @@ pub fn bench_fill(
                     .map(|_| same.iter().filter_map(|r| r.mean_ms).sum::<f64>() / k),
                 filled: same.iter().map(|r| r.filled).sum(),
                 tried: rows.iter().map(|r| r.tried).sum(),
+                honesty: pooled_honesty(&rows),
                 ..row.clone()
             });
         }
@@ -162,52 +205,108 @@ pub fn bench_fill(
     Ok(FillBench { files: out, mean })
 }
 
-/// The evaluation as a table: one line per scenario and length, one
-/// column per method (mean RMSE, mm), then the cascade's time per fill.
+/// The files' honesty lines of one row pooled per method (weighted by
+/// their gaps).
+fn pooled_honesty(rows: &[&crate::fill::evaluate::EvalRow]) -> Vec<crate::fill::evaluate::Honesty> {
+    let mut out: Vec<crate::fill::evaluate::Honesty> = Vec::new();
+    for h in rows.iter().flat_map(|r| &r.honesty) {
+        match out.iter_mut().find(|o| o.method == h.method) {
+            Some(o) => {
+                let n = (o.gaps + h.gaps) as f64;
+                o.actual_mm = (o.actual_mm * o.gaps as f64 + h.actual_mm * h.gaps as f64) / n;
+                o.expected_mm = (o.expected_mm * o.gaps as f64 + h.expected_mm * h.gaps as f64) / n;
+                o.gaps += h.gaps;
+            }
+            None => out.push(h.clone()),
+        }
+    }
+    for o in &mut out {
+        o.ratio = if o.expected_mm > 0.0 {
+            o.actual_mm / o.expected_mm
+        } else {
+            f64::INFINITY
+        };
+    }
+    out
+}
+
+/// The evaluation as tables: the mean over files, one line per scenario
+/// and length, one column per method (mean RMSE, mm), then the cascade's
+/// time per fill and its actual / expected error per method chosen; then
+/// each file alone, the cascade beside the spline per length.
 pub fn render_fill(r: &FillBench) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     for f in &r.files {
         let _ = writeln!(
             s,
-            "{}: {} frames, {} markers",
+            "{}: {} frames at {} Hz, {} markers ({})",
             f.path.display(),
             f.frames,
-            f.markers.len()
+            f.rate,
+            f.markers.len(),
+            f.markers_by
         );
     }
     let _ = writeln!(s, "mean RMSE (mm) over {} file(s):", r.files.len());
     let _ = writeln!(
         s,
-        "{:<8} {:>6}  {:>8} {:>8} {:>8} {:>8} {:>8}  {:>9}",
+        "{:<8} {:>6}  {:>8} {:>8} {:>8} {:>8} {:>8}  {:>9}  actual/expected (gaps)",
         "gaps", "length", "cascade", "spline", "rigid", "pattern", "pca", "ms/fill"
     );
+    let cell = |row: Option<&crate::fill::evaluate::EvalRow>| {
+        row.map_or("-".to_string(), |row| {
+            if row.filled == 0 {
+                "-".into()
+            } else {
+                format!("{:.2}", row.mean_rmse_mm)
+            }
+        })
+    };
     for chunk in r.mean.chunks(5) {
         let get = |name: &str| chunk.iter().find(|row| row.method == name);
-        let cell = |name: &str| {
-            get(name).map_or("-".to_string(), |row| {
-                if row.filled == 0 {
-                    "-".into()
-                } else {
-                    format!("{:.2}", row.mean_rmse_mm)
-                }
-            })
-        };
         let first = &chunk[0];
+        let honesty: Vec<String> = get("cascade")
+            .map(|c| {
+                c.honesty
+                    .iter()
+                    .map(|h| format!("{} {:.2} ({})", h.method, h.ratio, h.gaps))
+                    .collect()
+            })
+            .unwrap_or_default();
         let _ = writeln!(
             s,
-            "{:<8} {:>5.2}s  {:>8} {:>8} {:>8} {:>8} {:>8}  {:>9}",
+            "{:<8} {:>5.2}s  {:>8} {:>8} {:>8} {:>8} {:>8}  {:>9}  {}",
             first.scenario,
             first.length_s,
-            cell("cascade"),
-            cell("spline"),
-            cell("rigid"),
-            cell("pattern"),
-            cell("pca"),
+            cell(get("cascade")),
+            cell(get("spline")),
+            cell(get("rigid")),
+            cell(get("pattern")),
+            cell(get("pca")),
             get("cascade")
                 .and_then(|r| r.mean_ms)
-                .map_or("-".into(), |ms| format!("{ms:.2}"))
+                .map_or("-".into(), |ms| format!("{ms:.2}")),
+            honesty.join(", ")
         );
+    }
+    let _ = writeln!(s, "per file, cascade / spline (mm):");
+    for f in &r.files {
+        let _ = writeln!(s, "{}", f.path.display());
+        for scenario in ["single", "triple", "edge"] {
+            let cells: Vec<String> = crate::fill::evaluate::LENGTHS_S
+                .iter()
+                .map(|&l| {
+                    let get = |name: &str| {
+                        f.rows
+                            .iter()
+                            .find(|x| x.scenario == scenario && x.length_s == l && x.method == name)
+                    };
+                    format!("{}/{}", cell(get("cascade")), cell(get("spline")))
+                })
+                .collect();
+            let _ = writeln!(s, "  {scenario:<8} {}", cells.join("  "));
+        }
     }
     s
 }

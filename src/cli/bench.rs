@@ -90,7 +90,9 @@ pub enum Command {
         /// Complete C3D trials.
         #[arg(required = true)]
         files: Vec<PathBuf>,
-        /// The physical markers and their segments: plug-in-gait (built in) or a JSON file.
+        /// The physical markers and their segments: plug-in-gait (built in), a JSON file, auto (the
+        /// built-in set the labels fit, or none when it knows fewer than 10 complete markers), or
+        /// none (every trajectory measured in every frame, segments found from the data).
         #[arg(long, default_value = "plug-in-gait")]
         markerset: String,
         /// Windows per length and scenario.
@@ -210,8 +212,16 @@ pub fn run(what: Command) -> anyhow::Result<()> {
             windows,
             json,
         } => {
-            let set = poulaine::fill::markerset::MarkerSet::load(&markerset)
-                .map_err(|e| anyhow::anyhow!(e))?;
+            let set = if markerset.eq_ignore_ascii_case("none") {
+                poulaine::fill::markerset::MarkerSet {
+                    name: "none".into(),
+                    ..poulaine::fill::markerset::MarkerSet::load("auto")
+                        .map_err(|e| anyhow::anyhow!(e))?
+                }
+            } else {
+                poulaine::fill::markerset::MarkerSet::load(&markerset)
+                    .map_err(|e| anyhow::anyhow!(e))?
+            };
             let r = poulaine::bench::bench_fill(&files, &set, windows)?;
             if json {
                 emitln!("{}", serde_json::to_string(&r)?);

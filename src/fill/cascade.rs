@@ -8,7 +8,7 @@
 use super::gaps::{Gap, find_gaps};
 use super::guard::{Bounds, Implausible, bounds, check};
 use super::markers::Markers;
-use super::probes::expected_errors;
+use super::probes::{Side, expected_errors};
 use super::{Method, Refusal};
 
 /// How `fill` works.
@@ -82,6 +82,10 @@ fn bucket(len: usize) -> (i64, usize) {
     (b, (1.5f64.powi(b as i32).round() as usize).max(1))
 }
 
+/// The expected errors of each method per length bucket and side of the
+/// trial (an edge gap's from probes at the same edge).
+type Table = std::collections::HashMap<(i64, Side), [Option<f64>; 4]>;
+
 /// Second method averaged in when its expected error is within this
 /// factor of the best one's.
 pub const BLEND_RATIO: f64 = 1.5;
@@ -94,8 +98,7 @@ pub const BLEND_RATIO: f64 = 1.5;
 /// measured data only.
 pub fn fill(m: &Markers, o: &FillOptions) -> Vec<GapFill> {
     let max_frames = (o.max_gap_s * m.rate).round() as usize;
-    let mut table: std::collections::HashMap<i64, [Option<f64>; 4]> =
-        std::collections::HashMap::new();
+    let mut table: Table = std::collections::HashMap::new();
     let mut gaps = find_gaps(m);
     let mut order: Vec<usize> = (0..gaps.len()).collect();
     order.sort_by_key(|&i| (gaps[i].len(), i));
@@ -140,7 +143,7 @@ fn fill_one(
     gap: &Gap,
     o: &FillOptions,
     max_frames: usize,
-    table: &mut std::collections::HashMap<i64, [Option<f64>; 4]>,
+    table: &mut Table,
     limit: Bounds,
 ) -> GapFill {
     let gap = *gap;
@@ -162,9 +165,10 @@ fn fill_one(
     }
     let edge = gap.is_edge(work.frames);
     let (key, len) = bucket(gap.len());
+    let side = Side::of(&gap, work.frames);
     let expected = *table
-        .entry(key)
-        .or_insert_with(|| expected_errors(measured, len, o));
+        .entry((key, side))
+        .or_insert_with(|| expected_errors(measured, len, o, side));
     let expected_of = |method: Method| {
         Method::ALL
             .iter()

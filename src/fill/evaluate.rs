@@ -1,9 +1,12 @@
 //! The gap-filling evaluation (`poulaine bench fill`): on complete trials,
 //! hide one marker over a random window of 0.1, 0.25, 0.5, 1 or 2 s (and,
 //! separately, three markers of different segments over overlapping
-//! windows), never within 10 frames of either end; fill; RMSE over the
-//! hidden samples against what was measured. The cascade is compared with
-//! each method alone, and the time of each cascade fill is measured.
+//! windows), never within 10 frames of either end; and, as a third
+//! scenario, one marker from the first frame or up to the last; fill;
+//! RMSE over the hidden samples against what was measured. The cascade is
+//! compared with each method alone, the time of each cascade fill is
+//! measured, and the cascade's expected errors are set against the
+//! errors it made (per method it chose).
 
 use std::time::Instant;
 
@@ -34,6 +37,54 @@ pub struct EvalRow {
     pub mean_rmse_mm: f64,
     /// Mean time of one fill of the whole trial, ms (cascade only).
     pub mean_ms: Option<f64>,
+    /// The cascade's expected errors against the errors it made, per
+    /// method chosen (cascade only; empty for a method alone).
+    pub honesty: Vec<Honesty>,
+}
+
+/// Actual against expected errors of the gaps one method filled in the
+/// cascade (blends counted under their first method).
+#[derive(Clone, Debug, Serialize)]
+pub struct Honesty {
+    /// The method the cascade chose.
+    pub method: String,
+    /// Gaps it filled with an expected error.
+    pub gaps: usize,
+    /// Mean RMSE of those gaps, mm.
+    pub actual_mm: f64,
+    /// Mean expected error of those gaps, mm.
+    pub expected_mm: f64,
+    /// actual / expected (the goal: within 0.5-2).
+    pub ratio: f64,
+}
+
+/// Segments from the data alone, for picking markers of different
+/// segments: markers whose distance stays within 2 × [`RIGID_SD_MM`] (SD)
+/// are joined, and joined groups merge (union-find). A hinge marker joins
+/// both its segments into one group, which only makes the choice of three
+/// markers of different groups stricter.
+///
+/// [`RIGID_SD_MM`]: super::rigid::RIGID_SD_MM
+pub fn rigid_groups(m: &Markers) -> Vec<Option<usize>> {
+    let mut parent: Vec<usize> = (0..m.count).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for a in 0..m.count {
+        for b in a + 1..m.count {
+            if super::rigid::distance_sd(m, a, b)
+                .is_some_and(|sd| sd < 2.0 * super::rigid::RIGID_SD_MM)
+            {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    (0..m.count).map(|i| Some(root(&mut parent, i))).collect()
 }
 
 /// The evaluation of `m`: `windows` random windows per length and
@@ -42,18 +93,24 @@ pub struct EvalRow {
 pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u64) -> Vec<EvalRow> {
     let mut rows = Vec::new();
     let mut rng = Rng::new(seed);
-    for scenario in ["single", "triple"] {
-        let count = if scenario == "single" { 1 } else { 3 };
+    for scenario in ["single", "triple", "edge"] {
+        let count = if scenario == "triple" { 3 } else { 1 };
+        let edge = scenario == "edge";
         for &length_s in &LENGTHS_S {
             let len = ((length_s * m.rate).round() as usize).max(1);
             if m.count == 0 || m.frames < len + 2 * 10 + len / 2 + 1 {
                 continue;
             }
-            // The windows: `count` markers of distinct segments.
+            // The windows: `count` markers of distinct segments (edge: one
+            // marker from the first frame, or up to the last, in turn).
             let mut trials: Vec<Vec<Gap>> = Vec::new();
-            for _ in 0..windows {
+            for w in 0..windows {
                 let mut gaps: Vec<Gap> = Vec::new();
-                let start = 10 + rng.below(m.frames - 20 - len - len / 2);
+                let start = if edge {
+                    if w % 2 == 0 { 0 } else { m.frames - len }
+                } else {
+                    10 + rng.below(m.frames - 20 - len - len / 2)
+                };
                 for _attempt in 0..100 {
                     if gaps.len() == count {
                         break;
@@ -91,6 +148,8 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
             for method in methods {
                 let mut errors = Vec::new();
                 let mut times = Vec::new();
+                // (method chosen, expected, actual) of each cascade fill.
+                let mut judged: Vec<(Method, f64, f64)> = Vec::new();
                 for gaps in &trials {
                     let mut valid = m.valid.to_vec();
                     for g in gaps {
@@ -111,6 +170,19 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
                             let t0 = Instant::now();
                             let out = fill(&hidden, &o);
                             times.push(t0.elapsed().as_secs_f64() * 1000.0);
+                            for g in &out {
+                                if let Some(f) = &g.filled
+                                    && let Some(e) = f.expected_error_mm
+                                {
+                                    let actual = super::probes::rmse(
+                                        m,
+                                        g.gap.marker,
+                                        g.gap.first..g.gap.last + 1,
+                                        &f.positions,
+                                    );
+                                    judged.push((f.method, e, actual));
+                                }
+                            }
                             out.into_iter()
                                 .map(|g| (g.gap, g.filled.map(|f| f.positions)))
                                 .collect()
@@ -150,9 +222,37 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
                     },
                     mean_ms: (!times.is_empty())
                         .then(|| times.iter().sum::<f64>() / times.len() as f64),
+                    honesty: honesty(&judged),
                 });
             }
         }
     }
     rows
+}
+
+/// Per method chosen: mean actual and expected errors, and their ratio.
+fn honesty(judged: &[(Method, f64, f64)]) -> Vec<Honesty> {
+    Method::ALL
+        .into_iter()
+        .filter_map(|method| {
+            let of: Vec<&(Method, f64, f64)> = judged.iter().filter(|j| j.0 == method).collect();
+            if of.is_empty() {
+                return None;
+            }
+            let n = of.len() as f64;
+            let expected = of.iter().map(|j| j.1).sum::<f64>() / n;
+            let actual = of.iter().map(|j| j.2).sum::<f64>() / n;
+            Some(Honesty {
+                method: method.name().to_string(),
+                gaps: of.len(),
+                actual_mm: actual,
+                expected_mm: expected,
+                ratio: if expected > 0.0 {
+                    actual / expected
+                } else {
+                    f64::INFINITY
+                },
+            })
+        })
+        .collect()
 }

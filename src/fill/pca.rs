@@ -98,10 +98,16 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // Training frames needed: as many as the gap has, at least 20, at most
     // about a second's (a gait cycle's phases; asking a 2 s gap's 200 of a
     // 3-4 s trial left its PCA refused and pattern filling it 38 mm off on
-    // the fixtures, against 1.6 mm now).
+    // the fixtures, against 1.6 mm now), and at most half the frames
+    // outside the gap (a 1 s gap in a 2 s trial left 93-97 frames, fewer
+    // than the second asked: the PCA refused and pattern filled the gaps
+    // 37-44 mm off on two biomechzoo trials).
+    let outside = m.frames.saturating_sub(gap.len()) / 2;
     let needed = gap.len().clamp(
         MIN_TRAINING_FRAMES,
-        (m.rate.round() as usize).max(MIN_TRAINING_FRAMES),
+        (m.rate.round() as usize)
+            .min(outside)
+            .max(MIN_TRAINING_FRAMES),
     );
     let train = loop {
         if donors.len() < 3 {

@@ -35,6 +35,69 @@ pub fn stretches(m: &Markers, len: usize, per_length: usize, seed: u64) -> Vec<G
     out
 }
 
+/// Which end of the trial a probe touches, for gaps that touch one: their
+/// expected errors come from probes that touch the same end (a method
+/// extrapolates there, with one measured side only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// An interior gap: measured samples on both sides.
+    Interior,
+    /// The gap starts at the first frame.
+    Start,
+    /// The gap ends at the last frame.
+    End,
+}
+
+impl Side {
+    /// The side of `gap` in a trial of `frames` frames (a gap over the
+    /// whole trial counts as Start; no method fills it).
+    pub fn of(gap: &Gap, frames: usize) -> Side {
+        if gap.first == 0 {
+            Side::Start
+        } else if gap.last + 1 == frames {
+            Side::End
+        } else {
+            Side::Interior
+        }
+    }
+}
+
+/// Up to `per_length` stretches of `len` frames touching `side` (Start or
+/// End), on distinct markers measured over the stretch and two frames
+/// beyond it, chosen in a seeded random order; for `Interior`, the
+/// [`stretches`].
+pub fn stretches_at(m: &Markers, len: usize, per_length: usize, seed: u64, side: Side) -> Vec<Gap> {
+    if side == Side::Interior {
+        return stretches(m, len, per_length, seed);
+    }
+    let mut out = Vec::new();
+    if m.frames < len + 24 || m.count == 0 {
+        return out;
+    }
+    let mut rng = Rng::new(seed ^ len as u64 ^ 0xed9e);
+    let mut order: Vec<usize> = (0..m.count).collect();
+    for i in (1..order.len()).rev() {
+        order.swap(i, rng.below(i + 1));
+    }
+    for marker in order {
+        if out.len() == per_length {
+            break;
+        }
+        let (first, span) = match side {
+            Side::Start => (0, 0..len + 2),
+            _ => (m.frames - len, m.frames - len - 2..m.frames),
+        };
+        if m.valid_over(marker, span) {
+            out.push(Gap {
+                marker,
+                first,
+                last: first + len - 1,
+            });
+        }
+    }
+    out
+}
+
 /// Root-mean-square distance between `a` and the measured samples of
 /// `marker` over `frames`.
 pub fn rmse(m: &Markers, marker: usize, frames: std::ops::Range<usize>, a: &[[f64; 3]]) -> f64 {
@@ -91,10 +154,11 @@ fn probe_error_in(
 }
 
 /// Expected error of each method (in [`Method::ALL`] order) for gaps of
-/// about `len` frames on this trial: the mean RMSE of the method on
-/// `o.probes` measured stretches of that length hidden across the trial's
-/// markers, as the self-test does.
-pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>; 4] {
+/// about `len` frames touching `side` on this trial: the mean RMSE of the
+/// method on `o.probes` measured stretches of that length hidden across
+/// the trial's markers, as the self-test does, touching the same end of
+/// the trial as the gap.
+pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions, side: Side) -> [Option<f64>; 4] {
     // Long gaps cost the most to try and vary the least between stretches:
     // half as many beyond half a second (measured: the same errors), a
     // third beyond 1.5 s (2 s gaps: 2.62 -> 2.63 mm single, 2.85 -> 2.89
@@ -106,7 +170,7 @@ pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>
     } else {
         o.probes
     };
-    let stretches = stretches(m, len, probes, 0xf111);
+    let stretches = stretches_at(m, len, probes, 0xf111, side);
     let mut out = [None; 4];
     let mut valid = m.valid.to_vec();
     for (i, method) in Method::ALL.into_iter().enumerate() {
@@ -122,4 +186,47 @@ pub fn expected_errors(m: &Markers, len: usize, o: &FillOptions) -> [Option<f64>
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edge_probes_touch_the_same_end_on_markers_measured_there() {
+        // 4 markers, 200 frames; marker 2 missing over the first 40
+        // frames, marker 3 over the last 40.
+        let (frames, count) = (200, 4);
+        let xyz = vec![[0.0; 3]; frames * count];
+        let mut valid = vec![true; frames * count];
+        for f in 0..40 {
+            valid[f * count + 2] = false;
+            valid[(frames - 1 - f) * count + 3] = false;
+        }
+        let m = Markers {
+            frames,
+            count,
+            rate: 100.0,
+            xyz: &xyz,
+            valid: &valid,
+            segments: &[],
+        };
+        let start = stretches_at(&m, 25, 10, 1, Side::Start);
+        assert_eq!(start.len(), 3, "{start:?}");
+        assert!(
+            start
+                .iter()
+                .all(|g| g.first == 0 && g.last == 24 && g.marker != 2)
+        );
+        let end = stretches_at(&m, 25, 2, 1, Side::End);
+        assert_eq!(end.len(), 2);
+        assert!(
+            end.iter()
+                .all(|g| g.last == frames - 1 && g.len() == 25 && g.marker != 3)
+        );
+        assert_eq!(Side::of(&start[0], frames), Side::Start);
+        assert_eq!(Side::of(&end[0], frames), Side::End);
+        let inside = stretches_at(&m, 25, 4, 1, Side::Interior);
+        assert!(inside.iter().all(|g| Side::of(g, frames) == Side::Interior));
+    }
 }

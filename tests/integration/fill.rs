@@ -593,3 +593,58 @@ fn long_gaps_in_short_trials_are_filled_from_the_whole_walk() {
         }
     }
 }
+
+#[test]
+fn expected_errors_are_honest_and_edge_gaps_are_filled_on_other_labs_trials() {
+    // Two labs' complete trials (CGM 2.4 overground, an anatomical set on
+    // a treadmill), markers chosen by `auto` (the set the labels fit):
+    // per length, the PCA's fills in the cascade within 0.5-2 of the
+    // error it expected (issue 20), edge gaps included; every edge window
+    // filled. (With `none` the treadmill export's virtual points, PELO,
+    // LFEO..., exact functions of the others, join the markers and the
+    // ratios fall apart: docs/fill.md.)
+    let files = [
+        corpus_dir().join("c3d-org/sample_00/pyCGM2 lower limb CGM24 Walking01.c3d"),
+        root().join("../shared/data/gait/gaitalytics/treadmill_events.c3d"),
+    ];
+    for file in &files {
+        let o = poulaine(&[
+            "bench",
+            "fill",
+            "--json",
+            "--windows",
+            "20",
+            "--markerset",
+            "auto",
+            file.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let f = &r["files"][0];
+        assert!(f["markers"].as_array().unwrap().len() >= 16);
+        let mut judged = 0;
+        for row in f["rows"].as_array().unwrap() {
+            if row["method"] != "cascade" {
+                continue;
+            }
+            if row["scenario"] == "edge" {
+                assert_eq!(row["filled"], row["tried"], "{row}");
+                assert!(row["tried"].as_u64().unwrap() > 0);
+            }
+            for h in row["honesty"].as_array().unwrap() {
+                if h["method"] == "pca" && h["gaps"].as_u64().unwrap() >= 5 {
+                    judged += 1;
+                    let ratio = h["ratio"].as_f64().unwrap();
+                    assert!(
+                        (0.5..=2.0).contains(&ratio),
+                        "{} {} {} s: actual / expected {ratio}",
+                        file.display(),
+                        row["scenario"],
+                        row["length_s"]
+                    );
+                }
+            }
+        }
+        assert!(judged >= 10, "{judged} lines judged");
+    }
+}
