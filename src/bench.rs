@@ -435,8 +435,13 @@ pub fn bench_sweep(
 /// subject 3 (one cycle at 100 Hz), drawn and written as `walk.gif`.
 #[derive(Debug, Clone, Serialize)]
 pub struct WalkGifBench {
-    /// Frames of the animation (the cycle's).
+    /// Frames of the animation: the cycle's, every [`WalkGifBench::every`]-th
+    /// kept so that it plays in real time.
     pub frames: usize,
+    /// Frames of the cycle drawn from.
+    pub cycle_frames: usize,
+    /// Every how many of the cycle's frames one is drawn.
+    pub every: usize,
     /// Its width and height, pixels.
     pub size: (u32, u32),
     /// Bytes of the file.
@@ -453,6 +458,12 @@ pub struct WalkGifBench {
     pub plotters_seconds: Option<f64>,
     /// The bytes of that file.
     pub plotters_bytes: Option<u64>,
+    /// The animation of two rows (`walk-beside.gif`, the size of
+    /// `validate --figures`' capture above its synthesis: 800 × 800 px,
+    /// the same frames), fastest of at least 3, s.
+    pub beside_seconds_min: f64,
+    /// Its bytes.
+    pub beside_bytes: u64,
 }
 
 /// Why `bench walk-gif` could not run.
@@ -515,9 +526,34 @@ pub fn bench_walk_gif(
     } else {
         (None, None)
     };
-    let (frames_n, size, bytes) = stats.map_or((0, (0, 0), 0), |s| (s.frames, s.size, s.bytes));
+    // Two rows, as validate --figures draws a capture above its synthesis:
+    // here the synthesis above itself, which draws as many pixels.
+    let beside = out.join("walk-beside.gif");
+    let rows = [
+        gif::Row {
+            frames: &frames,
+            title: "Subject 3",
+        },
+        gif::Row {
+            frames: &frames,
+            title: "Subject 3 again",
+        },
+    ];
+    let (mut beside_min, mut beside_bytes) = (f64::INFINITY, 0);
+    for _ in 0..3 {
+        let t = Instant::now();
+        beside_bytes = gif::draw_gif_rows(&rows, &beside)?.bytes;
+        beside_min = beside_min.min(t.elapsed().as_secs_f64());
+    }
+    let (frames_n, cycle_frames, every, size, bytes) = stats.map_or((0, 0, 0, (0, 0), 0), |s| {
+        (s.frames, s.cycle_frames, s.every, s.size, s.bytes)
+    });
     Ok(WalkGifBench {
         frames: frames_n,
+        cycle_frames,
+        every,
+        beside_seconds_min: beside_min,
+        beside_bytes,
         size,
         bytes,
         iterations: times.len() as u64,

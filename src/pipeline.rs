@@ -434,18 +434,31 @@ pub fn run(
         "leave-one-out validation",
         (walks.iter().filter(|w| w.step_length_mm.is_some()).count() * methods.len()) as u64,
     ));
+    let validate_options = crate::validate::ValidateOptions {
+        leave_subject_out: false,
+        angles: true,
+        limit: None,
+        keep_walk: false,
+        rest_from_truth: false,
+    };
     let v = crate::validate::validate(
         &db,
         &methods,
-        &crate::validate::ValidateOptions {
-            leave_subject_out: false,
-            angles: true,
-            limit: None,
-            keep_walk: false,
-            rest_from_truth: false,
-        },
+        &validate_options,
         crate::parallel::threads(),
         &step,
+    )?;
+    // The median and the worst walk of the default configuration beside
+    // their captures (`validate --figures 2`).
+    let seen = crate::validate::figures::draw_figures(
+        &db,
+        &v,
+        &methods,
+        &validate_options,
+        &crate::validate::figures::FigureOptions {
+            count: 2,
+            dir: out.join("validation"),
+        },
     )?;
     write(
         &out.join("validation.json"),
@@ -499,6 +512,59 @@ pub fn run(
     r.push(Block::Paragraph(
         "Angles against each synthetic walker's truth (a real capture's own model angles for hip and knee), solved with the species' rest posture: the walkers tilt their pelvis about 10° forward, which the hips then carry; `poulaine validate db --rest-from-truth` solves with each walker's own posture instead. Per walk: `validation.json`.".into(),
     ));
+    r.push(Block::Heading(
+        3,
+        "Seen beside the capture: the median and the worst walk".into(),
+    ));
+    r.push(Block::Paragraph(format!(
+        "The walks of the {} configuration ({} timing) ranked by poulaine RMS ({} walks): for the median and the worst, the captured walk (its joint centres from the capture, filled as the database was) above its synthesis with the walk left out, at one scale and in step, the synthesis's poulaine error on it (`validation/`, `poulaine validate --figures N`).{}",
+        seen.method,
+        seen.timing,
+        seen.ranked,
+        if seen.left_out.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Not drawn: {}.",
+                seen.left_out
+                    .iter()
+                    .map(|l| format!("`{}` ({})", l.walk, l.reason))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        }
+    )));
+    for f in &seen.figures {
+        summary.push(format!(
+            "validation figure {}: walk {}, poulaine RMS {:.1} mm (validation/{})",
+            f.role, f.walk, f.drawn_poulaine_rms_mm, f.animation
+        ));
+        let scatter = f.scatter_rms_mm.map_or(String::new(), |s| {
+            format!(", its trial's scatter {s:.1} mm")
+        });
+        r.push(Block::Paragraph(format!(
+            "{}: walk `{}` ({} leg, frames {}-{} of `{}`), poulaine RMS {:.1} mm{scatter}.",
+            f.role,
+            f.walk,
+            if f.side == "R" { "right" } else { "left" },
+            f.capture_frames.0,
+            f.capture_frames.1,
+            Path::new(&f.capture)
+                .file_name()
+                .map_or_else(|| f.capture.clone(), |n| n.to_string_lossy().into_owned()),
+            f.drawn_poulaine_rms_mm
+        )));
+        r.push(Block::Figures(vec![
+            (
+                format!("{}: captured above, synthesised below", f.role),
+                format!("validation/{}", f.animation),
+            ),
+            (
+                format!("{}: strobe", f.role),
+                format!("validation/{}", f.strobe),
+            ),
+        ]));
+    }
 
     progress(Progress::Stage("syntheses", SYNTHESES.len() as u64));
     let prepared = crate::synth::prepare(&db)?;
@@ -641,6 +707,32 @@ pub fn run(
         env!("CARGO_PKG_VERSION"),
         t0.elapsed().as_secs_f64()
     )));
+    // The first screen: the contents, then the walks seen walking.
+    let mut glance = vec![(
+        "subject 3 synthesised (the paper's method)".to_string(),
+        "synth/subject3/walk.gif".to_string(),
+    )];
+    if let Some(f) = seen.figures.first() {
+        glance.push((
+            format!(
+                "walk {} ({}) captured above, synthesised with it left out below",
+                f.walk, f.role
+            ),
+            format!("validation/{}", f.animation),
+        ));
+    }
+    let contents = r.contents(2);
+    r.blocks.splice(
+        2..2,
+        [
+            Block::Paragraph(format!("Contents: {contents}.")),
+            Block::Heading(2, "At a glance".into()),
+            Block::Paragraph(
+                "The paper's subject 3 synthesised from the database, and the validation's median walk beside its capture (one cycle each, looping in real time; the sections below say how each was made).".into(),
+            ),
+            Block::Figures(glance),
+        ],
+    );
     let report = out.join("report.md");
     write(&report, r.to_markdown().as_bytes())?;
     let html = out.join("report.html");

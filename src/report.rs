@@ -94,7 +94,12 @@ impl Report {
             match b {
                 Block::Heading(level, text) => {
                     let l = level.clamp(&1, &3);
-                    let _ = writeln!(s, "<h{l}>{}</h{l}>", inline(text));
+                    let _ = writeln!(
+                        s,
+                        "<h{l} id=\"{}\">{}</h{l}>",
+                        escape(&anchor(text)),
+                        inline(text)
+                    );
                 }
                 Block::Paragraph(text) => {
                     let _ = writeln!(s, "<p>{}</p>", inline(text));
@@ -145,6 +150,39 @@ impl Report {
         }
         s.push_str("</body>\n</html>\n");
         s
+    }
+}
+
+/// The anchor of a heading, as GitHub makes it for Markdown and the HTML
+/// page gives it as its id: lower case, spaces as hyphens, every other
+/// character but letters, digits, `-` and `_` dropped ("Speed profile
+/// (Figure 5)" is `speed-profile-figure-5`).
+pub fn anchor(heading: &str) -> String {
+    heading
+        .chars()
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+            _ => None,
+        })
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+impl Report {
+    /// A line of links to every heading of `level` so far: the report's
+    /// contents.
+    pub fn contents(&self, level: u8) -> String {
+        self.blocks
+            .iter()
+            .filter_map(|b| match b {
+                Block::Heading(l, text) if *l == level => {
+                    Some(format!("[{text}](#{})", anchor(text)))
+                }
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+            .join(" · ")
     }
 }
 
@@ -221,7 +259,12 @@ mod tests {
         assert!(md.contains("| a | b\\|c |\n|---|---|\n| 1 | [r](x.json) |"));
         assert!(md.contains("![fig](f.svg)"));
         let html = r.to_html("t");
-        assert!(html.contains("<h1>A &lt;report&gt;</h1>"));
+        assert!(html.contains("<h1 id=\"a-report\">A &lt;report&gt;</h1>"));
+        assert_eq!(
+            anchor("Speed profile (Figure 5) and the Coons model"),
+            "speed-profile-figure-5-and-the-coons-model"
+        );
+        assert_eq!(r.contents(1), "[A <report>](#a-report)");
         assert!(html.contains("<p>see <code>db/</code> &amp; more</p>"));
         assert!(html.contains("<td><a href=\"x.json\">r</a></td>"));
         assert!(html.contains("<img src=\"f.svg\" alt=\"fig\">"));

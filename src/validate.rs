@@ -7,6 +7,8 @@
 //! synthetic walkers whose truth lies beside their capture, the joint
 //! angles.
 
+pub mod figures;
+
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -258,7 +260,7 @@ fn trial_scatter(
 /// change sign): per frame from P1, [pelvis tilt, obliquity, rotation,
 /// hip flexion, adduction, rotation, knee (negative flexed)] in degrees;
 /// and the distance between its hip joint centres, mm.
-struct TruthCycle {
+pub(crate) struct TruthCycle {
     angles: Vec<[f64; 7]>,
     hip_width_mm: f64,
 }
@@ -482,6 +484,122 @@ fn captured_angles(
         .collect()
 }
 
+/// A walk left out and synthesised back, before it is scored: the
+/// timing and the model interpolated from the others, and its captured
+/// poulaine from P1 with P1..P4's indices in it.
+pub(crate) struct LeftOutSynthesis {
+    /// The timing predicted from the others.
+    pub(crate) plan: TimingPlan,
+    /// The model interpolated from the others.
+    pub(crate) interp: interpolate::Interpolated,
+    /// Its captured poulaine from P1, as a left one.
+    pub(crate) captured: Vec<[f64; 3]>,
+    /// P1..P4's indices in `captured`.
+    pub(crate) points: [usize; 4],
+}
+
+/// The subject a walk is left out with: its capture's, else its trial.
+fn subject_of(w: &StoredWalk) -> String {
+    w.subject.clone().unwrap_or_else(|| w.trial.clone())
+}
+
+/// Walk `walks[i]` left out of `walks` (with its subject under
+/// `leave_subject_out`; kept under `keep_walk`) and synthesised back with
+/// configuration `c`: the error says why it cannot be.
+pub(crate) fn synthesise_left_out(
+    walks: &[StoredWalk],
+    i: usize,
+    c: Configuration,
+    o: &ValidateOptions,
+    samples: &HashMap<String, Vec<[f64; 3]>>,
+) -> Result<LeftOutSynthesis, String> {
+    let w = &walks[i];
+    let pool: Vec<&StoredWalk> = walks
+        .iter()
+        .filter(|x| {
+            o.keep_walk
+                || (x.walk != w.walk && !(o.leave_subject_out && subject_of(x) == subject_of(w)))
+        })
+        .collect();
+    let posture = match w.posture_deg {
+        (Some(hip), knee) => Posture::Angles {
+            hip_deg: hip,
+            knee_deg: knee,
+        },
+        (None, _) => Posture::Distance(w.posture_mm),
+    };
+    let h = Hypotheses {
+        femur_mm: w.femur_mm,
+        tibia_mm: w.tibia_mm,
+        step_length_mm: w.step_length_mm.ok_or("it has no step length")?,
+        step_width_mm: w.step_width_mm,
+        posture,
+    };
+    let plan = match c.timing {
+        Timing::Paper => TimingPlan::Cycle(
+            mean_profile_without(&pool).ok_or("no other walk has a speed profile to time it by")?,
+        ),
+        Timing::Segments => TimingPlan::Segments(
+            predict_segment_timing(&pool, &h, w.speed_m_s)
+                .ok_or("no other walk has a speed and a step to time it by")?,
+        ),
+    };
+    let interp = interpolate::interpolate(&pool, &h, c.method)
+        .map_err(|e| format!("it cannot be interpolated from the others: {e}"))?;
+    let (captured, points) = captured(
+        w,
+        samples
+            .get(&w.walk)
+            .ok_or("its poulaine samples are not in the database")?,
+    )
+    .ok_or("its P1..P4 do not fall on its poulaine samples")?;
+    Ok(LeftOutSynthesis {
+        plan,
+        interp,
+        captured,
+        points,
+    })
+}
+
+/// The left-out synthesis of walk `w` solved on its skeleton: the chain
+/// of `species` with `w`'s femur and tibia and a hip width of 0.19 of the
+/// leg, its rest posture the species' (or, given `rest`, a synthetic
+/// walker's own hip width and mean posture, within the limits), one cycle
+/// of `n` frames at `rate` Hz from P1.
+pub(crate) fn solve_left_out(
+    species: &crate::synth::species::Species,
+    w: &StoredWalk,
+    interp: &interpolate::Interpolated,
+    plan: &TimingPlan,
+    n: usize,
+    rate: f64,
+    rest: Option<&TruthCycle>,
+) -> (crate::synth::ik::Model, crate::synth::walk::Walk) {
+    let mut chain = species.model(w.femur_mm, w.tibia_mm, 0.19 * (w.femur_mm + w.tibia_mm));
+    if let Some(t) = rest {
+        // The walker's own hip width and mean posture (both legs at the
+        // walk's leg's), within the limits.
+        chain = species.model(w.femur_mm, w.tibia_mm, t.hip_width_mm);
+        let mean = |k: usize| t.angles.iter().map(|a| a[k]).sum::<f64>() / n as f64;
+        for k in 0..3 {
+            chain.rest[k] = mean(k).to_radians();
+        }
+        for side in 0..2 {
+            for d in 0..4 {
+                chain.rest[3 + 4 * side + d] = mean(3 + d).to_radians();
+            }
+        }
+        chain.rest = chain.rest.sup(&chain.lower).inf(&chain.upper);
+    }
+    let targets = crate::synth::walk::ankle_targets(&interp.model, plan, n, 1);
+    let so = crate::synth::ik::solve::SolveOptions {
+        alpha: species.alpha,
+        ..Default::default()
+    };
+    let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so, None);
+    (chain, walk)
+}
+
 /// Validates the walks of `db`'s current version with each of `configurations`,
 /// on `threads` threads, calling `progress` after each walk.
 pub fn validate(
@@ -560,7 +678,6 @@ pub fn validate(
             targets.push(i);
         }
     }
-    let subject_of = |w: &StoredWalk| w.subject.clone().unwrap_or_else(|| w.trial.clone());
     let scatter = trial_scatter(&walks, &samples);
     // The chain's limits, rest posture and weights, read once.
     let human = crate::synth::species::Species::load("human").ok();
@@ -574,47 +691,12 @@ pub fn validate(
         &|&(i, c): &(usize, Configuration)| -> Result<WalkValidation, String> {
             let method = c.method;
             let w = &walks[i];
-            let pool: Vec<&StoredWalk> = walks
-                .iter()
-                .filter(|x| {
-                    o.keep_walk
-                        || (x.walk != w.walk
-                            && !(o.leave_subject_out && subject_of(x) == subject_of(w)))
-                })
-                .collect();
-            let posture = match w.posture_deg {
-                (Some(hip), knee) => Posture::Angles {
-                    hip_deg: hip,
-                    knee_deg: knee,
-                },
-                (None, _) => Posture::Distance(w.posture_mm),
-            };
-            let h = Hypotheses {
-                femur_mm: w.femur_mm,
-                tibia_mm: w.tibia_mm,
-                step_length_mm: w.step_length_mm.ok_or("it has no step length")?,
-                step_width_mm: w.step_width_mm,
-                posture,
-            };
-            let plan = match c.timing {
-                Timing::Paper => TimingPlan::Cycle(
-                    mean_profile_without(&pool)
-                        .ok_or("no other walk has a speed profile to time it by")?,
-                ),
-                Timing::Segments => TimingPlan::Segments(
-                    predict_segment_timing(&pool, &h, w.speed_m_s)
-                        .ok_or("no other walk has a speed and a step to time it by")?,
-                ),
-            };
-            let interp = interpolate::interpolate(&pool, &h, method)
-                .map_err(|e| format!("it cannot be interpolated from the others: {e}"))?;
-            let (cap, idx) = captured(
-                w,
-                samples
-                    .get(&w.walk)
-                    .ok_or("its poulaine samples are not in the database")?,
-            )
-            .ok_or("its P1..P4 do not fall on its poulaine samples")?;
+            let LeftOutSynthesis {
+                plan,
+                interp,
+                captured: cap,
+                points: idx,
+            } = synthesise_left_out(&walks, i, c, o, &samples)?;
             let n = cap.len();
             let syn = plan.timed_loop(&interp.model, n);
             let rms = rms_distance(&syn, &cap);
@@ -644,29 +726,12 @@ pub fn validate(
                         ),
                     };
                     let species = human.as_ref()?;
-                    let mut chain =
-                        species.model(w.femur_mm, w.tibia_mm, 0.19 * (w.femur_mm + w.tibia_mm));
-                    if let (true, Some(t)) = (o.rest_from_truth, &truth) {
-                        // The walker's own hip width and mean posture (both
-                        // legs at the walk's leg's), within the limits.
-                        chain = species.model(w.femur_mm, w.tibia_mm, t.hip_width_mm);
-                        let mean = |k: usize| t.angles.iter().map(|a| a[k]).sum::<f64>() / n as f64;
-                        for k in 0..3 {
-                            chain.rest[k] = mean(k).to_radians();
-                        }
-                        for side in 0..2 {
-                            for d in 0..4 {
-                                chain.rest[3 + 4 * side + d] = mean(3 + d).to_radians();
-                            }
-                        }
-                        chain.rest = chain.rest.sup(&chain.lower).inf(&chain.upper);
-                    }
-                    let targets = crate::synth::walk::ankle_targets(&interp.model, &plan, n, 1);
-                    let so = crate::synth::ik::solve::SolveOptions {
-                        alpha: species.alpha,
-                        ..Default::default()
+                    let rest = if o.rest_from_truth {
+                        truth.as_ref()
+                    } else {
+                        None
                     };
-                    let walk = crate::synth::walk::solve_walk(&chain, &targets, n, rate, &so, None);
+                    let (_, walk) = solve_left_out(species, w, &interp, &plan, n, rate, rest);
                     let mut sq = 0.0;
                     for (q, t) in walk.angles.iter().zip(&reference) {
                         sq += (q[3].to_degrees() - t[0]).powi(2)

@@ -37,8 +37,10 @@ pub enum Command {
         json: bool,
     },
     /// Animation speed: the paper's subject 3 synthesised (one cycle at 100 Hz), then its
-    /// walk.gif (800 x 400 px) drawn and written repeatedly; with --plotters, once more through
-    /// plotters' own GIF backend, to compare.
+    /// walk.gif (800 x 400 px, every 2nd frame of the cycle so that it plays in real time)
+    /// drawn and written repeatedly, and the two-row animation of validate --figures (800 x
+    /// 800 px, the same frames) three times; with --plotters, once more through plotters' own
+    /// GIF backend, to compare.
     WalkGif {
         /// The walk database (e.g. `poulaine db build DB fixtures/walks`).
         #[arg(long)]
@@ -149,14 +151,18 @@ pub fn run(what: Command) -> anyhow::Result<()> {
                 emitln!("{}", serde_json::to_string(&r)?);
             } else {
                 emitln!(
-                    "walk.gif of subject 3: {} frames, {} x {} px, {} bytes, in {:.3} s (fastest of {}; mean {:.3} s)",
+                    "walk.gif of subject 3: {} frames (of the cycle's {}, one every {}: real time), {} x {} px, {} bytes, in {:.3} s (fastest of {}; mean {:.3} s); two rows (validate --figures' size): {:.3} s, {} bytes",
                     r.frames,
+                    r.cycle_frames,
+                    r.every,
                     r.size.0,
                     r.size.1,
                     r.bytes,
                     r.seconds_min,
                     r.iterations,
-                    r.seconds_mean
+                    r.seconds_mean,
+                    r.beside_seconds_min,
+                    r.beside_bytes
                 );
                 if let (Some(t), Some(b)) = (r.plotters_seconds, r.plotters_bytes) {
                     emitln!("through plotters' GIF backend: {t:.3} s, {b} bytes");

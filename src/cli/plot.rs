@@ -175,11 +175,20 @@ pub fn run(what: Command) -> anyhow::Result<()> {
                 anyhow::anyhow!("{}: cannot create the folder: {e}", output.display())
             })?;
             let stats = draw_walk(&frames, &title, &output)?;
+            let p = poulaine::plot::walk::gif::playback(frames.rate);
             emitln!(
-                "{what}: {} frames drawn in {} and {}",
-                stats.frames,
+                "{what}: {} frames drawn in {} and {} (the animation: {} frames, one every {} of the walk's, {}/100 s each, {})",
+                stats.cycle_frames,
                 output.join("walk.svg").display(),
-                output.join("walk.gif").display()
+                output.join("walk.gif").display(),
+                stats.frames,
+                stats.every,
+                stats.delay_cs,
+                if (p.speed - 1.0).abs() <= 0.01 {
+                    "real time".to_string()
+                } else {
+                    format!("{:.2}× speed", p.speed)
+                }
             );
         }
     }

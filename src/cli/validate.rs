@@ -45,6 +45,21 @@ pub struct Args {
     /// Print one JSON object: `walks` and `summary`.
     #[arg(long)]
     json: bool,
+    /// Draw N walks beside their capture (the captured walk above its left-out synthesis,
+    /// one animation and one strobe each, at one scale and in step): 2 is the median and
+    /// the worst by poulaine RMS of the default configuration; more spread over the
+    /// quantiles from the best (docs/validate.md). Each capture is read again from the
+    /// path the database recorded.
+    #[arg(long, value_name = "N")]
+    figures: Option<usize>,
+    /// Where --figures draws (made if missing): <role>.gif, <role>.svg, figures.json.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "validate-figures",
+        requires = "figures"
+    )]
+    figures_dir: PathBuf,
 }
 
 /// Validates the walks with each method asked for and prints the table (or
@@ -61,6 +76,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rest_from_truth,
         timing,
         json,
+        figures,
+        figures_dir,
     } = args;
     anyhow::ensure!(
         k >= 1 || matches!(method, Some(Method::Nearest)),
@@ -110,6 +127,33 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "{}: no walk could be validated",
         db.display()
     );
+    if let Some(count) = figures {
+        let f = poulaine::validate::figures::draw_figures(
+            &store,
+            &v,
+            &configurations,
+            &o,
+            &poulaine::validate::figures::FigureOptions {
+                count,
+                dir: figures_dir.clone(),
+            },
+        )?;
+        for l in &f.left_out {
+            eprintln!("note: walk {}: {}", l.walk, l.reason);
+        }
+        for fig in &f.figures {
+            eprintln!(
+                "figure {}: walk {} ({}, {} timing), poulaine RMS {:.1} mm: {} and {}",
+                fig.role,
+                fig.walk,
+                fig.method,
+                fig.timing,
+                fig.drawn_poulaine_rms_mm,
+                figures_dir.join(&fig.animation).display(),
+                figures_dir.join(&fig.strobe).display()
+            );
+        }
+    }
     if json {
         emitln!("{}", serde_json::to_string_pretty(&v)?);
     } else {

@@ -86,9 +86,10 @@ const SIDES: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
 /// The ground's colour.
 const GROUND: RGBColor = RGBColor(120, 100, 80);
 
-/// The strobe: poses every `every` frames.
+/// The strobe: poses every `every` frames, a row per walk (its title
+/// first, "" for a lone walk's figure).
 struct Strobe<'a> {
-    frames: &'a WalkFrames,
+    rows: Vec<(&'a WalkFrames, &'a str)>,
     every: usize,
     layout: Layout,
 }
@@ -105,11 +106,15 @@ struct Layout {
 }
 
 impl Layout {
-    /// The ranges framing `frames` with margins (room above for the
-    /// direction of travel), and the panels' widths at one scale.
-    fn of(frames: &WalkFrames) -> Layout {
+    /// The ranges framing `walks` with margins (room above for the
+    /// direction of travel), and the panels' widths at one scale: one
+    /// frame and one scale for all of them.
+    fn of_all(walks: &[&WalkFrames]) -> Layout {
         let range = |k: usize| {
-            let all = frames.centres.iter().flatten().map(|p| p[k]);
+            let all = walks
+                .iter()
+                .flat_map(|f| f.centres.iter().flatten())
+                .map(|p| p[k]);
             let lo = all.clone().fold(f64::INFINITY, f64::min);
             let hi = all.fold(f64::NEG_INFINITY, f64::max);
             if lo.is_finite() && hi.is_finite() {
@@ -119,7 +124,10 @@ impl Layout {
             }
         };
         let (x, y, (_, z_hi)) = (range(0), range(1), range(2));
-        let ground = frames.ground();
+        let ground = walks
+            .iter()
+            .map(|f| f.ground())
+            .fold(f64::INFINITY, f64::min);
         let ground = if ground.is_finite() { ground } else { 0.0 };
         let height = (z_hi - ground).max(1.0);
         let pad = 0.08 * height;
@@ -149,16 +157,28 @@ pub fn poses(frames: usize, every: usize) -> usize {
 /// Draws the strobe of `frames` (a pose every `every` frames, at least 1)
 /// into `path` (SVG or PNG by extension); the error names the file.
 pub fn draw_strobe(frames: &WalkFrames, every: usize, path: &Path) -> Result<(), PlotError> {
-    if frames.centres.is_empty() {
+    draw_strobe_rows(&[(frames, "")], every, path)
+}
+
+/// [`draw_strobe`] of several walks, one row each from the top, each
+/// titled by its `&str`, at one scale and with the same frames posed (a
+/// capture above its synthesis).
+pub fn draw_strobe_rows(
+    rows: &[(&WalkFrames, &str)],
+    every: usize,
+    path: &Path,
+) -> Result<(), PlotError> {
+    if rows.is_empty() || rows.iter().any(|(f, _)| f.centres.is_empty()) {
         return Err(PlotError::nothing(path, "a walk without frames"));
     }
-    let layout = Layout::of(frames);
-    let size = layout.size();
+    let walks: Vec<&WalkFrames> = rows.iter().map(|r| r.0).collect();
+    let layout = Layout::of_all(&walks);
+    let (w, h) = layout.size();
     super::save(
         path,
-        size,
+        (w, h * rows.len() as u32),
         &Strobe {
-            frames,
+            rows: rows.to_vec(),
             every: every.max(1),
             layout,
         },
@@ -204,36 +224,43 @@ pub fn draw_walk(frames: &WalkFrames, title: &str, out: &Path) -> Result<gif::Gi
 impl super::Figure for Strobe<'_> {
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
         root.fill(&WHITE)?;
-        let (title, body) = root.split_vertically(TITLE_PX);
-        let f = self.frames;
-        let n = f.centres.len();
-        let dt_ms = 1e3 * self.every as f64 / f.rate;
-        title.draw(&Text::new(
-            format!(
+        let areas = root.split_evenly((self.rows.len(), 1));
+        for (area, &(f, name)) in areas.iter().zip(&self.rows) {
+            let (title, body) = area.split_vertically(TITLE_PX);
+            let n = f.centres.len();
+            let dt_ms = 1e3 * self.every as f64 / f.rate;
+            let what = format!(
                 "One cycle ({:.2} s): a pose every {} frames ({dt_ms:.0} ms), earlier poses fainter, its time above; left blue, right red, stance leg thick, its letter below the ground",
                 n as f64 / f.rate,
                 self.every
-            ),
-            (MARGIN_PX as i32, 12),
-            ("sans-serif", 15),
-        ))?;
-        let (sagittal, frontal) = body.split_horizontally(self.layout.widths[0]);
-        self.panel(
-            &sagittal,
-            0,
-            "x (mm), direction of travel",
-            "z (mm), sagittal view",
-        )?;
-        self.panel(&frontal, 1, "y (mm), left", "z (mm), frontal view")?;
+            );
+            if name.is_empty() {
+                title.draw(&Text::new(what, (MARGIN_PX as i32, 12), ("sans-serif", 15)))?;
+            } else {
+                title.draw(&Text::new(name, (MARGIN_PX as i32, 4), ("sans-serif", 15)))?;
+                title.draw(&Text::new(what, (MARGIN_PX as i32, 22), ("sans-serif", 12)))?;
+            }
+            let (sagittal, frontal) = body.split_horizontally(self.layout.widths[0]);
+            self.panel(
+                &sagittal,
+                f,
+                0,
+                "x (mm), direction of travel",
+                "z (mm), sagittal view",
+            )?;
+            self.panel(&frontal, f, 1, "y (mm), left", "z (mm), frontal view")?;
+        }
         Ok(())
     }
 }
 
 impl Strobe<'_> {
-    /// One panel: abscissa F's axis `axis` (0 x, 1 y) against z.
+    /// One panel of the walk `f`: abscissa F's axis `axis` (0 x, 1 y)
+    /// against z.
     fn panel<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
+        f: &WalkFrames,
         axis: usize,
         x_desc: &str,
         y_desc: &str,
@@ -255,7 +282,6 @@ impl Strobe<'_> {
             .y_desc(y_desc)
             .label_style(("sans-serif", 13))
             .draw()?;
-        let f = self.frames;
         let p2 = |p: &[f64; 3]| (p[axis], p[2]);
         // The ground.
         let ground = f.ground();
@@ -417,7 +443,7 @@ mod tests {
         draw_strobe(&moved, 1, &path).unwrap();
         assert_ne!(std::fs::read_to_string(&path).unwrap(), svg);
         // One scale: a millimetre is as long across as up, in both panels.
-        let l = Layout::of(&frames);
+        let l = Layout::of_all(&[&frames]);
         let plot_h = f64::from(HEIGHT_PX - TITLE_PX - 2 * MARGIN_PX - X_LABELS_PX);
         let per_mm = plot_h / (l.z.end - l.z.start);
         let overhead = f64::from(2 * MARGIN_PX + Y_LABELS_PX);

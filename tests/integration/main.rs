@@ -22,6 +22,7 @@ mod ingest_long;
 mod lab_folders;
 mod model;
 mod nothing_lost;
+mod report_browser;
 mod roundtrip;
 mod synth;
 mod tables;

@@ -157,10 +157,14 @@ fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot
     let rate = metrics["rate_hz"].as_f64().unwrap();
     let g = decode(&out.join("walk.gif"));
     assert_eq!((g.width, g.height), (800, 400));
+    // About 100 Hz: every 2nd frame of the cycle, 2/100 s each, so that
+    // it plays in real time (browsers show shorter delays for 1/10 s).
+    assert!((rate - 100.0).abs() < 1.0, "{rate}");
+    let every = 2;
     assert_eq!(
         g.frames.len(),
-        per_cycle,
-        "one frame per frame of the cycle"
+        per_cycle.div_ceil(every),
+        "every 2nd frame of the cycle"
     );
     // Looping forever: the NETSCAPE2.0 extension with a loop count of 0.
     assert!(
@@ -169,9 +173,13 @@ fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot
             .any(|w| w == b"NETSCAPE2.0\x03\x01\x00\x00\x00"),
         "no infinite-loop extension"
     );
-    // 100 Hz: 2/100 s a frame (browsers show shorter ones for 1/10 s).
-    assert!(rate > 90.0 && rate < 110.0, "{rate}");
     assert!(g.delays.iter().all(|&d| d == 2), "{:?}", &g.delays[..5]);
+    let played = g.delays.iter().map(|&d| f64::from(d) / 100.0).sum::<f64>();
+    let cycle = per_cycle as f64 / rate;
+    assert!(
+        (played - cycle).abs() <= 1.0 / rate + 0.01 * cycle,
+        "plays {played} s of a {cycle} s cycle"
+    );
     // Every frame shows something new (its time, at least).
     for k in 1..g.frames.len() {
         assert_ne!(
@@ -189,7 +197,7 @@ fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot
     let right = trc(&out.join("motion.trc"), "RAJC");
     let (mut sx, mut sz, mut fy) = (Vec::new(), Vec::new(), Vec::new());
     for (k, frame) in g.frames.iter().enumerate() {
-        let (l, r) = (left[k], right[k]);
+        let (l, r) = (left[every * k], right[every * k]);
         let apart = (l[0] - r[0]).abs().max((l[2] - r[2]).abs()) > 60.0;
         let d = dots(frame, g.width, LEFT_ANKLE).unwrap_or_else(|| panic!("frame {k}: no ankle"));
         if apart {
@@ -198,7 +206,7 @@ fn synth_writes_an_animation_of_its_cycle_that_moves_as_the_motion_does_and_plot
         }
         fy.push((l[1], d[1].0));
     }
-    assert!(sx.len() > per_cycle / 2, "{} frames apart", sx.len());
+    assert!(sx.len() > g.frames.len() / 2, "{} frames apart", sx.len());
     let (_, bx, wx) = line(&sx);
     let (_, bz, wz) = line(&sz);
     assert!(bx > 0.1, "the dot moves forward with the ankle: {bx} px/mm");
@@ -311,7 +319,22 @@ fn plot_walk_draws_the_first_cycle_of_real_captures() {
         assert_eq!(frames, b - a + 1, "{said}");
         let g = decode(&out.join("walk.gif"));
         assert_eq!((g.width, g.height), (800, 400), "{file}");
-        assert_eq!(g.frames.len(), frames, "{file}");
+        // Thinned to real time: "one every K of the walk's".
+        let every: usize = said
+            .split("one every ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .and_then(|k| k.parse().ok())
+            .unwrap_or_else(|| panic!("{said}"));
+        assert_eq!(g.frames.len(), frames.div_ceil(every), "{file}: {said}");
+        let rate = poulaine::c3d::read_file(&capture).unwrap().rate;
+        let played = g.delays.iter().map(|&d| f64::from(d) / 100.0).sum::<f64>();
+        let cycle = frames as f64 / rate;
+        assert!(
+            g.delays.iter().all(|&d| d >= 2)
+                && (played - cycle).abs() <= every as f64 / rate + 0.01 * cycle,
+            "{file}: plays {played} s of a {cycle} s cycle at {rate} Hz"
+        );
         // The left ankle's dot is drawn and moves over the cycle (a
         // cycle is a stride: the foot travels).
         let xs: Vec<f64> = g
@@ -321,7 +344,7 @@ fn plot_walk_draws_the_first_cycle_of_real_captures() {
             .map(|d| d[0].0)
             .collect();
         assert!(
-            xs.len() > frames / 2,
+            xs.len() > g.frames.len() / 2,
             "{file}: ankle seen in {} frames",
             xs.len()
         );
@@ -340,4 +363,124 @@ fn plot_walk_draws_the_first_cycle_of_real_captures() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+#[test]
+fn validate_figures_draws_the_median_and_the_worst_walk_above_their_synthesis() {
+    let work = tmp("validate-figures");
+    // A copy of the fixtures' walks, so that one capture can go missing.
+    let captures = work.join("walks");
+    std::fs::create_dir_all(&captures).unwrap();
+    for e in std::fs::read_dir(root().join("fixtures/walks")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "c3d") {
+            std::fs::copy(&p, captures.join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    let db = work.join("db");
+    ok(&poulaine(&["db", "build", s(&db), s(&captures)]));
+    let args = [
+        "validate",
+        s(&db),
+        "--leave-subject-out",
+        "--no-angles",
+        "--json",
+    ];
+    let plain = ok(&poulaine(&args));
+    let dir = work.join("figures");
+    let mut with: Vec<&str> = args.to_vec();
+    with.extend(["--figures", "2", "--figures-dir", s(&dir)]);
+    let o = poulaine(&with);
+    let said = ok(&o);
+    // The figures change nothing of the validation.
+    assert_eq!(said, plain);
+    let v: serde_json::Value = serde_json::from_str(&said).unwrap();
+    // The ranking, from the validation's own output: the default
+    // configuration's walks by poulaine RMS.
+    let mut ranked: Vec<(f64, String)> = v["walks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| w["method"] == "regression" && w["timing"] == "segments")
+        .map(|w| {
+            (
+                w["poulaine_rms_mm"].as_f64().unwrap(),
+                w["walk"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let median = &ranked[(ranked.len() - 1) / 2];
+    let worst = ranked.last().unwrap();
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("figures.json")).unwrap()).unwrap();
+    let figures = f["figures"].as_array().unwrap();
+    assert_eq!(figures.len(), 2, "{f}");
+    for (fig, (role, (rms, walk))) in figures.iter().zip([("median", median), ("worst", worst)]) {
+        assert_eq!(fig["role"], role);
+        assert_eq!(fig["walk"].as_str().unwrap(), walk);
+        // Solved again for the figure: the same synthesis, the same error.
+        let drawn = fig["drawn_poulaine_rms_mm"].as_f64().unwrap();
+        assert!((drawn - rms).abs() < 1e-9, "{drawn} against {rms}");
+        // One animation: the capture above the synthesis, 800 x 400 each,
+        // the cycle's frames thinned to real time at 100 Hz.
+        let (a, b) = (
+            fig["capture_frames"][0].as_u64().unwrap() as usize,
+            fig["capture_frames"][1].as_u64().unwrap() as usize,
+        );
+        let n = b - a + 1;
+        let g = decode(&dir.join(fig["animation"].as_str().unwrap()));
+        assert_eq!((g.width, g.height), (800, 800));
+        assert_eq!(g.frames.len(), n.div_ceil(2));
+        assert!(g.delays.iter().all(|&d| d == 2));
+        // Both walks are drawn in every frame (the left ankle's dot in
+        // each row's two panels), and both move.
+        let mut tops = Vec::new();
+        let mut bottoms = Vec::new();
+        for frame in &g.frames {
+            let half = 3 * g.width * 400;
+            let top = dots(&frame[..half], g.width, LEFT_ANKLE).expect("no ankle in the top row");
+            let bottom =
+                dots(&frame[half..], g.width, LEFT_ANKLE).expect("no ankle in the bottom row");
+            tops.push(top[0].0);
+            bottoms.push(bottom[0].0);
+        }
+        let range = |v: &[f64]| {
+            v.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x))
+                - v.iter().fold(f64::INFINITY, |m, &x| m.min(x))
+        };
+        assert!(range(&tops) > 100.0 && range(&bottoms) > 100.0);
+        // In step and at one scale: the ankles travel about as far.
+        assert!(
+            (range(&tops) - range(&bottoms)).abs() < 0.25 * range(&tops),
+            "{} px against {} px",
+            range(&tops),
+            range(&bottoms)
+        );
+        // The strobe names the capture and writes the error.
+        let svg = std::fs::read_to_string(dir.join(fig["strobe"].as_str().unwrap())).unwrap();
+        let capture = Path::new(fig["capture"].as_str().unwrap());
+        assert!(capture.starts_with(&captures), "{}", capture.display());
+        let name = capture.file_name().unwrap().to_str().unwrap();
+        assert!(svg.contains(name), "{name} not in the strobe");
+        assert!(svg.contains(&format!("frames {a}-{b}")));
+        assert!(svg.contains(&format!("poulaine RMS {rms:.1} mm")));
+    }
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("figure median: walk"), "{stderr}");
+    // The worst walk's capture gone: its figure is left out, and why.
+    let gone = figures[1]["capture"].as_str().unwrap();
+    std::fs::remove_file(gone).unwrap();
+    let again = work.join("again");
+    let mut with: Vec<&str> = args.to_vec();
+    with.extend(["--figures", "2", "--figures-dir", s(&again)]);
+    let o = poulaine(&with);
+    ok(&o);
+    let f: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(again.join("figures.json")).unwrap())
+            .unwrap();
+    assert_eq!(f["figures"].as_array().unwrap().len(), 1);
+    let why = f["left_out"][0]["reason"].as_str().unwrap();
+    assert!(why.contains(gone), "{why}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains(gone));
 }

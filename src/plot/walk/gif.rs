@@ -90,6 +90,13 @@ impl Geometry {
     /// at the largest scale that fits both panels in [`SIZE`]. None when
     /// no point is finite.
     pub fn of(frames: &WalkFrames) -> Option<Geometry> {
+        Geometry::of_all(&[frames])
+    }
+
+    /// [`Geometry::of`] over several walks at once: one frame, one scale
+    /// and one ground (the lowest) for all of them, so that walks drawn
+    /// one above the other with it compare point for point.
+    pub fn of_all(walks: &[&WalkFrames]) -> Option<Geometry> {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         let mut take = |p: [f64; 3]| {
@@ -100,20 +107,25 @@ impl Geometry {
                 }
             }
         };
-        for f in &frames.centres {
-            f.iter().for_each(|p| take(*p));
-        }
-        // The poulaines carried by the pelvis: pelvis range + loop range.
-        let (plo, phi) = bounds(frames.centres.iter().map(|f| f[0]));
-        for side in 0..2 {
-            let (rlo, rhi) = bounds(poulaine(frames, side).into_iter());
-            take(add(plo, rlo));
-            take(add(phi, rhi));
+        for frames in walks {
+            for f in &frames.centres {
+                f.iter().for_each(|p| take(*p));
+            }
+            // The poulaines carried by the pelvis: pelvis range + loop range.
+            let (plo, phi) = bounds(frames.centres.iter().map(|f| f[0]));
+            for side in 0..2 {
+                let (rlo, rhi) = bounds(poulaine(frames, side).into_iter());
+                take(add(plo, rlo));
+                take(add(phi, rhi));
+            }
         }
         if !lo.iter().chain(&hi).all(|v| v.is_finite()) {
             return None;
         }
-        let ground = frames.ground();
+        let ground = walks
+            .iter()
+            .map(|f| f.ground())
+            .fold(f64::INFINITY, f64::min);
         let ground = if ground.is_finite() { ground } else { lo[2] };
         let height = (hi[2] - ground).max(1.0);
         let pad = 0.05 * height;
@@ -202,20 +214,70 @@ fn poulaine(frames: &WalkFrames, side: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// How long each frame shows, hundredths of a second, and the playback
-/// speed that makes: browsers show frames shorter than 2/100 s for 1/10 s,
-/// so a 100 Hz walk plays at half speed rather than at a tenth.
-pub fn delay_cs(rate: f64) -> (u16, f64) {
-    let real = 100.0 / rate;
-    let cs = real.round().clamp(2.0, f64::from(u16::MAX));
-    (cs as u16, real / cs)
+/// How an animation of a walk at some frame rate plays: which frames it
+/// keeps and how long each shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Playback {
+    /// Every how many frames of the walk one is kept (1: all of them).
+    pub every: usize,
+    /// How long each kept frame shows, hundredths of a second.
+    pub delay_cs: u16,
+    /// The playback speed this makes (1: real time).
+    pub speed: f64,
+}
+
+/// The shortest frame delay browsers honour, hundredths of a second: they
+/// show shorter ones for 1/10 s.
+pub const MIN_DELAY_CS: u16 = 2;
+
+/// How a walk at `rate` Hz plays in real time: above 50 Hz every k-th
+/// frame is kept, k the smallest for which k frames last a whole number
+/// of hundredths of a second (within 1 %), at least [`MIN_DELAY_CS`]
+/// (100 Hz: every 2nd frame, 2/100 s; 120 Hz: every 6th, 5/100 s; 150 Hz:
+/// every 3rd, 2/100 s; 59.94 Hz: every 3rd, 5/100 s at 1.001×). A rate no
+/// k fits before the delay passes 10/100 s (47 Hz) keeps every k-th
+/// frame with k frames lasting at least 2/100 s, the delay rounded, and
+/// plays at the speed that makes (said on the animation).
+pub fn playback(rate: f64) -> Playback {
+    let rate = if rate.is_finite() && rate > 0.0 {
+        rate
+    } else {
+        100.0
+    };
+    let min = f64::from(MIN_DELAY_CS);
+    for every in 1..=1000usize {
+        let real = 100.0 * every as f64 / rate;
+        if real > 10.5 {
+            break;
+        }
+        let cs = real.round();
+        if cs >= min && (real - cs).abs() <= 0.01 * real {
+            return Playback {
+                every,
+                delay_cs: cs as u16,
+                speed: real / cs,
+            };
+        }
+    }
+    let every = ((min * rate / 100.0).ceil() as usize).max(1);
+    let real = 100.0 * every as f64 / rate;
+    let cs = real.round().clamp(min, f64::from(u16::MAX));
+    Playback {
+        every,
+        delay_cs: cs as u16,
+        speed: real / cs,
+    }
 }
 
 /// What was drawn: for the bench and the tests.
 #[derive(Clone, Debug)]
 pub struct GifStats {
-    /// Frames written (the cycle's).
+    /// Frames written: the cycle's, every [`Playback::every`]-th kept.
     pub frames: usize,
+    /// Frames of the cycle drawn from (before thinning).
+    pub cycle_frames: usize,
+    /// Every how many of the cycle's frames one was written.
+    pub every: usize,
     /// Width and height, pixels.
     pub size: (u32, u32),
     /// Bytes of the file.
@@ -228,6 +290,13 @@ pub struct GifStats {
 /// name), titled `title`, through a temporary file renamed into place
 /// (removed on failure). The error names `path`.
 pub fn draw_gif(frames: &WalkFrames, title: &str, path: &Path) -> Result<GifStats, PlotError> {
+    draw_gif_rows(&[Row { frames, title }], path)
+}
+
+/// [`draw_gif`] of several walks, one row each from the top, at one
+/// scale and in step (frame i of every walk at once): a capture above
+/// its synthesis. [`SIZE`] a row.
+pub fn draw_gif_rows(rows: &[Row<'_>], path: &Path) -> Result<GifStats, PlotError> {
     let tmp = crate::atomic::temporary_path(path);
     let draw_error = |cause: DrawError| PlotError::Draw {
         path: path.display().to_string(),
@@ -237,7 +306,7 @@ pub fn draw_gif(frames: &WalkFrames, title: &str, path: &Path) -> Result<GifStat
         let file = std::fs::File::create(&tmp)
             .map_err(|e| draw_error(DrawError(format!("cannot create the file: {e}"))))?;
         let mut out = std::io::BufWriter::new(file);
-        let mut stats = encode_gif(frames, title, &mut out).map_err(|e| match e {
+        let mut stats = encode_gif(rows, &mut out).map_err(|e| match e {
             EncodeError::Nothing(what) => PlotError::nothing(path, what),
             EncodeError::Draw(d) => draw_error(d),
         })?;
@@ -283,57 +352,156 @@ impl From<gif::EncodingError> for EncodeError {
     }
 }
 
-/// The scene of one animation: what every frame shares.
+/// One walk of an animation, drawn in its row: its frames and its title.
+#[derive(Clone, Copy, Debug)]
+pub struct Row<'a> {
+    /// The walk.
+    pub frames: &'a WalkFrames,
+    /// What the row's first line says before the cycle's duration (the
+    /// walk's name, its error).
+    pub title: &'a str,
+}
+
+/// The scene of one animation: what every frame shares, a row per walk.
 struct Scene<'a> {
+    rows: Vec<RowScene<'a>>,
+    playback: Playback,
+    /// The frames of the longest walk.
+    frames: usize,
+}
+
+/// One row of a [`Scene`].
+struct RowScene<'a> {
     frames: &'a WalkFrames,
     title: &'a str,
     g: Geometry,
     loops: [Vec<[f64; 3]>; 2],
-    /// The playback note of the title ("", or at what speed it plays).
+    /// How it plays, for the title ("", or which frames and at what speed).
     speed_note: String,
+    /// The row's first pixel row.
+    dy: i32,
+}
+
+/// "2nd", "3rd", "4th", …
+fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (1, 11) | (2, 12) | (3, 13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
 }
 
 impl<'a> Scene<'a> {
-    fn new(frames: &'a WalkFrames, title: &'a str) -> Result<Scene<'a>, EncodeError> {
-        if frames.centres.is_empty() {
+    /// The scene of `rows`, one above the other at one scale; played at
+    /// the first walk's rate (the walks of one animation share it).
+    fn new(rows: &[Row<'a>]) -> Result<Scene<'a>, EncodeError> {
+        let first = rows
+            .first()
+            .ok_or(EncodeError::Nothing("no walk to draw"))?;
+        if rows.iter().any(|r| r.frames.centres.is_empty()) {
             return Err(EncodeError::Nothing("a walk without frames"));
         }
-        let g = Geometry::of(frames).ok_or(EncodeError::Nothing("a walk without a point"))?;
-        let (_, speed) = delay_cs(frames.rate);
-        let speed_note = if (speed - 1.0).abs() > 0.01 {
-            format!(", played at {speed:.2}× speed")
-        } else {
-            String::new()
+        let walks: Vec<&WalkFrames> = rows.iter().map(|r| r.frames).collect();
+        let g = Geometry::of_all(&walks).ok_or(EncodeError::Nothing("a walk without a point"))?;
+        let playback = playback(first.frames.rate);
+        let speed_note = match (playback.every, (playback.speed - 1.0).abs() > 0.01) {
+            (1, false) => String::new(),
+            (k, false) => format!(", every {} frame shown (real time)", ordinal(k)),
+            (1, true) => format!(", played at {:.2}× speed", playback.speed),
+            (k, true) => format!(
+                ", every {} frame shown, played at {:.2}× speed",
+                ordinal(k),
+                playback.speed
+            ),
         };
+        let rows = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| {
+                let dy = (k as u32 * SIZE.1) as i32;
+                let ground = r.frames.ground();
+                let mut g = g.clone();
+                g.top += f64::from(dy);
+                if ground.is_finite() {
+                    g.ground = ground;
+                }
+                RowScene {
+                    frames: r.frames,
+                    title: r.title,
+                    g,
+                    loops: [poulaine(r.frames, 0), poulaine(r.frames, 1)],
+                    speed_note: speed_note.clone(),
+                    dy,
+                }
+            })
+            .collect();
         Ok(Scene {
-            frames,
-            title,
-            g,
-            loops: [poulaine(frames, 0), poulaine(frames, 1)],
-            speed_note,
+            frames: walks.iter().map(|w| w.centres.len()).max().unwrap_or(0),
+            rows,
+            playback,
         })
     }
 
+    /// The animation's size, pixels: [`SIZE`] a row.
+    fn size(&self) -> (u32, u32) {
+        (SIZE.0, SIZE.1 * self.rows.len() as u32)
+    }
+
+    /// The frames of the cycle the animation shows.
+    fn kept(&self) -> impl Iterator<Item = usize> {
+        (0..self.frames).step_by(self.playback.every.max(1))
+    }
+
+    /// Every row's background.
+    fn background<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawError> {
+        root.fill(&WHITE)?;
+        self.rows.iter().try_for_each(|r| r.background(root))
+    }
+
+    /// Every row's pose at the cycle's frame `i` (a shorter walk shows its
+    /// last).
+    fn pose<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        i: usize,
+    ) -> Result<(), DrawError> {
+        self.rows
+            .iter()
+            .try_for_each(|r| r.pose(root, i.min(r.frames.centres.len() - 1)))
+    }
+}
+
+impl RowScene<'_> {
     /// What every frame shows: the title, the ground with its ticks, the
     /// direction of travel, the captions and the scale.
     fn background<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawError> {
-        root.fill(&WHITE)?;
         let g = &self.g;
         let f = self.frames;
         let text = |size: u32| ("sans-serif", size).into_font();
         root.draw(&Text::new(
             format!(
-                "{}: one cycle, {:.2} s at {:.0} Hz{}; left blue, right red, stance leg thick",
+                "{}: one cycle, {:.2} s at {:.0} Hz{}",
                 self.title,
                 f.centres.len() as f64 / f.rate,
                 f.rate,
                 self.speed_note
             ),
-            (SIDE_PX as i32, 8),
+            (SIDE_PX as i32, 8 + self.dy),
             text(14),
+        ))?;
+        root.draw(&Text::new(
+            "left blue, right red, stance leg thick",
+            (SIDE_PX as i32 + 500, 31 + self.dy),
+            ("sans-serif", 13).into_font().color(&GREY),
         ))?;
         let ground_px = g.px(0, &[0.0, 0.0, g.ground]).1;
         for panel in 0..2 {
@@ -374,7 +542,7 @@ impl<'a> Scene<'a> {
         root.draw(&Circle::new((a + 10, y), 2, BLACK.filled()))?;
         root.draw(&Text::new("travel: towards you", (a + 22, y - 7), text(13)))?;
         // The captions and the scale, below the ground.
-        let below = (f64::from(SIZE.1) - BOTTOM_PX + 8.0) as i32;
+        let below = (f64::from(SIZE.1) - BOTTOM_PX + 8.0) as i32 + self.dy;
         let (a0, b0) = g.span(0);
         root.draw(&Text::new(
             "sagittal view (x forward, z up)",
@@ -423,7 +591,7 @@ impl<'a> Scene<'a> {
         let g = &self.g;
         let c = &f.centres[i];
         let stance = f.stance.get(i).copied().unwrap_or([false; 2]);
-        let y = 30;
+        let y = 30 + self.dy;
         root.draw(&Text::new(
             format!(
                 "t = {:.2} s (frame {} of {})",
@@ -569,29 +737,32 @@ fn nearest(colours: &[[u8; 3]], c: [i32; 3]) -> u8 {
         .map_or(0, |(k, _)| k as u8)
 }
 
-/// Encodes the animation of `frames` titled `title` into `out`: the cycle's
-/// frames, looping forever.
-fn encode_gif<W: Write>(frames: &WalkFrames, title: &str, out: W) -> Result<GifStats, EncodeError> {
+/// Encodes the animation of `rows` into `out`: the cycle's frames as
+/// [`playback`] keeps them, looping forever.
+fn encode_gif<W: Write>(rows: &[Row<'_>], out: W) -> Result<GifStats, EncodeError> {
     crate::plot::register_fonts();
-    let scene = Scene::new(frames, title)?;
-    let (w, h) = SIZE;
+    let scene = Scene::new(rows)?;
+    let size = scene.size();
+    let (w, h) = size;
     let palette = Palette::get();
     let mut background = vec![0u8; 3 * (w * h) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut background, SIZE).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut background, size).into_drawing_area();
         scene.background(&root)?;
         root.present().map_err(DrawError::from)?;
     }
     let mut encoder = gif::Encoder::new(out, w as u16, h as u16, &palette.rgb)?;
     encoder.set_repeat(gif::Repeat::Infinite)?;
-    let (delay, _) = delay_cs(frames.rate);
+    let delay = scene.playback.delay_cs;
     let mut rgb = background.clone();
     let mut previous: Vec<u8> = Vec::new();
     let mut current = vec![0u8; (w * h) as usize];
-    for i in 0..frames.centres.len() {
+    let mut written = 0;
+    for i in scene.kept() {
+        written += 1;
         rgb.copy_from_slice(&background);
         {
-            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+            let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
             scene.pose(&root, i)?;
             root.present().map_err(DrawError::from)?;
         }
@@ -639,8 +810,10 @@ fn encode_gif<W: Write>(frames: &WalkFrames, title: &str, out: W) -> Result<GifS
         .into_inner()
         .map_err(|e| DrawError(format!("cannot write the file: {e}")))?;
     Ok(GifStats {
-        frames: frames.centres.len(),
-        size: SIZE,
+        frames: written,
+        cycle_frames: scene.frames,
+        every: scene.playback.every,
+        size,
         bytes: 0,
         delay_cs: delay,
     })
@@ -687,15 +860,15 @@ pub fn encode_with_plotters(
         path: path.display().to_string(),
         cause,
     };
-    let scene = Scene::new(frames, title).map_err(|e| match e {
+    let scene = Scene::new(&[Row { frames, title }]).map_err(|e| match e {
         EncodeError::Nothing(what) => PlotError::nothing(path, what),
         EncodeError::Draw(d) => draw_error(d),
     })?;
-    let (delay, _) = delay_cs(frames.rate);
+    let delay = scene.playback.delay_cs;
     let backend = BitMapBackend::gif(path, SIZE, 10 * u32::from(delay))
         .map_err(|e| draw_error(DrawError(e.to_string())))?;
     let root = backend.into_drawing_area();
-    for i in 0..frames.centres.len() {
+    for i in scene.kept() {
         scene
             .background(&root)
             .and_then(|()| scene.pose(&root, i))
@@ -735,20 +908,20 @@ mod tests {
     }
 
     /// Decodes `bytes`, each frame composited over the ones before: the
-    /// frames' RGB and the delays.
-    fn decode(bytes: &[u8]) -> (Vec<Vec<u8>>, Vec<u16>) {
+    /// frames' RGB and the delays; the size must be `size`.
+    fn decode_sized(bytes: &[u8], size: (u32, u32)) -> (Vec<Vec<u8>>, Vec<u16>) {
         let mut options = ::gif::DecodeOptions::new();
         options.set_color_output(::gif::ColorOutput::RGBA);
         let mut d = options.read_info(bytes).unwrap();
-        assert_eq!((u32::from(d.width()), u32::from(d.height())), SIZE);
-        let mut canvas = vec![0u8; 3 * (SIZE.0 * SIZE.1) as usize];
+        assert_eq!((u32::from(d.width()), u32::from(d.height())), size);
+        let mut canvas = vec![0u8; 3 * (size.0 * size.1) as usize];
         let (mut frames, mut delays) = (Vec::new(), Vec::new());
         while let Some(f) = d.read_next_frame().unwrap() {
             let w = usize::from(f.width);
             for (k, px) in f.buffer.chunks_exact(4).enumerate() {
                 if px[3] > 0 {
                     let (x, y) = (usize::from(f.left) + k % w, usize::from(f.top) + k / w);
-                    let i = 3 * (y * SIZE.0 as usize + x);
+                    let i = 3 * (y * size.0 as usize + x);
                     canvas[i..i + 3].copy_from_slice(&px[..3]);
                 }
             }
@@ -758,18 +931,127 @@ mod tests {
         (frames, delays)
     }
 
+    /// [`decode_sized`] of one row.
+    fn decode(bytes: &[u8]) -> (Vec<Vec<u8>>, Vec<u16>) {
+        decode_sized(bytes, SIZE)
+    }
+
+    #[test]
+    fn playback_keeps_real_time_with_delays_browsers_honour() {
+        let p = |rate: f64| {
+            let p = playback(rate);
+            (p.every, p.delay_cs)
+        };
+        assert_eq!(p(100.0), (2, 2));
+        assert_eq!(p(50.0), (1, 2));
+        assert_eq!(p(25.0), (1, 4));
+        assert_eq!(p(60.0), (3, 5));
+        assert_eq!(p(120.0), (6, 5));
+        assert_eq!(p(150.0), (3, 2));
+        assert_eq!(p(200.0), (4, 2));
+        assert_eq!(p(1000.0), (20, 2));
+        for rate in [
+            25.0, 50.0, 60.0, 100.0, 120.0, 150.0, 200.0, 240.0, 250.0, 1000.0,
+        ] {
+            let b = playback(rate);
+            // k frames of the walk last exactly the delay: real time.
+            let shown = f64::from(b.delay_cs) / 100.0;
+            assert!(
+                (b.every as f64 / rate - shown).abs() < 1e-12,
+                "{rate}: {b:?}"
+            );
+            assert!(
+                b.delay_cs >= MIN_DELAY_CS && b.speed == 1.0,
+                "{rate}: {b:?}"
+            );
+        }
+        // Within 1 %: a synthesis's 100.16 Hz, NTSC's 59.94 Hz.
+        let b = playback(100.156);
+        assert_eq!((b.every, b.delay_cs), (2, 2));
+        assert!((b.speed - 1.0).abs() < 0.01, "{b:?}");
+        let b = playback(59.94);
+        assert_eq!((b.every, b.delay_cs), (3, 5));
+        // No whole number fits: the nearest, and the speed said.
+        let b = playback(47.0);
+        assert!(
+            b.delay_cs >= MIN_DELAY_CS && (b.speed - 1.0).abs() > 0.01,
+            "{b:?}"
+        );
+        let played = f64::from(b.delay_cs) / 100.0 * b.speed;
+        assert!((played - b.every as f64 / 47.0).abs() < 1e-12);
+        assert_eq!(ordinal(2), "2nd");
+        assert_eq!(ordinal(3), "3rd");
+        assert_eq!(ordinal(11), "11th");
+        assert_eq!(ordinal(21), "21st");
+    }
+
+    #[test]
+    fn a_100_hz_walk_keeps_every_2nd_frame_and_rows_share_one_scale() {
+        let mut top = walking();
+        top.rate = 100.0;
+        // The second walk: the first 100 mm further forward and its left
+        // ankle 60 mm lower.
+        let mut below = top.clone();
+        for f in &mut below.centres {
+            for p in f.iter_mut() {
+                p[0] += 100.0;
+            }
+            f[3][2] -= 60.0;
+        }
+        let mut bytes = Vec::new();
+        let rows = [
+            Row {
+                frames: &top,
+                title: "captured",
+            },
+            Row {
+                frames: &below,
+                title: "synthesised",
+            },
+        ];
+        let stats = encode_gif(&rows, &mut bytes).unwrap();
+        assert_eq!((stats.frames, stats.cycle_frames, stats.every), (2, 4, 2));
+        assert_eq!(stats.size, (SIZE.0, 2 * SIZE.1));
+        let (decoded, delays) = decode_sized(&bytes, stats.size);
+        assert_eq!(delays, [2, 2]);
+        let g = Geometry::of_all(&[&top, &below]).unwrap();
+        let dot = [ANKLE_DOTS[0].0, ANKLE_DOTS[0].1, ANKLE_DOTS[0].2];
+        let w = stats.size.0 as usize;
+        for (k, rgb) in decoded.iter().enumerate() {
+            // Frames 0 and 2 of the cycle.
+            let i = 2 * k;
+            for (row, walk) in [&top, &below].into_iter().enumerate() {
+                let (x, y) = g.px(0, &walk.centres[i][3]);
+                let y = y + (row as u32 * SIZE.1) as i32;
+                let at = 3 * (y as usize * w + x as usize);
+                assert_eq!(rgb[at..at + 3], dot, "frame {i}, row {row} at {x},{y}");
+            }
+        }
+        // One scale: the rows' dots 100 mm apart along x are 100 mm of
+        // pixels apart, and 60 mm apart in z.
+        let (a, b) = (g.at(0, &top.centres[0][3]), g.at(0, &below.centres[0][3]));
+        assert!(((b.0 - a.0) - 100.0 * g.px_per_mm).abs() < 1e-9);
+        assert!(((b.1 - a.1) - 60.0 * g.px_per_mm).abs() < 1e-9);
+    }
+
     #[test]
     fn every_frame_is_encoded_and_the_ankle_is_drawn_where_the_data_put_it() {
         let frames = walking();
         let mut bytes = Vec::new();
-        let stats = encode_gif(&frames, "test", &mut bytes).unwrap();
+        let stats = encode_gif(
+            &[Row {
+                frames: &frames,
+                title: "test",
+            }],
+            &mut bytes,
+        )
+        .unwrap();
         assert_eq!(stats.frames, 4);
         let (decoded, delays) = decode(&bytes);
         assert_eq!(decoded.len(), 4);
-        // 50 Hz: 2/100 s a frame, real time.
+        // 50 Hz: every frame, 2/100 s a frame, real time.
         assert_eq!(delays, [2, 2, 2, 2]);
-        assert_eq!(delay_cs(50.0), (2, 1.0));
-        assert_eq!(delay_cs(100.0), (2, 0.5));
+        assert_eq!((stats.every, stats.cycle_frames), (1, 4));
         let g = Geometry::of(&frames).unwrap();
         let dot = [ANKLE_DOTS[0].0, ANKLE_DOTS[0].1, ANKLE_DOTS[0].2];
         for (i, rgb) in decoded.iter().enumerate() {

@@ -124,10 +124,23 @@ pub fn from_capture(
     path: &Path,
     set: &crate::markerset::MarkerSet,
 ) -> Result<CaptureCycle, PlotError> {
-    use crate::gait::extract::{ExtractOptions, analyse};
     let (c, _) = crate::capture::read_capture(path).map_err(|e| read_error(path, e))?;
+    capture_cycle(&c, path, set, None)
+}
+
+/// [`from_capture`] of the capture `c` read from `path` (filled or not):
+/// its cycle of leg `which.0` (0 left, 1 right) whose first frame is
+/// `which.1` (numbered as in the file), as the database stores a walk's;
+/// None takes the first complete cycle. The error names `path`.
+pub fn capture_cycle(
+    c: &crate::c3d::C3d,
+    path: &Path,
+    set: &crate::markerset::MarkerSet,
+    which: Option<(usize, i64)>,
+) -> Result<CaptureCycle, PlotError> {
+    use crate::gait::extract::{ExtractOptions, analyse};
     let o = ExtractOptions::default();
-    let mut g = crate::gait::gait_input(&c, set);
+    let mut g = crate::gait::gait_input(c, set);
     let vertical = crate::gait::frame::find_vertical(&g).ok_or_else(|| {
         read_error(
             path,
@@ -145,11 +158,36 @@ pub fn from_capture(
         crate::gait::treadmill::to_ground_frame(&mut g, velocity);
     }
     let a = analyse(&g, &o).map_err(|e| read_error(path, e))?;
-    let cycle = a
-        .cycles
-        .iter()
-        .min_by_key(|cy| (cy.first, cy.side))
-        .ok_or_else(|| read_error(path, "no complete gait cycle (see `poulaine extract`)"))?;
+    let ff = i64::from(c.first_frame);
+    let cycle = match which {
+        None => a
+            .cycles
+            .iter()
+            .min_by_key(|cy| (cy.first, cy.side))
+            .ok_or_else(|| read_error(path, "no complete gait cycle (see `poulaine extract`)"))?,
+        Some((side, first)) => a
+            .cycles
+            .iter()
+            .find(|cy| cy.side == side && cy.first as i64 + ff == first)
+            .ok_or_else(|| {
+                read_error(
+                    path,
+                    format!(
+                        "no complete {} gait cycle from frame {first} (extract's default options find {})",
+                        ["left", "right"][side.min(1)],
+                        a.cycles
+                            .iter()
+                            .map(|cy| format!(
+                                "{} from {}",
+                                ["L", "R"][cy.side.min(1)],
+                                cy.first as i64 + ff
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?,
+    };
     let jc = crate::gait::centres::joint_centres(&g, o.hip).map_err(|e| read_error(path, e))?;
     let rot = crate::gait::frame::poulaine_frame(cycle.direction, vertical)
         .ok_or_else(|| read_error(path, "the cycle has no horizontal direction of travel"))?;
