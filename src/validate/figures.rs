@@ -100,6 +100,9 @@ pub fn choose(ranked: usize, count: usize) -> Vec<(String, usize)> {
     if ranked == 0 || count == 0 {
         return Vec::new();
     }
+    // More figures than walks: each walk once (and no allocation the
+    // count alone would size).
+    let count = count.min(ranked.max(2));
     let last = ranked - 1;
     let median = last / 2;
     let mut quantiles: Vec<f64> = if count == 1 {
@@ -262,7 +265,15 @@ fn draw_one(
     let s = synthesise_left_out(walks, i, c, o, samples)?;
     let n = s.captured.len();
     let rate = trial.rate_hz;
-    let (chain, walk) = solve_left_out(species, w, &s.interp, &s.plan, n, rate, None);
+    // Solved as the validation's angles were: with a synthetic walker's
+    // own rest posture under --rest-from-truth.
+    let truth = if o.rest_from_truth {
+        super::truth_file(Path::new(&trial.path))
+            .and_then(|v| super::truth_cycle(&v, &w.side, w.frames.0, w.frames.1[0], n))
+    } else {
+        None
+    };
+    let (chain, walk) = solve_left_out(species, w, &s.interp, &s.plan, n, rate, truth.as_ref());
     let drawn_rms = super::rms_distance(&s.plan.timed_loop(&s.interp.model, n), &s.captured);
     // The capture, as the database read it.
     let path = Path::new(&trial.path);
@@ -458,6 +469,7 @@ mod tests {
         assert_eq!(roles(1, 2), [("median".to_string(), 0)]);
         assert_eq!(roles(2, 5).len(), 2);
         assert!(roles(0, 2).is_empty() && roles(5, 0).is_empty());
+        assert_eq!(roles(3, usize::MAX).len(), 3);
     }
 
     #[test]
