@@ -24,6 +24,7 @@ mod joint_angles;
 mod lab_folders;
 mod model;
 mod nothing_lost;
+mod report_browser;
 mod roundtrip;
 mod synth;
 mod tables;
