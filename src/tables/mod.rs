@@ -94,18 +94,39 @@ fn schema_text(name: &str) -> Option<&'static str> {
 /// the current one (`schemas/tables/earlier.json`), read as nulls; None
 /// when `id` is no earlier schema of `name` this poulaine knows.
 pub fn earlier_schema_lacks(name: &str, id: &str) -> Option<Vec<String>> {
-    #[derive(Deserialize)]
-    struct Earlier {
-        table: String,
-        lacks: Vec<String>,
-    }
+    earlier_schemas()
+        .remove(id)
+        .filter(|e| e.table == name)
+        .map(|e| e.lacks)
+}
+
+/// Every earlier schema of table `name` this poulaine reads, as the
+/// columns each lacks against the current one.
+pub fn earlier_schemas_of(name: &str) -> Vec<Vec<String>> {
+    earlier_schemas()
+        .into_values()
+        .filter(|e| e.table == name)
+        .map(|e| e.lacks)
+        .collect()
+}
+
+/// An entry of `schemas/tables/earlier.json`.
+#[derive(Deserialize)]
+struct Earlier {
+    table: String,
+    lacks: Vec<String>,
+}
+
+/// `schemas/tables/earlier.json`, by schema id (empty if it cannot be
+/// parsed, which a unit test rules out).
+fn earlier_schemas() -> std::collections::BTreeMap<String, Earlier> {
     #[derive(Deserialize)]
     struct File {
         schemas: std::collections::BTreeMap<String, Earlier>,
     }
-    let f: File = serde_json::from_str(include_str!("../../schemas/tables/earlier.json")).ok()?;
-    let e = f.schemas.get(id)?;
-    (e.table == name).then(|| e.lacks.clone())
+    serde_json::from_str::<File>(include_str!("../../schemas/tables/earlier.json"))
+        .map(|f| f.schemas)
+        .unwrap_or_default()
 }
 
 /// The values of one column.
@@ -831,7 +852,9 @@ fn folder_error(dir: &Path, e: std::io::Error) -> TableError {
 }
 
 /// Reads tables `names` of a folder [`write_all`] wrote, checking that
-/// they belong together (its seal) and each against its schema.
+/// they belong together (its seal) and each against its schema, or
+/// against an earlier schema of it (a folder an earlier poulaine wrote:
+/// the columns that schema lacks read as nulls).
 pub fn read_all(dir: &Path, names: &[&str]) -> Result<Vec<Frame>, ReadError> {
     let files: Vec<String> = names.iter().map(|n| format!("{n}.parquet")).collect();
     let refs: Vec<&str> = files.iter().map(String::as_str).collect();
@@ -843,11 +866,18 @@ pub fn read_all(dir: &Path, names: &[&str]) -> Result<Vec<Frame>, ReadError> {
         .iter()
         .zip(bytes)
         .map(|(name, b)| {
-            decode_parquet(
-                &b,
-                name,
-                &dir.join(format!("{name}.parquet")).display().to_string(),
-            )
+            let source = dir.join(format!("{name}.parquet")).display().to_string();
+            // A folder written by an earlier poulaine names no schema id:
+            // a table that is not the current schema's is read under an
+            // earlier one its columns match, the columns it lacks as nulls.
+            decode_parquet(&b, name, &source).or_else(|current| {
+                earlier_schemas_of(name)
+                    .iter()
+                    .find_map(|lacks| {
+                        decode_parquet_lacking(&b, name, &source, lacks, &mut Vec::new()).ok()
+                    })
+                    .ok_or(current)
+            })
         })
         .collect()
 }
@@ -855,6 +885,26 @@ pub fn read_all(dir: &Path, names: &[&str]) -> Result<Vec<Frame>, ReadError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_earlier_schemas_parse_and_lack_only_nullable_columns() {
+        let all = earlier_schemas();
+        assert!(all.len() >= 3);
+        for (id, e) in &all {
+            assert!(id.starts_with(&format!("{}@", e.table)), "{id}");
+            let s = schema(&e.table).unwrap();
+            for l in &e.lacks {
+                let c = s.columns.iter().find(|c| &c.name == l).unwrap();
+                assert!(c.nullable, "{id}: {l}");
+            }
+        }
+        assert_eq!(
+            earlier_schema_lacks("poulaines", "poulaines@8389c6ea9143").map(|l| l.len()),
+            Some(11)
+        );
+        assert_eq!(earlier_schemas_of("poulaines").len(), 1);
+        assert!(earlier_schema_lacks("walks", "poulaines@8389c6ea9143").is_none());
+    }
 
     #[test]
     fn every_schema_parses_and_a_wrong_table_is_refused() {

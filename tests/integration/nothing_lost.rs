@@ -870,4 +870,27 @@ mpath.write_text(json.dumps(m, indent=2))
     let out = tmp("earlier-poulaines-synth-2");
     ok(&synth(&out));
     assert_eq!(metrics(&out)["prior"], "database");
+    // An extract folder an earlier poulaine wrote (its poulaines without
+    // the angles, its seal saying so) is committed, the angles null.
+    let ex = tmp("earlier-poulaines-extract");
+    ok(&poulaine(&[
+        "extract",
+        s(&fixture("walks/S04_W1.c3d")),
+        "-o",
+        s(&ex),
+    ]));
+    let script = r#"
+import hashlib, json, pathlib, sys
+import pyarrow.parquet as pq
+d = pathlib.Path(sys.argv[1])
+t = pq.read_table(d / "poulaines.parquet")
+pq.write_table(t.drop_columns([c for c in t.column_names if c.endswith("_deg")]), d / "poulaines.parquet")
+seal = json.loads((d / "poulaine-tables.json").read_text())
+for f in seal["files"]:
+    f["sha256"] = hashlib.sha256((d / f["file"]).read_bytes()).hexdigest()
+(d / "poulaine-tables.json").write_text(json.dumps(seal, indent=2))
+"#;
+    ok(&common::python(script, &[s(&ex)]));
+    ok(&poulaine(&["db", "commit", s(&db), "--from", s(&ex)]));
+    ok(&poulaine(&["db", "verify", s(&db)]));
 }
