@@ -141,6 +141,18 @@ fn numeric_options_never_panic_nor_hang() {
     for flag in ["--k", "--limit"] {
         cases.push((v(&["validate", &db, "--no-angles", "--limit", "2"]), flag));
     }
+    cases.push((
+        v(&[
+            "validate",
+            &db,
+            "--no-angles",
+            "--limit",
+            "2",
+            "--figures-dir",
+            &format!("{o}/figures"),
+        ]),
+        "--figures",
+    ));
     for (cmd, flag) in [("profile", "--version"), ("fit", "--version")] {
         let mut a = v(&["plot", cmd, &db, "-o", &format!("{o}/p.svg")]);
         if cmd == "fit" {
