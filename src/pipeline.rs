@@ -451,12 +451,12 @@ pub fn run(
     )?;
     // The median and the worst walk of the default configuration beside
     // their captures (`validate --figures 2`).
-    let seen = crate::validate::figures::draw_figures(
+    let seen = crate::plot::validation::draw_figures(
         &db,
         &v,
         &methods,
         &validate_options,
-        &crate::validate::figures::FigureOptions {
+        &crate::plot::validation::FigureOptions {
             count: 2,
             dir: out.join("validation"),
         },

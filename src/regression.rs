@@ -13,6 +13,24 @@
 
 use nalgebra::{DMatrix, DVector};
 
+/// `asked` with each feature clamped to the range `features` (the rows a
+/// model was fitted on) spans: where a linear fit answers for what it
+/// has seen, and beyond which the callers scale instead of extrapolating.
+pub fn clamp_to_range(features: &[Vec<f64>], asked: &[f64]) -> Vec<f64> {
+    asked
+        .iter()
+        .enumerate()
+        .map(|(j, &v)| {
+            let lo = features.iter().map(|r| r[j]).fold(f64::INFINITY, f64::min);
+            let hi = features
+                .iter()
+                .map(|r| r[j])
+                .fold(f64::NEG_INFINITY, f64::max);
+            if lo <= hi { v.clamp(lo, hi) } else { v }
+        })
+        .collect()
+}
+
 /// A fitted linear model: outputs = intercept + slopes · standardised
 /// features.
 #[derive(Clone, Debug, PartialEq)]

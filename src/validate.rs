@@ -7,8 +7,6 @@
 //! synthetic walkers whose truth lies beside their capture, the joint
 //! angles.
 
-pub mod figures;
-
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -216,7 +214,7 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 }
 
 /// RMS distance between `a` and `b`, point by point (over the shorter).
-fn rms_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+pub(crate) fn rms_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     let n = a.len().min(b.len()).max(1);
     (a.iter()
         .zip(b)
@@ -284,7 +282,7 @@ pub(crate) struct TruthCycle {
 
 /// The truth file of a synthetic walker's capture `source`
 /// (`truth/<stem>.json` beside it), parsed; None for any other capture.
-fn truth_file(source: &Path) -> Option<serde_json::Value> {
+pub(crate) fn truth_file(source: &Path) -> Option<serde_json::Value> {
     let stem = source.file_stem()?.to_str()?;
     let truth = source.parent()?.join("truth").join(format!("{stem}.json"));
     serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()
@@ -312,7 +310,7 @@ fn pelvis_in_chain_order(mut a: [f64; 7]) -> [f64; 7] {
 /// The [`TruthCycle`] of the walker's `side` leg over its cycle of `n`
 /// frames from `first_frame`, taken from P1 round to P1 as the poulaine
 /// is, from its parsed truth file `v`.
-fn truth_cycle(
+pub(crate) fn truth_cycle(
     v: &serde_json::Value,
     side: &str,
     first_frame: i64,

@@ -137,12 +137,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         db.display()
     );
     if let Some(count) = figures {
-        let f = poulaine::validate::figures::draw_figures(
+        let f = poulaine::plot::validation::draw_figures(
             &store,
             &v,
             &configurations,
             &o,
-            &poulaine::validate::figures::FigureOptions {
+            &poulaine::plot::validation::FigureOptions {
                 count,
                 dir: figures_dir.clone(),
             },

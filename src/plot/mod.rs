@@ -7,6 +7,7 @@ pub mod poulaine;
 pub mod profile;
 pub mod sweep;
 pub mod timing;
+pub mod validation;
 pub mod walk;
 
 use std::path::Path;

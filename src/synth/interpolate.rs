@@ -616,15 +616,7 @@ pub fn regress(
     // hypothesis far outside is scaled from the nearest the database
     // knows instead of extrapolated along a straight line.
     let asked = hypotheses_features(h);
-    let clamped: Vec<f64> = asked
-        .iter()
-        .enumerate()
-        .map(|(j, &v)| {
-            let lo = x.iter().map(|r| r[j]).fold(f64::INFINITY, f64::min);
-            let hi = x.iter().map(|r| r[j]).fold(f64::NEG_INFINITY, f64::max);
-            v.clamp(lo, hi)
-        })
-        .collect();
+    let clamped = crate::regression::clamp_to_range(&x, &asked);
     let p = fit.predict(&clamped);
     let fx = asked[0] / clamped[0];
     let fy = asked[1] / clamped[1];

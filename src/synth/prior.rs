@@ -161,16 +161,7 @@ pub fn predict_prior(
                 .unzip();
             let fit = crate::regression::LinearModel::fit(&x, &y, None, PRIOR_RIDGE)?;
             let asked = super::interpolate::hypotheses_features(h);
-            let clamped: Vec<f64> = asked
-                .iter()
-                .enumerate()
-                .map(|(j, &v)| {
-                    let lo = x.iter().map(|r| r[j]).fold(f64::INFINITY, f64::min);
-                    let hi = x.iter().map(|r| r[j]).fold(f64::NEG_INFINITY, f64::max);
-                    v.clamp(lo, hi)
-                })
-                .collect();
-            let p = fit.predict(&clamped);
+            let p = fit.predict(&crate::regression::clamp_to_range(&x, &asked));
             Some(
                 (0..SAMPLES)
                     .map(|i| std::array::from_fn(|d| p[11 * i + d]))

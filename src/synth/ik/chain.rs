@@ -26,19 +26,9 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 pub const DOF: usize = 11;
 
 /// Their names, in θ's order (the columns of `angles.parquet`).
-pub const DOF_NAMES: [&str; DOF] = [
-    "pelvis_tilt",
-    "pelvis_obliquity",
-    "pelvis_rotation",
-    "hip_flexion_l",
-    "hip_adduction_l",
-    "hip_rotation_l",
-    "knee_angle_l",
-    "hip_flexion_r",
-    "hip_adduction_r",
-    "hip_rotation_r",
-    "knee_angle_r",
-];
+/// The same list as the markers' measured angles (`gait::angles`), so
+/// that a stored walk's angles and a synthesised walk's are named alike.
+pub const DOF_NAMES: [&str; DOF] = crate::gait::angles::ANGLE_NAMES;
 
 /// A configuration.
 pub type Q = SVector<f64, DOF>;

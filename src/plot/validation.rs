@@ -1,4 +1,6 @@
-//! `validate --figures N`: chosen walks seen beside their capture. For
+//! `validate --figures N`: chosen walks seen beside their capture (in
+//! `plot`, which may call the validation for its data; the validation
+//! draws nothing). For
 //! each, one animation (`<role>.gif`) and one strobe (`<role>.svg`): the
 //! captured walk above, its left-out synthesis below, at one scale and in
 //! step (the capture's cycle frame by frame, the synthesis solved on the
@@ -20,15 +22,15 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::{
-    Configuration, LeftOut, ValidateOptions, Validation, WalkValidation, solve_left_out,
-    synthesise_left_out,
-};
 use crate::db::{Db, DbError, read_table};
 use crate::plot::walk::{WalkFrames, gif, sources};
 use crate::synth::centres::leg;
 use crate::synth::interpolate::StoredWalk;
 use crate::tables::rows::TrialRow;
+use crate::validate::{
+    Configuration, LeftOut, ValidateOptions, Validation, WalkValidation, solve_left_out,
+    synthesise_left_out,
+};
 
 /// One figure written.
 #[derive(Clone, Debug, Serialize)]
@@ -278,8 +280,8 @@ fn draw_one(
     // Solved as the validation's angles were: with a synthetic walker's
     // own rest posture under --rest-from-truth.
     let truth = if o.rest_from_truth {
-        super::truth_file(Path::new(&trial.path))
-            .and_then(|v| super::truth_cycle(&v, &w.side, w.frames.0, w.frames.1[0], n))
+        crate::validate::truth_file(Path::new(&trial.path))
+            .and_then(|v| crate::validate::truth_cycle(&v, &w.side, w.frames.0, w.frames.1[0], n))
     } else {
         None
     };
@@ -294,7 +296,8 @@ fn draw_one(
         truth.as_ref(),
         prior,
     );
-    let drawn_rms = super::rms_distance(&s.plan.timed_loop(&s.interp.model, n), &s.captured);
+    let drawn_rms =
+        crate::validate::rms_distance(&s.plan.timed_loop(&s.interp.model, n), &s.captured);
     // The capture, as the database read it.
     let path = Path::new(&trial.path);
     let (mut capture, sha) = crate::capture::read_capture(path)
