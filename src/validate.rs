@@ -282,10 +282,17 @@ pub(crate) struct TruthCycle {
 
 /// The truth file of a synthetic walker's capture `source`
 /// (`truth/<stem>.json` beside it), parsed; None for any other capture.
-pub(crate) fn truth_file(source: &Path) -> Option<serde_json::Value> {
+fn truth_file(source: &Path) -> Option<serde_json::Value> {
     let stem = source.file_stem()?.to_str()?;
     let truth = source.parent()?.join("truth").join(format!("{stem}.json"));
     serde_json::from_str(&std::fs::read_to_string(truth).ok()?).ok()
+}
+
+/// The [`TruthCycle`] of walk `w`'s `n` frames from P1 when its capture
+/// `source` is a synthetic walker's (its truth file beside it); None for
+/// any other capture.
+pub(crate) fn walker_truth_cycle(source: &Path, w: &StoredWalk, n: usize) -> Option<TruthCycle> {
+    truth_file(source).and_then(|v| truth_cycle(&v, &w.side, w.frames.0, w.frames.1[0], n))
 }
 
 /// `a` (degrees, [`TruthCycle`]'s order) with its pelvis angles, which
@@ -310,7 +317,7 @@ fn pelvis_in_chain_order(mut a: [f64; 7]) -> [f64; 7] {
 /// The [`TruthCycle`] of the walker's `side` leg over its cycle of `n`
 /// frames from `first_frame`, taken from P1 round to P1 as the poulaine
 /// is, from its parsed truth file `v`.
-pub(crate) fn truth_cycle(
+fn truth_cycle(
     v: &serde_json::Value,
     side: &str,
     first_frame: i64,

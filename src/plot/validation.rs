@@ -280,8 +280,7 @@ fn draw_one(
     // Solved as the validation's angles were: with a synthetic walker's
     // own rest posture under --rest-from-truth.
     let truth = if o.rest_from_truth {
-        crate::validate::truth_file(Path::new(&trial.path))
-            .and_then(|v| crate::validate::truth_cycle(&v, &w.side, w.frames.0, w.frames.1[0], n))
+        crate::validate::walker_truth_cycle(Path::new(&trial.path), w, n)
     } else {
         None
     };
