@@ -581,6 +581,35 @@ fn small_slips_get_messages_that_name_them() {
     ]));
 }
 
+/// Rewrites version 1 of `db` as an earlier poulaine wrote it: every part
+/// of `table` read and written again by pyarrow without the columns
+/// `lacks`, and the table's schema id in the manifest `schema`.
+fn as_written_under_an_earlier_schema(db: &Path, table: &str, schema: &str, lacks: &[String]) {
+    let script = r#"
+import hashlib, json, pathlib, sys
+import pyarrow.parquet as pq, pyarrow as pa
+db, table, schema = pathlib.Path(sys.argv[1]), sys.argv[2], sys.argv[3]
+lacks = sys.argv[4].split(",")
+mpath = db / "versions" / "v0001.json"
+m = json.loads(mpath.read_text())
+e = m["tables"][table]
+for part in e["parts"]:
+    t = pq.read_table(db / "objects" / f"{part['object']}.parquet").drop_columns(lacks)
+    sink = pa.BufferOutputStream()
+    pq.write_table(t, sink)
+    data = sink.getvalue().to_pybytes()
+    sha = hashlib.sha256(data).hexdigest()
+    (db / "objects" / f"{sha}.parquet").write_bytes(data)
+    part["object"] = sha
+e["schema"] = schema
+mpath.write_text(json.dumps(m, indent=2))
+"#;
+    ok(&common::python(
+        script,
+        &[s(db), table, schema, &lacks.join(",")],
+    ));
+}
+
 #[test]
 fn a_version_written_before_a_schema_gained_a_column_stays_readable_and_grows() {
     // A database as poulaine wrote it before walks had
@@ -593,26 +622,12 @@ fn a_version_written_before_a_schema_gained_a_column_stays_readable_and_grows() 
         s(&db),
         s(&fixture("walks/S01_W1.c3d")),
     ]));
-    let script = r#"
-import hashlib, json, pathlib, sys
-import pyarrow.parquet as pq, pyarrow as pa
-db = pathlib.Path(sys.argv[1])
-mpath = db / "versions" / "v0001.json"
-m = json.loads(mpath.read_text())
-e = m["tables"]["walks"]
-for part in e["parts"]:
-    t = pq.read_table(db / "objects" / f"{part['object']}.parquet").drop_columns(["step_width_clinical_mm"])
-    sink = pa.BufferOutputStream()
-    pq.write_table(t, sink)
-    data = sink.getvalue().to_pybytes()
-    sha = hashlib.sha256(data).hexdigest()
-    (db / "objects" / f"{sha}.parquet").write_bytes(data)
-    part["object"] = sha
-e["schema"] = "walks@3f81d348afac"
-mpath.write_text(json.dumps(m, indent=2))
-"#;
-    let o = common::python(script, &[s(&db)]);
-    ok(&o);
+    as_written_under_an_earlier_schema(
+        &db,
+        "walks",
+        "walks@3f81d348afac",
+        &["step_width_clinical_mm".to_string()],
+    );
     let v = ok(&poulaine(&["db", "verify", s(&db)]));
     assert!(v.contains("earlier schema walks@3f81d348afac"), "{v}");
     // A new version on top: the parent's parts keep their schema, the new
@@ -801,26 +816,11 @@ fn a_version_written_before_the_joint_angles_were_stored_is_read_and_synthesised
         s(&fixture("walks/S01_W1.c3d")),
         s(&fixture("walks/S02_W1.c3d")),
     ]));
-    let script = r#"
-import hashlib, json, pathlib, sys
-import pyarrow.parquet as pq, pyarrow as pa
-db = pathlib.Path(sys.argv[1])
-mpath = db / "versions" / "v0001.json"
-m = json.loads(mpath.read_text())
-e = m["tables"]["poulaines"]
-for part in e["parts"]:
-    t = pq.read_table(db / "objects" / f"{part['object']}.parquet")
-    t = t.drop_columns([c for c in t.column_names if c.endswith("_deg")])
-    sink = pa.BufferOutputStream()
-    pq.write_table(t, sink)
-    data = sink.getvalue().to_pybytes()
-    sha = hashlib.sha256(data).hexdigest()
-    (db / "objects" / f"{sha}.parquet").write_bytes(data)
-    part["object"] = sha
-e["schema"] = "poulaines@8389c6ea9143"
-mpath.write_text(json.dumps(m, indent=2))
-"#;
-    ok(&common::python(script, &[s(&db)]));
+    let angles: Vec<String> = poulaine::gait::angles::ANGLE_NAMES
+        .iter()
+        .map(|n| format!("{n}_deg"))
+        .collect();
+    as_written_under_an_earlier_schema(&db, "poulaines", "poulaines@8389c6ea9143", &angles);
     let v = ok(&poulaine(&["db", "verify", s(&db)]));
     assert!(v.contains("earlier schema poulaines@8389c6ea9143"), "{v}");
     let synth = |out: &std::path::Path| {
