@@ -275,41 +275,73 @@ pub fn damped_pseudo_inverse_step(j: &Jacobian, dx: &X, threshold: f64) -> Q {
 
 /// An orthonormal basis of the null space of J (5 columns when J has
 /// full rank 6), from the Householder QR of Jᵀ: the last five columns of
-/// its full Q.
+/// its full Q. On plain arrays in loops of constant length (a reflector's
+/// entries above its own index are zeros, which add nothing), so that
+/// they unroll: nalgebra's indexing made it the largest share of a
+/// frame's solve after the search itself.
 pub fn null_space_basis(j: &Jacobian) -> SMatrix<f64, DOF, 5> {
-    let mut a: SMatrix<f64, DOF, 6> = j.transpose();
-    let mut vs: [SVector<f64, DOF>; 6] = [SVector::zeros(); 6];
-    for k in 0..6 {
-        let mut v = SVector::<f64, DOF>::zeros();
-        let norm: f64 = (k..DOF).map(|i| a[(i, k)] * a[(i, k)]).sum::<f64>().sqrt();
-        let alpha = if a[(k, k)] > 0.0 { -norm } else { norm };
-        for i in k..DOF {
-            v[i] = a[(i, k)];
+    // a[c] is column c of Jᵀ (row c of J).
+    let mut a = [[0.0; DOF]; 6];
+    for (c, col) in a.iter_mut().enumerate() {
+        for (i, x) in col.iter_mut().enumerate() {
+            *x = j[(c, i)];
         }
+    }
+    let dot = |p: &[f64; DOF], q: &[f64; DOF]| {
+        let mut d = 0.0;
+        for i in 0..DOF {
+            d += p[i] * q[i];
+        }
+        d
+    };
+    // vs[k]: the k-th unit reflector H_k = I − 2 v vᵀ, zero above k.
+    let mut vs = [[0.0; DOF]; 6];
+    for k in 0..6 {
+        let mut v = [0.0; DOF];
+        for i in 0..DOF {
+            if i >= k {
+                v[i] = a[k][i];
+            }
+        }
+        let norm = dot(&v, &v).sqrt();
+        let alpha = if a[k][k] > 0.0 { -norm } else { norm };
         v[k] -= alpha;
-        let vn = v.norm_squared();
+        let vn = dot(&v, &v);
         if vn > 0.0 {
-            v /= vn.sqrt();
-            // A ← (I − 2vvᵀ) A.
-            for c in k..6 {
-                let d: f64 = (k..DOF).map(|i| v[i] * a[(i, c)]).sum();
-                for i in k..DOF {
-                    a[(i, c)] -= 2.0 * v[i] * d;
+            let inv = 1.0 / vn.sqrt();
+            for x in v.iter_mut() {
+                *x *= inv;
+            }
+            // A ← (I − 2vvᵀ) A, on the columns not yet reduced.
+            for col in a[k..].iter_mut() {
+                let d = 2.0 * dot(&v, col);
+                for i in 0..DOF {
+                    col[i] -= v[i] * d;
                 }
             }
         }
         vs[k] = v;
     }
-    // Q e_c for c = 6..11: apply H_6 .. H_1 in reverse order.
-    let mut basis = SMatrix::<f64, DOF, 5>::zeros();
-    for c in 0..5 {
-        let mut e = SVector::<f64, DOF>::zeros();
-        e[6 + c] = 1.0;
-        for v in vs.iter().rev() {
-            let d = v.dot(&e);
-            e -= 2.0 * d * v;
+    // Q e_c for c = 6..11: H_6 .. H_1 applied in reverse order, each to
+    // the five columns at once (five independent dot products: one
+    // column's chain of reflectors is one long dependency).
+    let mut e = [[0.0; DOF]; 5];
+    for (c, col) in e.iter_mut().enumerate() {
+        col[6 + c] = 1.0;
+    }
+    for v in vs.iter().rev() {
+        for col in e.iter_mut() {
+            let d = 2.0 * dot(v, col);
+            for i in 0..DOF {
+                col[i] -= v[i] * d;
+            }
         }
-        basis.set_column(c, &e);
+    }
+    let mut basis = SMatrix::<f64, DOF, 5>::zeros();
+    for (c, col) in e.iter().enumerate() {
+        for (i, x) in col.iter().enumerate() {
+            basis[(i, c)] = *x;
+        }
     }
     basis
 }

@@ -46,13 +46,17 @@ impl Default for SolveOptions {
             tolerance_mm: 1e-4,
             max_corrections: 12,
             max_step_mm: 25.0,
-            // A first simplex of 5·10⁻⁴ rad from the quadratic model's
-            // minimiser: with 10⁻³ (before issue 19's speed work) bench
-            // ik's mean secondary cost was the same to ten digits and
-            // subject 3's angles to the bit, for one contraction, ten
-            // evaluations, more.
+            // A first simplex of 2.5·10⁻⁴ rad from the quadratic model's
+            // minimiser, two contractions to the tolerance: with 10⁻³
+            // (before issue 19's speed work) and 5·10⁻⁴ (until stop 20),
+            // one and two contractions, ten and twenty evaluations, more.
+            // The pipeline's three syntheses' angles are the same to the
+            // bit with all three (the search keeps the minimiser there);
+            // on bench ik's path the mean secondary cost is 4·10⁻⁶ of
+            // itself above 5·10⁻⁴'s and the angles within 0.008°
+            // (docs/synth.md, "Speed").
             mds: Some(MdsOptions {
-                initial_step: 0.0005,
+                initial_step: 0.00025,
                 tolerance: 1e-4,
                 max_iterations: 12,
             }),
@@ -260,22 +264,30 @@ const INVERSE_FACTORIALS: [f64; 18] = {
 /// sinh x come together without a division; None beyond.
 fn cosh_sinh_near_zero(x: f64) -> Option<(f64, f64)> {
     let a = x.abs();
-    let n = if a < 0.03 {
-        4
+    let y = x * x;
+    // One Horner pair per range, of a constant length, unrolled.
+    let (even, odd) = if a < 0.03 {
+        cosh_sinh_series::<4>(y)
     } else if a < 0.125 {
-        6
+        cosh_sinh_series::<6>(y)
     } else if a < 0.5 {
-        8
+        cosh_sinh_series::<8>(y)
     } else {
         return None;
     };
-    let y = x * x;
-    let (mut even, mut odd) = (INVERSE_FACTORIALS[2 * n], INVERSE_FACTORIALS[2 * n + 1]);
-    for k in (0..n).rev() {
+    Some((even, odd * x))
+}
+
+/// Σ y^k/(2k)! and Σ y^k/(2k+1)! for k = 0..=N, by Horner (cosh x and
+/// sinh x / x at y = x²).
+#[inline(always)]
+fn cosh_sinh_series<const N: usize>(y: f64) -> (f64, f64) {
+    let (mut even, mut odd) = (INVERSE_FACTORIALS[2 * N], INVERSE_FACTORIALS[2 * N + 1]);
+    for k in (0..N).rev() {
         even = even * y + INVERSE_FACTORIALS[2 * k];
         odd = odd * y + INVERSE_FACTORIALS[2 * k + 1];
     }
-    Some((even, odd * x))
+    (even, odd)
 }
 
 /// The secondary cost α1 f1 + α2 f2 + α3 f3 at base + B δ (`search` from
