@@ -14,7 +14,7 @@ use super::chain::{
 use super::mds::multidirectional_search;
 use super::mds::{MdsOptions, multidirectional_search_from};
 use super::tasks::{
-    joint_limit_cost, joint_limit_derivatives, rest_posture_cost, rotational_inertia_matrix,
+    joint_limit_cost, joint_limit_derivatives_from, rest_posture_cost, rotational_inertia_matrix,
     rotational_kinetic_energy, rotational_kinetic_energy_in_body_frames,
 };
 
@@ -347,16 +347,27 @@ pub fn quadratic_model_minimiser(
     basis: &nalgebra::SMatrix<f64, { super::DOF }, 5>,
     rest: &Q,
 ) -> [f64; 5] {
+    let mut search = SearchData::default();
+    prepare_null_space_search(model, &mut search, q, q_prev, dt, alpha, basis, rest);
+    quadratic_model_minimiser_of(model, data, &search)
+}
+
+/// [`quadratic_model_minimiser`] at the search's base, from the
+/// workspace [`prepare_null_space_search`] filled (f1's exponentials
+/// there are not computed again).
+pub fn quadratic_model_minimiser_of(model: &Model, data: &Data, search: &SearchData) -> [f64; 5] {
+    let (q, alpha, dt) = (&search.base, &search.alpha, search.dt);
     let inertia = rotational_inertia_matrix(model, data);
-    let (g1, h1) = joint_limit_derivatives(model, q);
-    let rate = (q - q_prev) / dt;
-    let gradient = alpha[0] * g1 + (alpha[1] / dt) * (inertia * rate) + 2.0 * alpha[2] * (q - rest);
+    let (g1, h1) = joint_limit_derivatives_from(model, &search.limit_exp);
+    let rate = (q - search.q_prev) / dt;
+    let gradient =
+        alpha[0] * g1 + (alpha[1] / dt) * (inertia * rate) + 2.0 * alpha[2] * (q - search.rest);
     let mut hessian = (alpha[1] / (dt * dt)) * inertia;
     for i in 0..super::DOF {
         hessian[(i, i)] += alpha[0] * h1[i] + 2.0 * alpha[2];
     }
-    let g = basis.transpose() * gradient;
-    let h = basis.transpose() * hessian * basis;
+    let g = search.basis.transpose() * gradient;
+    let h = search.basis.transpose() * hessian * search.basis;
     match h.cholesky() {
         Some(c) => {
             let d = -c.solve(&g);
@@ -403,8 +414,8 @@ pub fn solve_frame(
             &basis,
             rest,
         );
+        let newton = quadratic_model_minimiser_of(model, data, &search);
         let mut cost = |d: &[f64; 5]| null_space_secondary_cost(model, &mut search, d);
-        let newton = quadratic_model_minimiser(model, data, &q, q_prev, dt, &o.alpha, &basis, rest);
         let (at_newton, at_zero) = (cost(&newton), cost(&[0.0; 5]));
         let (x0, f0) = if at_newton < at_zero {
             (newton, at_newton)

@@ -143,12 +143,26 @@ pub fn rotational_inertia_matrix(model: &Model, data: &Data) -> SMatrix<f64, DOF
 /// f1's gradient and the diagonal of its Hessian (f1 is a sum of one
 /// function per DOF), at `q`.
 pub fn joint_limit_derivatives(model: &Model, q: &Q) -> (Q, Q) {
+    let mut exps = [Q::zeros(); 2];
+    for i in 0..DOF {
+        let (l, u) = (model.lower[i], model.upper[i]);
+        let w = (u - l).abs().max(1e-6) / 40.0;
+        exps[0][i] = ((q[i] - u) / w).exp();
+        exps[1][i] = ((l - q[i]) / w).exp();
+    }
+    joint_limit_derivatives_from(model, &exps)
+}
+
+/// [`joint_limit_derivatives`] from f1's two exponentials at q,
+/// exp((θ − upper)/w) and exp((lower − θ)/w) per DOF, when they are
+/// already known (the null-space search's workspace holds them).
+pub fn joint_limit_derivatives_from(model: &Model, exps: &[Q; 2]) -> (Q, Q) {
     let mut g = Q::zeros();
     let mut h = Q::zeros();
     for i in 0..DOF {
         let (l, u) = (model.lower[i], model.upper[i]);
         let w = (u - l).abs().max(1e-6) / 40.0;
-        let (a, b) = (((q[i] - u) / w).exp(), ((l - q[i]) / w).exp());
+        let (a, b) = (exps[0][i], exps[1][i]);
         g[i] = (a - b) / w;
         h[i] = (a + b) / (w * w);
     }
