@@ -568,17 +568,17 @@ pub(crate) fn synthesise_left_out(
         step_width_mm: w.step_width_mm,
         posture,
     };
+    let interp = interpolate::interpolate(&pool, &h, c.method)
+        .map_err(|e| format!("it cannot be interpolated from the others: {e}"))?;
     let plan = match c.timing {
         Timing::Paper => TimingPlan::Cycle(
             mean_profile_without(&pool).ok_or("no other walk has a speed profile to time it by")?,
         ),
         Timing::Segments => TimingPlan::Segments(
-            predict_segment_timing(&pool, &h, w.speed_m_s)
+            predict_segment_timing(&pool, &h, w.speed_m_s, &interp.model)
                 .ok_or("no other walk has a speed and a step to time it by")?,
         ),
     };
-    let interp = interpolate::interpolate(&pool, &h, c.method)
-        .map_err(|e| format!("it cannot be interpolated from the others: {e}"))?;
     let (captured, points) = captured(
         w,
         samples

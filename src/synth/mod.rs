@@ -280,7 +280,7 @@ pub fn synthesise_from(
         timing::Timing::Segments => {
             let pool: Vec<&interpolate::StoredWalk> = p.walks.iter().collect();
             timing::TimingPlan::Segments(
-                timing::predict_segment_timing(&pool, h, stride_mm / 1000.0 / duration)
+                timing::predict_segment_timing(&pool, h, stride_mm / 1000.0 / duration, &interp.model)
                     .ok_or_else(|| {
                         SynthError::Request(
                             "no walk of the database has a speed and a step length to time the synthesis by (--timing paper uses the mean profile)".into(),

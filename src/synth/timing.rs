@@ -47,16 +47,57 @@ pub fn dimensionless_speed(speed_m_s: f64, leg_mm: f64) -> f64 {
 }
 
 /// What the per-segment timing is conditioned on, for a walk of
-/// hypotheses `h` at `speed_m_s`: the dimensionless speed v / √(g · L)
-/// and the stride (the paper's step length, the foot's travel over one
-/// cycle) over the leg length L, the two that set a
-/// walk's duty factor across body sizes. (The knee angle at P3 was tried
-/// too: it helps on the synthetic walkers, whose stance share is drawn
-/// with their posture, and costs 3 mm on the real captures, so it is not
-/// used.)
-pub fn timing_features(h: &Hypotheses, speed_m_s: f64) -> Vec<f64> {
+/// hypotheses `h` at `speed_m_s` along the loop `model`: the
+/// dimensionless speed v / √(g · L) and the stride (the paper's step
+/// length, the foot's travel over one cycle) over the leg length L, the
+/// two that set a walk's duty factor across body sizes, and the loop's
+/// [`arc_shares`] of its first three segments (the fourth is the rest):
+/// at one speed along the loop a segment's time share would be its
+/// share of the path, and what the regression learns is how far each
+/// segment's share departs from it. For a synthesis the loop is the
+/// interpolated one, for a stored walk its own.
+///
+/// The arc shares were added at stop 20 (docs/validate.md, "The timing
+/// shares on the loop's arc shares"): leave-subject-out on two synthetic
+/// populations, the poulaine RMS 11.7 → 10.4 mm and the timing 8.6–8.7 →
+/// 7.0–7.1 mm; on
+/// the real captures the timing 11.4–11.9 → 9.9–10.4 mm and the hip and
+/// knee slightly better, the poulaine 0.5–1.1 mm worse. (The knee angle
+/// at P3 was tried too: it helps on the synthetic walkers, whose stance
+/// share is drawn with their posture, and costs 3 mm on the real
+/// captures, so it is not used.)
+pub fn timing_features(h: &Hypotheses, speed_m_s: f64, model: &HermiteLoop) -> Vec<f64> {
     let leg = h.femur_mm + h.tibia_mm;
-    vec![dimensionless_speed(speed_m_s, leg), h.step_length_mm / leg]
+    let arc = arc_shares(model);
+    vec![
+        dimensionless_speed(speed_m_s, leg),
+        h.step_length_mm / leg,
+        arc[0],
+        arc[1],
+        arc[2],
+    ]
+}
+
+/// Each segment's share of `model`'s arc length (P1→P2 .. P4→P1), by
+/// chords over 64 steps of each segment's parameter; a quarter each for
+/// a loop of no length.
+pub fn arc_shares(model: &HermiteLoop) -> [f64; 4] {
+    const STEPS: usize = 64;
+    let mut a = [0.0; 4];
+    for (k, length) in a.iter_mut().enumerate() {
+        let mut last = model.point(k, 0.0);
+        for j in 1..=STEPS {
+            let p = model.point(k, j as f64 / STEPS as f64);
+            *length += (0..3).map(|i| (p[i] - last[i]).powi(2)).sum::<f64>().sqrt();
+            last = p;
+        }
+    }
+    let total: f64 = a.iter().sum();
+    if total.is_finite() && total > 0.0 {
+        a.map(|x| x / total)
+    } else {
+        [0.25; 4]
+    }
 }
 
 /// The [`timing_features`] of stored walk `w`; None without a step
@@ -75,7 +116,7 @@ fn walk_features(w: &StoredWalk) -> Option<Vec<f64>> {
         step_width_mm: w.step_width_mm,
         posture: Posture::Distance(w.posture_mm),
     };
-    Some(timing_features(&h, w.speed_m_s))
+    Some(timing_features(&h, w.speed_m_s, &w.model))
 }
 
 /// A cycle's timing by segment: each segment's share of the cycle (P1 at
@@ -107,13 +148,15 @@ pub fn normalised_shares(raw: [f64; 4]) -> [f64; 4] {
 const RIDGE: f64 = 1e-3;
 
 /// The per-segment timing predicted for a walk of hypotheses `h` at
-/// `speed_m_s` from `walks`: each share and each profile value regressed
-/// linearly on the [`timing_features`] over the walks that have them.
-/// None when no walk has them.
+/// `speed_m_s` along the loop `model` (the interpolated one) from
+/// `walks`: each share and each profile value regressed linearly on the
+/// [`timing_features`] over the walks that have them. None when no walk
+/// has them.
 pub fn predict_segment_timing(
     walks: &[&StoredWalk],
     h: &Hypotheses,
     speed_m_s: f64,
+    model: &HermiteLoop,
 ) -> Option<SegmentTiming> {
     let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
         .iter()
@@ -127,7 +170,7 @@ pub fn predict_segment_timing(
         })
         .unzip();
     let fit = LinearModel::fit(&x, &y, None, RIDGE)?;
-    let p = fit.predict(&timing_features(h, speed_m_s));
+    let p = fit.predict(&timing_features(h, speed_m_s, model));
     let shares = normalised_shares(std::array::from_fn(|k| p[k]));
     let g = profile::GRID;
     let profiles = std::array::from_fn(|k| p[4 + k * g..4 + (k + 1) * g].to_vec());
@@ -309,6 +352,90 @@ mod tests {
             spans: [0.25; 4],
             knots: Vec::new(),
         }
+    }
+
+    /// The ellipse loop with P2 pushed `forward` mm further forward (its
+    /// tangent kept), so that P1→P2 and P2→P3 lengthen; its spans its arc
+    /// shares (the tangents are in units of the spans, so the shares move
+    /// with them: a few rounds to where they agree).
+    fn pushed_loop(forward: f64) -> HermiteLoop {
+        let mut l = ellipse_loop();
+        l.points[1][0] += forward;
+        for _ in 0..50 {
+            l.spans = arc_shares(&l);
+        }
+        l
+    }
+
+    /// A stored walk on `model` (from [`pushed_loop`]) that keeps one
+    /// speed along its path: its time shares are its arc shares, its
+    /// profiles flat.
+    fn constant_speed_walk(i: usize, model: HermiteLoop) -> StoredWalk {
+        let leg = 900.0 + 3.0 * i as f64;
+        StoredWalk {
+            walk: format!("w{i}"),
+            model,
+            step_length_mm: Some(1.3 * leg + 5.0 * (i as f64 * 1.7).sin()),
+            step_width_mm: 100.0,
+            posture_mm: 0.9 * leg,
+            posture_deg: (None, -10.0),
+            leg_mm: leg,
+            duration_s: 1.1,
+            femur_mm: 0.52 * leg,
+            tibia_mm: 0.48 * leg,
+            trial: format!("t{i}"),
+            side: "L".into(),
+            cycle: 0,
+            subject: None,
+            frames: (1, [1, 2, 3, 4]),
+            v_star: vec![1.0; profile::GRID],
+            v_star_segments: std::array::from_fn(|_| vec![1.0; profile::GRID]),
+            speed_m_s: 1.2 + 0.01 * (i as f64 * 0.9).cos(),
+        }
+    }
+
+    #[test]
+    fn the_predicted_shares_follow_the_loops_arc_shares() {
+        // The ellipse's quarters are of one length whatever its axes.
+        let quarter = arc_shares(&ellipse_loop());
+        assert!(
+            quarter.iter().all(|s| (s - 0.25).abs() < 1e-3),
+            "{quarter:?}"
+        );
+        // A pool of walks at one speed along their paths, P2 pushed by
+        // 0 to 190 mm: a loop of the pool's range the pool never held is
+        // timed by its own arc shares (the speed and the stride, which
+        // barely vary, cannot tell them).
+        let pool: Vec<StoredWalk> = (0..20)
+            .map(|i| constant_speed_walk(i, pushed_loop(10.0 * i as f64)))
+            .collect();
+        let refs: Vec<&StoredWalk> = pool.iter().collect();
+        let query = pushed_loop(125.0);
+        let want = arc_shares(&query);
+        assert!(
+            (want[0] - query.spans[0]).abs() < 1e-9,
+            "{want:?} {:?}",
+            query.spans
+        );
+        let h = Hypotheses {
+            femur_mm: 0.52 * 930.0,
+            tibia_mm: 0.48 * 930.0,
+            step_length_mm: 1.3 * 930.0,
+            step_width_mm: 100.0,
+            posture: Posture::Distance(0.9 * 930.0),
+        };
+        let t = predict_segment_timing(&refs, &h, 1.2, &query).unwrap();
+        for k in 0..4 {
+            assert!(
+                (t.shares[k] - want[k]).abs() < 2e-3,
+                "segment {k}: {:?} vs {want:?}",
+                t.shares
+            );
+        }
+        // The pool's mean, what speed and stride alone would give, is
+        // farther off than that.
+        let mean: f64 = pool.iter().map(|w| w.model.spans[0]).sum::<f64>() / pool.len() as f64;
+        assert!((mean - want[0]).abs() > 5e-3, "{mean} vs {}", want[0]);
     }
 
     fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
