@@ -9,9 +9,9 @@
 //! gap's expected error.
 
 use super::gaps::{Gap, find_gaps};
-use super::guard::{Bounds, Implausible, bounds, check};
+use super::guard::{Bounds, Implausible, bounds_for, check};
 use super::markers::Markers;
-use super::probes::{Expected, ProbeSource, Side, expected_errors_of};
+use super::probes::{Expected, ProbeSource, Side, expected_errors, marker_expected_errors};
 use super::{Method, Refusal};
 
 /// How `fill` works.
@@ -95,6 +95,13 @@ fn bucket(len: usize) -> i64 {
 /// marker and bucket share them.
 type Table = std::collections::HashMap<(usize, i64, Side), Expected>;
 
+/// The pooled estimates ([`ProbeSource::Pooled`]) per length bucket and
+/// side of the trial: their stretches are spread over the trial's markers
+/// whichever marker's gap asks, so the first gap of a bucket and side to
+/// need one (the shortest) measures it and the gaps of other markers that
+/// need one share it (three gapped markers paid it three times).
+type PooledTable = std::collections::HashMap<(i64, Side), ([Option<f64>; 4], usize)>;
+
 /// Second method averaged in when its expected error is within this
 /// factor of the best one's.
 pub const BLEND_RATIO: f64 = 1.5;
@@ -108,13 +115,18 @@ pub const BLEND_RATIO: f64 = 1.5;
 pub fn fill(m: &Markers, o: &FillOptions) -> Vec<GapFill> {
     let max_frames = (o.max_gap_s * m.rate).round() as usize;
     let mut table: Table = std::collections::HashMap::new();
+    let mut pooled: PooledTable = std::collections::HashMap::new();
     let mut gaps = find_gaps(m);
     let mut order: Vec<usize> = (0..gaps.len()).collect();
     order.sort_by_key(|&i| (gaps[i].len(), i));
     let mut xyz = m.xyz.to_vec();
     let mut valid = m.valid.to_vec();
     // The bounds come from the measured samples only, never from fills.
-    let limits = bounds(m);
+    let mut gapped = vec![false; m.count];
+    for g in &gaps {
+        gapped[g.marker] = true;
+    }
+    let limits = bounds_for(m, |k| gapped[k]);
     let mut results: Vec<Option<GapFill>> = gaps.iter().map(|_| None).collect();
     for i in order {
         let gap = gaps[i];
@@ -129,7 +141,7 @@ pub fn fill(m: &Markers, o: &FillOptions) -> Vec<GapFill> {
             &gap,
             o,
             max_frames,
-            &mut table,
+            (&mut table, &mut pooled),
             limits[gap.marker],
         );
         if let Some(f) = &result.filled {
@@ -152,7 +164,7 @@ fn fill_one(
     gap: &Gap,
     o: &FillOptions,
     max_frames: usize,
-    table: &mut Table,
+    (table, pooled): (&mut Table, &mut PooledTable),
     limit: Bounds,
 ) -> GapFill {
     let gap = *gap;
@@ -175,9 +187,20 @@ fn fill_one(
     let edge = gap.is_edge(work.frames);
     let key = bucket(gap.len());
     let side = Side::of(&gap, work.frames);
-    let expected = *table
-        .entry((gap.marker, key, side))
-        .or_insert_with(|| expected_errors_of(work, measured, gap.marker, gap.len(), o, side));
+    let expected = *table.entry((gap.marker, key, side)).or_insert_with(|| {
+        marker_expected_errors(work, measured, gap.marker, gap.len(), o, side).unwrap_or_else(
+            || {
+                let (errors, probes) = *pooled
+                    .entry((key, side))
+                    .or_insert_with(|| expected_errors(work, measured, gap.len(), o, side));
+                Expected {
+                    errors,
+                    source: ProbeSource::Pooled,
+                    probes,
+                }
+            },
+        )
+    });
     let expected_of = |method: Method| {
         Method::ALL
             .iter()
@@ -448,7 +471,9 @@ mod tests {
         let mean = e.iter().sum::<f64>() / e.len() as f64;
         assert!((f.expected_error_mm.unwrap() - mean).abs() < 1e-12);
         let i = Method::ALL.iter().position(|x| *x == f.method).unwrap();
-        let interior = expected_errors_of(&m, &m, 2, 20, &o, Side::Interior).errors[i].unwrap();
+        let interior = super::super::probes::expected_errors_of(&m, &m, 2, 20, &o, Side::Interior)
+            .errors[i]
+            .unwrap();
         assert!((interior - mean).abs() > 1e-9, "{interior} {mean}");
     }
 }

@@ -147,14 +147,32 @@ pub fn measured_quantiles(m: &Markers, marker: usize) -> Option<(f64, f64)> {
 /// the others (the fastest marker of the trial), and with none measured
 /// enough, no bound at all (infinite).
 pub fn bounds(m: &Markers) -> Vec<Bounds> {
-    let own: Vec<Option<Bounds>> = (0..m.count)
-        .map(|k| {
-            measured_quantiles(m, k).map(|(v, a)| Bounds {
-                speed: SPEED_MARGIN * v + SPEED_FLOOR_MM,
-                accel: ACCEL_MARGIN * a + ACCEL_FLOOR_MM,
-            })
+    bounds_for(m, |_| true)
+}
+
+/// [`bounds`] for the markers `wanted` says (the gapped ones, for the
+/// cascade), the same figures: the others' bounds are measured only when
+/// a wanted marker, measured too little, needs the fallback from them,
+/// and are otherwise left unbounded (never read). Why: the quantiles of
+/// every marker were a tenth of a trial's fill with three gapped markers.
+pub fn bounds_for(m: &Markers, wanted: impl Fn(usize) -> bool) -> Vec<Bounds> {
+    let own_of = |k: usize| {
+        measured_quantiles(m, k).map(|(v, a)| Bounds {
+            speed: SPEED_MARGIN * v + SPEED_FLOOR_MM,
+            accel: ACCEL_MARGIN * a + ACCEL_FLOOR_MM,
         })
+    };
+    let mut own: Vec<Option<Bounds>> = (0..m.count)
+        .map(|k| if wanted(k) { own_of(k) } else { None })
         .collect();
+    let needs_fallback = (0..m.count).any(|k| wanted(k) && own[k].is_none());
+    if needs_fallback {
+        for (k, b) in own.iter_mut().enumerate() {
+            if !wanted(k) {
+                *b = own_of(k);
+            }
+        }
+    }
     let fallback = own.iter().flatten().fold(None, |acc: Option<Bounds>, b| {
         Some(match acc {
             None => *b,

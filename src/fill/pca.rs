@@ -64,6 +64,28 @@ pub const RIDGE: f64 = 1e-5;
 
 /// Fills `gap` by principal component regression on its donors.
 pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), Refusal> {
+    let (mut fills, donors) = fill_pca_together(m, std::slice::from_ref(gap))?;
+    Ok((fills.pop().unwrap_or_default(), donors))
+}
+
+/// What [`fill_pca_together`] gives: the positions over each gap, in the
+/// order given, and the donors the one model used.
+pub type GroupFills = (Vec<Vec<[f64; 3]>>, Vec<usize>);
+
+/// Fills `gaps`, gaps of one marker of the same length, with one model:
+/// the donors are the markers measured through every one of them, the
+/// training frames those where the marker (missing over all the gaps) and
+/// they are measured, and each gap gets the model's prediction, corrected
+/// by its neighbours' residuals and offset to meet its own ends. For one
+/// gap, [`fill_pca`]; for several, what the probes of one marker share
+/// (one fit instead of one per probe, see
+/// [`super::probes::pca_probe_groups`]). The positions of each gap, in
+/// the order given, and the donors.
+pub fn fill_pca_together(m: &Markers, gaps: &[Gap]) -> Result<GroupFills, Refusal> {
+    let Some(&gap) = gaps.first() else {
+        return Ok((Vec::new(), Vec::new()));
+    };
+    let gap = &gap;
     // The whole trial trains: more of the gait cycle's phases than a local
     // window (measured: 10-30 % lower errors beyond 0.25 s).
     let (lo, hi) = (0, m.frames);
@@ -71,7 +93,7 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
     // and every donor are measured. Donors missing most often in the window
     // are dropped until enough training frames remain.
     let mut donors: Vec<usize> = (0..m.count)
-        .filter(|&d| d != gap.marker && m.valid_over(d, gap.first..gap.last + 1))
+        .filter(|&d| d != gap.marker && gaps.iter().all(|g| m.valid_over(d, g.first..g.last + 1)))
         .collect();
     // The nearest donors only (mean distance over every 4th frame where
     // both are measured): far markers add columns, time and noise.
@@ -300,7 +322,8 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         })
         .collect();
     let train_keys: Vec<[f64; 2 * LEAD_COMPONENTS]> = train.iter().map(|&g| keys[g - lo]).collect();
-    let search = NeighbourSearch::new(&train_keys, gap.len() + 2);
+    let queries = gaps.iter().map(|g| g.len() + 2).sum();
+    let search = NeighbourSearch::new(&train_keys, queries);
     let predict = |f: usize| -> [f64; 3] {
         let base = linear(f);
         // A training frame is not its own neighbour (the end points of the
@@ -319,21 +342,26 @@ pub fn fill_pca(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>), R
         }
         [0, 1, 2].map(|a| base[a] + r[a] / w)
     };
-    // The end points: the nearest training frames (marker and donors all
-    // measured) before and after the gap.
-    let before = train.iter().rev().copied().find(|&f| f < gap.first);
-    let after = train.iter().copied().find(|&f| f > gap.last);
     let residual = |f: usize| {
         let (p, q) = (m.at(f, gap.marker), predict(f));
         [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
     };
-    let (e0, e1) = match (before, after) {
-        (Some(a), Some(b)) => (residual(a), residual(b)),
-        (Some(a), None) | (None, Some(a)) => (residual(a), residual(a)),
-        (None, None) => ([0.0; 3], [0.0; 3]),
-    };
-    let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
-    let out = super::blend_to_ends(gap, (a, e0), (bb, e1), predict);
+    let out = gaps
+        .iter()
+        .map(|gap| {
+            // The end points: the nearest training frames (marker and
+            // donors all measured) before and after the gap.
+            let before = train.iter().rev().copied().find(|&f| f < gap.first);
+            let after = train.iter().copied().find(|&f| f > gap.last);
+            let (e0, e1) = match (before, after) {
+                (Some(a), Some(b)) => (residual(a), residual(b)),
+                (Some(a), None) | (None, Some(a)) => (residual(a), residual(a)),
+                (None, None) => ([0.0; 3], [0.0; 3]),
+            };
+            let (a, bb) = (before.unwrap_or(gap.first), after.unwrap_or(gap.last));
+            super::blend_to_ends(gap, (a, e0), (bb, e1), predict)
+        })
+        .collect();
     Ok((out, donors))
 }
 

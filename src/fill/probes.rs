@@ -345,6 +345,82 @@ pub fn probe_error_on(
     error
 }
 
+/// The interior probes `probes` (of one marker, one length) in groups
+/// that one PCA fit serves ([`super::pca::fill_pca_together`]), as
+/// indices into `probes`, in their order: first fit, each probe joins the
+/// first group whose probes it keeps two measured frames from (the
+/// method's ends: no probe's end points hidden by another), whose donors
+/// are the same (the markers of `work` measured through the probe), and
+/// whose probes hide, with it, at most `budget` frames of the marker. The
+/// budget is what one probe may hide ([`MAX_PROBE_SHARE`] of the
+/// marker's measured frames): a fit then trains on no fewer frames than a
+/// single probe of the longest length the marker's own probes serve
+/// would leave it, beyond which its expected errors were measured
+/// pessimistic. Why: the PCA's fit and its every-frame features are most
+/// of a fill's time, and six probes of a gapped marker each paid them.
+pub fn pca_probe_groups(work: &Markers, probes: &[Probe], budget: usize) -> Vec<Vec<usize>> {
+    let donors_of = |p: &Probe| -> Vec<usize> {
+        (0..work.count)
+            .filter(|&d| d != p.gap.marker && work.valid_over(d, p.gap.first..p.gap.last + 1))
+            .collect()
+    };
+    let mut groups: Vec<(Vec<usize>, Vec<usize>, usize)> = Vec::new();
+    for (i, p) in probes.iter().enumerate() {
+        let donors = donors_of(p);
+        let apart = |q: &Probe| p.gap.last + 2 < q.gap.first || q.gap.last + 2 < p.gap.first;
+        let fits = |(members, d, hidden): &(Vec<usize>, Vec<usize>, usize)| {
+            *d == donors
+                && hidden + p.gap.len() <= budget
+                && members.iter().all(|&j| apart(&probes[j]))
+        };
+        match groups.iter_mut().find(|g| fits(g)) {
+            Some(g) => {
+                g.0.push(i);
+                g.2 += p.gap.len();
+            }
+            None => groups.push((vec![i], donors, p.gap.len())),
+        }
+    }
+    groups.into_iter().map(|g| g.0).collect()
+}
+
+/// The PCA's RMSE on each of the interior `probes` it fills, in their
+/// order, by [`pca_probe_groups`] of at most `budget` hidden frames: each
+/// group's probes hidden together in `valid` (a copy of `work.valid`,
+/// given back as it came) and filled by one fit.
+fn pca_probe_errors(
+    work: &Markers,
+    probes: &[Probe],
+    budget: usize,
+    valid: &mut [bool],
+) -> Vec<f64> {
+    let c = work.count;
+    let mut errors: Vec<Option<f64>> = vec![None; probes.len()];
+    for group in pca_probe_groups(work, probes, budget) {
+        for &i in &group {
+            let g = probes[i].gap;
+            for f in g.range() {
+                valid[f * c + g.marker] = false;
+            }
+        }
+        let gaps: Vec<Gap> = group.iter().map(|&i| probes[i].gap).collect();
+        let hidden = Markers { valid, ..*work };
+        if let Ok((fills, _)) = super::pca::fill_pca_together(&hidden, &gaps) {
+            for (&i, p) in group.iter().zip(&fills) {
+                let g = probes[i].gap;
+                errors[i] = Some(rmse(work, g.marker, g.first..g.last + 1, p));
+            }
+        }
+        for &i in &group {
+            let g = probes[i].gap;
+            for f in g.range() {
+                valid[f * c + g.marker] = work.valid[f * c + g.marker];
+            }
+        }
+    }
+    errors.into_iter().flatten().collect()
+}
+
 /// A gap's expected errors: per method (in [`Method::ALL`] order) and
 /// where they were measured.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -378,6 +454,28 @@ pub fn expected_errors_of(
     o: &FillOptions,
     side: Side,
 ) -> Expected {
+    marker_expected_errors(work, measured, marker, len, o, side).unwrap_or_else(|| {
+        let (errors, probes) = expected_errors(work, measured, len, o, side);
+        Expected {
+            errors,
+            source: ProbeSource::Pooled,
+            probes,
+        }
+    })
+}
+
+/// The estimate of [`expected_errors_of`] from the marker's own probes,
+/// or None where it gets the pooled one (too few of them, or too long):
+/// the pooled estimate is then the same for every marker, and the cascade
+/// computes it once per gap length and side of the trial.
+pub fn marker_expected_errors(
+    work: &Markers,
+    measured: &Markers,
+    marker: usize,
+    len: usize,
+    o: &FillOptions,
+    side: Side,
+) -> Option<Expected> {
     let n = probes_per_length(measured, len, o);
     // A probe hides `len` more of the marker's measured frames beside its
     // real gap, which the methods then cannot train on: where that is more
@@ -394,24 +492,26 @@ pub fn expected_errors_of(
         marker_probes(measured, marker, len, n, 0xf111, side)
     };
     if probes.len() < MIN_MARKER_PROBES.min(n) {
-        let (errors, probes) = expected_errors(work, measured, len, o, side);
-        return Expected {
-            errors,
-            source: ProbeSource::Pooled,
-            probes,
-        };
+        return None;
     }
+    // The PCA's probes in groups that one fit serves (interior probes
+    // only: a one-sided probe has its own cut of the trial).
+    let budget = (MAX_PROBE_SHARE * measured_frames as f64) as usize;
     let errors = mean_error_per_method(work, o, |method, valid| {
-        probes
-            .iter()
-            .filter_map(|p| probe_error_on(work, method, p, valid))
-            .collect()
+        if method == Method::Pca && side == Side::Interior {
+            pca_probe_errors(work, &probes, budget, valid)
+        } else {
+            probes
+                .iter()
+                .filter_map(|p| probe_error_on(work, method, p, valid))
+                .collect()
+        }
     });
-    Expected {
+    Some(Expected {
         errors,
         source: ProbeSource::Marker,
         probes: probes.len(),
-    }
+    })
 }
 
 /// Expected error of each method (in [`Method::ALL`] order) for gaps of
@@ -588,6 +688,76 @@ mod tests {
         assert_eq!(e.source, ProbeSource::Pooled);
         let e = expected_errors_of(&m, &m, 1, 60, &o, Side::Interior);
         assert_eq!(e.source, ProbeSource::Marker);
+    }
+
+    #[test]
+    fn pca_probes_share_a_fit_within_the_budget_apart_and_with_the_same_donors() {
+        let (frames, count) = (300, 5);
+        let (xyz, valid) = circles(frames, count);
+        let m = Markers {
+            frames,
+            count,
+            rate: 100.0,
+            xyz: &xyz,
+            valid: &valid,
+            segments: &[],
+        };
+        let gap = |first: usize| Gap {
+            marker: 1,
+            first,
+            last: first + 9,
+        };
+        let probes: Vec<Probe> = [20, 31, 100, 200]
+            .map(|f| Probe {
+                gap: gap(f),
+                view: 0..frames,
+            })
+            .to_vec();
+        // The second starts one frame after the first ends (the method's
+        // end point there would be hidden): never in its group.
+        assert_eq!(
+            pca_probe_groups(&m, &probes, 30),
+            vec![vec![0, 2, 3], vec![1]]
+        );
+        assert_eq!(
+            pca_probe_groups(&m, &probes, 20),
+            vec![vec![0, 2], vec![1, 3]]
+        );
+        // Marker 4 missing over the last probe: other donors, its own fit.
+        let mut other = valid.clone();
+        for f in 195..215 {
+            other[f * count + 4] = false;
+        }
+        let o = Markers { valid: &other, ..m };
+        assert_eq!(
+            pca_probe_groups(&o, &probes, 30),
+            vec![vec![0, 2], vec![1], vec![3]]
+        );
+        // One fit for a group: each gap's fill is the one fill_pca makes
+        // of it alone with the group's gaps hidden, and its error the RMSE
+        // of that fill against the measured samples.
+        let mut hidden = valid.clone();
+        for g in [gap(20), gap(100)] {
+            for f in g.range() {
+                hidden[f * count + 1] = false;
+            }
+        }
+        let h = Markers {
+            valid: &hidden,
+            ..m
+        };
+        let (fills, _) = super::super::pca::fill_pca_together(&h, &[gap(20), gap(100)]).unwrap();
+        assert_eq!(fills.len(), 2);
+        for (g, fill) in [gap(20), gap(100)].iter().zip(&fills) {
+            assert_eq!(&super::super::pca::fill_pca(&h, g).unwrap().0, fill);
+        }
+        let mut work = valid.clone();
+        let errors = pca_probe_errors(&m, &probes[..3], 20, &mut work);
+        assert_eq!(work, valid);
+        assert_eq!(errors.len(), 3);
+        assert_eq!(errors[0], rmse(&m, 1, 20..30, &fills[0]));
+        assert_eq!(errors[2], rmse(&m, 1, 100..110, &fills[1]));
+        assert!(errors.iter().all(|e| e.is_finite() && *e > 0.0));
     }
 
     #[test]
