@@ -56,6 +56,11 @@ pub struct StoredWalk {
     pub v_star_segments: [Vec<f64>; 4],
     /// Walking speed, m/s.
     pub speed_m_s: f64,
+    /// [`arc_shares`](super::timing::arc_shares) of `model`, computed
+    /// once when the walk is read: the per-segment timing regresses on
+    /// them for every walk of the pool at every prediction (a
+    /// leave-subject-out validation makes one per walk).
+    pub arc_shares: [f64; 4],
 }
 
 /// Reads the walks of `version` (default: current) of `db`.
@@ -90,6 +95,7 @@ pub fn load_walks(db: &Db, version: Option<u32>) -> Result<Vec<StoredWalk>, DbEr
         }
         out.push(StoredWalk {
             walk: m.walk,
+            arc_shares: super::timing::arc_shares(&l),
             model: l,
             step_length_mm: r.step_length_mm,
             step_width_mm: r.step_width_mm,
@@ -715,16 +721,16 @@ mod tests {
         for p in &mut points {
             p[2] -= 0.9 * leg; // below the hips
         }
+        let model = HermiteLoop {
+            points,
+            tangents: std::array::from_fn(|k| std::array::from_fn(|a| leg * law(12 + 3 * k + a))),
+            spans: [0.25; 4],
+            knots: Vec::new(),
+        };
         StoredWalk {
             walk: format!("w{i}"),
-            model: HermiteLoop {
-                points,
-                tangents: std::array::from_fn(|k| {
-                    std::array::from_fn(|a| leg * law(12 + 3 * k + a))
-                }),
-                spans: [0.25; 4],
-                knots: Vec::new(),
-            },
+            arc_shares: super::super::timing::arc_shares(&model),
+            model,
             step_length_mm: Some(step),
             step_width_mm: width,
             posture_mm: 0.9 * leg,

@@ -67,8 +67,12 @@ pub fn dimensionless_speed(speed_m_s: f64, leg_mm: f64) -> f64 {
 /// share is drawn with their posture, and costs 3 mm on the real
 /// captures, so it is not used.)
 pub fn timing_features(h: &Hypotheses, speed_m_s: f64, model: &HermiteLoop) -> Vec<f64> {
+    features_with(h, speed_m_s, &arc_shares(model))
+}
+
+/// [`timing_features`] with the loop's [`arc_shares`] already known.
+fn features_with(h: &Hypotheses, speed_m_s: f64, arc: &[f64; 4]) -> Vec<f64> {
     let leg = h.femur_mm + h.tibia_mm;
-    let arc = arc_shares(model);
     vec![
         dimensionless_speed(speed_m_s, leg),
         h.step_length_mm / leg,
@@ -116,7 +120,7 @@ fn walk_features(w: &StoredWalk) -> Option<Vec<f64>> {
         step_width_mm: w.step_width_mm,
         posture: Posture::Distance(w.posture_mm),
     };
-    Some(timing_features(&h, w.speed_m_s, &w.model))
+    Some(features_with(&h, w.speed_m_s, &w.arc_shares))
 }
 
 /// A cycle's timing by segment: each segment's share of the cycle (P1 at
@@ -374,7 +378,6 @@ mod tests {
         let leg = 900.0 + 3.0 * i as f64;
         StoredWalk {
             walk: format!("w{i}"),
-            model,
             step_length_mm: Some(1.3 * leg + 5.0 * (i as f64 * 1.7).sin()),
             step_width_mm: 100.0,
             posture_mm: 0.9 * leg,
@@ -391,6 +394,8 @@ mod tests {
             v_star: vec![1.0; profile::GRID],
             v_star_segments: std::array::from_fn(|_| vec![1.0; profile::GRID]),
             speed_m_s: 1.2 + 0.01 * (i as f64 * 0.9).cos(),
+            arc_shares: arc_shares(&model),
+            model,
         }
     }
 
