@@ -153,8 +153,9 @@ pub fn bounds(m: &Markers) -> Vec<Bounds> {
 /// [`bounds`] for the markers `wanted` says (the gapped ones, for the
 /// cascade), the same figures: the others' bounds are measured only when
 /// a wanted marker, measured too little, needs the fallback from them,
-/// and are otherwise left unbounded (never read). Why: the quantiles of
-/// every marker were a tenth of a trial's fill with three gapped markers.
+/// and are otherwise the wanted markers' fallback (never read). Why: the
+/// quantiles of every marker were a tenth of a trial's fill with three
+/// gapped markers.
 pub fn bounds_for(m: &Markers, wanted: impl Fn(usize) -> bool) -> Vec<Bounds> {
     let own_of = |k: usize| {
         measured_quantiles(m, k).map(|(v, a)| Bounds {
