@@ -55,12 +55,28 @@ impl LinearModel {
         weights: Option<&[f64]>,
         lambda: f64,
     ) -> Option<LinearModel> {
+        let p = features.first().map_or(0, |f| f.len());
+        Self::fit_penalised(features, outputs, weights, &vec![lambda; p])
+    }
+
+    /// [`LinearModel::fit`] with a ridge of its own on each standardised
+    /// slope, `penalties[j]` on feature j (None when its length is not
+    /// the features').
+    pub fn fit_penalised(
+        features: &[Vec<f64>],
+        outputs: &[Vec<f64>],
+        weights: Option<&[f64]>,
+        penalties: &[f64],
+    ) -> Option<LinearModel> {
         let n = features.len();
         if n == 0 || outputs.len() != n || weights.is_some_and(|w| w.len() != n) {
             return None;
         }
         let p = features[0].len();
         let m = outputs[0].len();
+        if penalties.len() != p {
+            return None;
+        }
         if features
             .iter()
             .any(|f| f.len() != p || f.iter().any(|x| !x.is_finite()))
@@ -101,7 +117,7 @@ impl LinearModel {
         // A floor under the ridge: a feature that does not vary has a zero
         // column once centred, and must still leave the system solvable.
         for j in 1..=p {
-            a[(j, j)] += (lambda.max(0.0) + 1e-10) * total;
+            a[(j, j)] += (penalties[j - 1].max(0.0) + 1e-10) * total;
         }
         let chol = a.cholesky()?;
         let coefficients = (0..m)
@@ -133,9 +149,209 @@ impl LinearModel {
     }
 }
 
+/// `f` followed by its second-order terms, every product f_i f_j with
+/// i ≤ j: what a linear fit needs to follow a law that curves (the ankle
+/// in the pelvis's frame is a sum of cosines of the joint angles).
+pub fn with_quadratic_terms(f: &[f64]) -> Vec<f64> {
+    let mut out = f.to_vec();
+    for i in 0..f.len() {
+        for j in i..f.len() {
+            out.push(f[i] * f[j]);
+        }
+    }
+    out
+}
+
+/// The folds of a grouped cross-validation: at most [`CV_FOLDS`], the
+/// groups in the order of their first row dealt to them in turn, so that
+/// a group (a subject) is never split between training and test. None
+/// with fewer than three groups.
+fn group_folds(groups: &[&str]) -> Option<Vec<usize>> {
+    let mut order: Vec<&str> = Vec::new();
+    for g in groups {
+        if !order.contains(g) {
+            order.push(g);
+        }
+    }
+    if order.len() < 3 {
+        return None;
+    }
+    let k = order.len().min(CV_FOLDS);
+    Some(
+        groups
+            .iter()
+            .map(|g| order.iter().position(|o| o == g).unwrap_or(0) % k)
+            .collect(),
+    )
+}
+
+/// Folds of [`choose_ridge_by_groups`] at most.
+pub const CV_FOLDS: usize = 10;
+
+/// The ridge on the features from `first` on (the others keep `base`)
+/// among `grid` that predicts `outputs` best for groups left out: a
+/// grouped cross-validation (a subject's walks all in the test fold or
+/// all in training), the error summed over the outputs each divided by
+/// its variance over the rows. The data choose how much the extra
+/// features are believed: many walks that follow a curved law keep them,
+/// a few walks of many labs shrink them away. The largest of `grid` with
+/// fewer than three groups (nothing to cross-validate on) or where a
+/// fold cannot be solved.
+pub fn choose_ridge_by_groups(
+    features: &[Vec<f64>],
+    outputs: &[Vec<f64>],
+    groups: &[&str],
+    base: f64,
+    first: usize,
+    grid: &[f64],
+) -> f64 {
+    let largest = grid.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let n = features.len();
+    let (Some(folds), true) = (group_folds(groups), n > 0 && outputs.len() == n) else {
+        return largest;
+    };
+    let p = features[0].len();
+    let m = outputs[0].len();
+    let mean: Vec<f64> = (0..p)
+        .map(|j| features.iter().map(|f| f[j]).sum::<f64>() / n as f64)
+        .collect();
+    let scale: Vec<f64> = (0..p)
+        .map(|j| {
+            let v = features
+                .iter()
+                .map(|f| (f[j] - mean[j]).powi(2))
+                .sum::<f64>()
+                / n as f64;
+            if v.sqrt() > 1e-12 { v.sqrt() } else { 1.0 }
+        })
+        .collect();
+    let out_var: Vec<f64> = (0..m)
+        .map(|k| {
+            let mu = outputs.iter().map(|o| o[k]).sum::<f64>() / n as f64;
+            let v = outputs.iter().map(|o| (o[k] - mu).powi(2)).sum::<f64>() / n as f64;
+            if v > 1e-24 { v } else { 1.0 }
+        })
+        .collect();
+    let rows: Vec<DVector<f64>> = features
+        .iter()
+        .map(|f| {
+            DVector::from_fn(p + 1, |j, _| {
+                if j == 0 {
+                    1.0
+                } else {
+                    (f[j - 1] - mean[j - 1]) / scale[j - 1]
+                }
+            })
+        })
+        .collect();
+    let k = folds.iter().max().map_or(0, |f| f + 1);
+    // Each fold's Gram matrix and cross products; training's are the
+    // whole's less the fold's.
+    let mut gram = vec![DMatrix::<f64>::zeros(p + 1, p + 1); k];
+    let mut cross = vec![DMatrix::<f64>::zeros(p + 1, m); k];
+    let mut squares = vec![vec![0.0; m]; k];
+    for (i, a) in rows.iter().enumerate() {
+        for (s, y) in squares[folds[i]].iter_mut().zip(&outputs[i]) {
+            *s += y * y;
+        }
+        let (g, x) = (&mut gram[folds[i]], &mut cross[folds[i]]);
+        for r in 0..=p {
+            for c in 0..=p {
+                g[(r, c)] += a[r] * a[c];
+            }
+            for (c, y) in outputs[i].iter().enumerate() {
+                x[(r, c)] += a[r] * y;
+            }
+        }
+    }
+    let gram_all: DMatrix<f64> = gram.iter().fold(DMatrix::zeros(p + 1, p + 1), |s, g| s + g);
+    let cross_all: DMatrix<f64> = cross.iter().fold(DMatrix::zeros(p + 1, m), |s, c| s + c);
+    let mut best = (f64::INFINITY, largest);
+    for &lambda in grid {
+        let mut error = 0.0;
+        for f in 0..k {
+            let trained = folds.iter().filter(|&&x| x != f).count() as f64;
+            let mut a = &gram_all - &gram[f];
+            for j in 1..=p {
+                let r = if j > first { lambda } else { base };
+                a[(j, j)] += (r.max(0.0) + 1e-10) * trained;
+            }
+            let Some(chol) = a.cholesky() else {
+                return largest;
+            };
+            let b = chol.solve(&(&cross_all - &cross[f]));
+            // Σ over the fold's rows of (aᵀb − y)², from its Gram matrix,
+            // cross products and squares: bᵀ G b − 2 bᵀ c + Σ y².
+            let gb = &gram[f] * &b;
+            for (c, v) in out_var.iter().enumerate() {
+                let quad: f64 = (0..=p).map(|r| b[(r, c)] * gb[(r, c)]).sum();
+                let lin: f64 = (0..=p).map(|r| b[(r, c)] * cross[f][(r, c)]).sum();
+                error += (quad - 2.0 * lin + squares[f][c]) / v;
+            }
+        }
+        if error < best.0 {
+            best = (error, lambda);
+        }
+    }
+    best.1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pool_keeps_second_order_terms_where_its_law_curves_and_shrinks_them_where_it_does_not() {
+        assert_eq!(
+            with_quadratic_terms(&[2.0, 3.0]),
+            vec![2.0, 3.0, 4.0, 6.0, 9.0]
+        );
+        let mut state = 12345u64;
+        let mut noise = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // 30 subjects of 4 rows each.
+        let rows: Vec<(String, f64, f64)> = (0..120)
+            .map(|i| (format!("s{}", i / 4), noise() * 2.0, noise() * 2.0))
+            .collect();
+        let groups: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+        let features: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| with_quadratic_terms(&[r.1, r.2]))
+            .collect();
+        let grid = [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0];
+        // A law that curves, measured exactly: the terms are kept.
+        let curved: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| vec![1.0 + r.1 - 0.5 * r.1 * r.1 + 0.3 * r.1 * r.2])
+            .collect();
+        assert_eq!(
+            choose_ridge_by_groups(&features, &curved, &groups, 1e-3, 2, &grid),
+            1e-3
+        );
+        // A straight law under noise: the terms only fit the noise, and
+        // a stronger ridge than the smallest predicts left-out subjects
+        // better.
+        let straight: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| vec![1.0 + r.1 + 2.0 * noise()])
+            .collect();
+        let chosen = choose_ridge_by_groups(&features, &straight, &groups, 1e-3, 2, &grid);
+        assert!(chosen >= 1.0, "{chosen}");
+        // Too few groups to cross-validate: shrunk away.
+        let two: Vec<&str> = (0..120).map(|i| if i < 60 { "a" } else { "b" }).collect();
+        assert_eq!(
+            choose_ridge_by_groups(&features, &curved, &two, 1e-3, 2, &grid),
+            100.0
+        );
+        // One ridge per feature is the one ridge when all are equal.
+        let a = LinearModel::fit(&features, &curved, None, 0.1).unwrap();
+        let b = LinearModel::fit_penalised(&features, &curved, None, &[0.1; 5]).unwrap();
+        assert_eq!(a, b);
+    }
 
     #[test]
     fn an_exact_linear_relation_is_recovered_and_a_constant_feature_is_ignored() {

@@ -607,6 +607,11 @@ pub fn hypotheses_features(h: &Hypotheses) -> Vec<f64> {
 /// The ridge of the model regression, on standardised features.
 const REGRESSION_RIDGE: f64 = 1e-3;
 
+/// The ridges the model regression's second-order terms are offered, from
+/// kept whole to shrunk away; the pool chooses by leaving subjects out
+/// ([`crate::regression::choose_ridge_by_groups`]).
+pub const QUADRATIC_RIDGES: [f64; 6] = [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0];
+
 /// [`Method::Regression`]: the model of the walk of hypotheses `h`,
 /// every coordinate of its knots and tangents over the leg length, its
 /// time shares and its dimensionless duration T √(g / L) fitted linearly
@@ -641,11 +646,34 @@ pub fn regress(
             Some((f, o))
         })
         .unzip();
-    let fit = crate::regression::LinearModel::fit(&x, &y, None, REGRESSION_RIDGE).ok_or_else(|| {
-        InterpolateError::Empty(
-            "no walk of the database has a step length (and a hip angle, for a posture in angles) to regress on".into(),
-        )
-    })?;
+    // The features with their second-order terms, those shrunk by a ridge
+    // the pool itself chooses (grouped by subject: `QUADRATIC_RIDGES`).
+    let quadratic: Vec<Vec<f64>> = x
+        .iter()
+        .map(|f| crate::regression::with_quadratic_terms(f))
+        .collect();
+    let linear = x.first().map_or(0, |f| f.len());
+    let groups: Vec<&str> = used
+        .iter()
+        .map(|w| w.subject.as_deref().unwrap_or(&w.trial))
+        .collect();
+    let lambda = crate::regression::choose_ridge_by_groups(
+        &quadratic,
+        &y,
+        &groups,
+        REGRESSION_RIDGE,
+        linear,
+        &QUADRATIC_RIDGES,
+    );
+    let penalties: Vec<f64> = (0..quadratic.first().map_or(0, |f| f.len()))
+        .map(|j| if j < linear { REGRESSION_RIDGE } else { lambda })
+        .collect();
+    let fit = crate::regression::LinearModel::fit_penalised(&quadratic, &y, None, &penalties)
+        .ok_or_else(|| {
+            InterpolateError::Empty(
+                "no walk of the database has a step length (and a hip angle, for a posture in angles) to regress on".into(),
+            )
+        })?;
     // Within the walks' range the fit answers; beyond it, it answers at
     // the range's edge and the paper's exact rescaling carries the rest
     // (x by the stride, y by the width, z by the posture's depth), so a
@@ -653,7 +681,7 @@ pub fn regress(
     // knows instead of extrapolated along a straight line.
     let asked = hypotheses_features(h);
     let clamped = crate::regression::clamp_to_range(&x, &asked);
-    let p = fit.predict(&clamped);
+    let p = fit.predict(&crate::regression::with_quadratic_terms(&clamped));
     let fx = asked[0] / clamped[0];
     let fy = asked[1] / clamped[1];
     let fz = match h.posture {
