@@ -167,22 +167,20 @@ pub fn with_quadratic_terms(f: &[f64]) -> Vec<f64> {
 /// a group (a subject) is never split between training and test. None
 /// with fewer than three groups.
 fn group_folds(groups: &[&str]) -> Option<Vec<usize>> {
-    let mut order: Vec<&str> = Vec::new();
-    for g in groups {
-        if !order.contains(g) {
-            order.push(g);
-        }
-    }
-    if order.len() < 3 {
+    // Each group's index in the order of first appearance.
+    let mut index: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    let of: Vec<usize> = groups
+        .iter()
+        .map(|g| {
+            let next = index.len();
+            *index.entry(g).or_insert(next)
+        })
+        .collect();
+    if index.len() < 3 {
         return None;
     }
-    let k = order.len().min(CV_FOLDS);
-    Some(
-        groups
-            .iter()
-            .map(|g| order.iter().position(|o| o == g).unwrap_or(0) % k)
-            .collect(),
-    )
+    let k = index.len().min(CV_FOLDS);
+    Some(of.into_iter().map(|i| i % k).collect())
 }
 
 /// Folds of [`choose_ridge_by_groups`] at most.
