@@ -91,18 +91,7 @@ impl LinearModel {
         if total.is_nan() || total <= 0.0 {
             return None;
         }
-        let mean: Vec<f64> = (0..p)
-            .map(|j| (0..n).map(|i| w(i) * features[i][j]).sum::<f64>() / total)
-            .collect();
-        let scale: Vec<f64> = (0..p)
-            .map(|j| {
-                let v = (0..n)
-                    .map(|i| w(i) * (features[i][j] - mean[j]).powi(2))
-                    .sum::<f64>()
-                    / total;
-                if v.sqrt() > 1e-12 { v.sqrt() } else { 1.0 }
-            })
-            .collect();
+        let (mean, scale) = standardisation(features, w, total);
         // Normal equations of the weighted, standardised design.
         let x = DMatrix::from_fn(n, p + 1, |i, j| {
             if j == 0 {
@@ -147,6 +136,32 @@ impl LinearModel {
             })
             .collect()
     }
+}
+
+/// Each feature's weighted mean and standard deviation over the rows
+/// (weights `w`, summing to `total`), the deviation 1 where the feature
+/// does not vary: what [`LinearModel::fit`] and
+/// [`choose_ridge_by_groups`] standardise by.
+fn standardisation(
+    features: &[Vec<f64>],
+    w: impl Fn(usize) -> f64,
+    total: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = features.len();
+    let p = features.first().map_or(0, |f| f.len());
+    let mean: Vec<f64> = (0..p)
+        .map(|j| (0..n).map(|i| w(i) * features[i][j]).sum::<f64>() / total)
+        .collect();
+    let scale: Vec<f64> = (0..p)
+        .map(|j| {
+            let v = (0..n)
+                .map(|i| w(i) * (features[i][j] - mean[j]).powi(2))
+                .sum::<f64>()
+                / total;
+            if v.sqrt() > 1e-12 { v.sqrt() } else { 1.0 }
+        })
+        .collect();
+    (mean, scale)
 }
 
 /// `f` followed by its second-order terms, every product f_i f_j with
@@ -210,19 +225,7 @@ pub fn choose_ridge_by_groups(
     };
     let p = features[0].len();
     let m = outputs[0].len();
-    let mean: Vec<f64> = (0..p)
-        .map(|j| features.iter().map(|f| f[j]).sum::<f64>() / n as f64)
-        .collect();
-    let scale: Vec<f64> = (0..p)
-        .map(|j| {
-            let v = features
-                .iter()
-                .map(|f| (f[j] - mean[j]).powi(2))
-                .sum::<f64>()
-                / n as f64;
-            if v.sqrt() > 1e-12 { v.sqrt() } else { 1.0 }
-        })
-        .collect();
+    let (mean, scale) = standardisation(features, |_| 1.0, n as f64);
     let out_var: Vec<f64> = (0..m)
         .map(|k| {
             let mu = outputs.iter().map(|o| o[k]).sum::<f64>() / n as f64;
@@ -264,11 +267,13 @@ pub fn choose_ridge_by_groups(
     }
     let gram_all: DMatrix<f64> = gram.iter().fold(DMatrix::zeros(p + 1, p + 1), |s, g| s + g);
     let cross_all: DMatrix<f64> = cross.iter().fold(DMatrix::zeros(p + 1, m), |s, c| s + c);
+    let trained: Vec<f64> = (0..k)
+        .map(|f| folds.iter().filter(|&&x| x != f).count() as f64)
+        .collect();
     let mut best = (f64::INFINITY, largest);
     for &lambda in grid {
         let mut error = 0.0;
-        for f in 0..k {
-            let trained = folds.iter().filter(|&&x| x != f).count() as f64;
+        for (f, &trained) in trained.iter().enumerate() {
             let mut a = &gram_all - &gram[f];
             for j in 1..=p {
                 let r = if j > first { lambda } else { base };
