@@ -21,8 +21,9 @@ pub enum Timing {
     /// Per segment (the paper's outlook): each segment P(k)→P(k+1) takes
     /// a share of the cycle and runs at a profile of its own, both
     /// predicted from the walks by regression on the walking speed over
-    /// √(g · leg length) and the stride over the leg length; P1..P4 fall
-    /// at their predicted instants.
+    /// √(g · leg length), the stride over the leg length, the loop's arc
+    /// shares and (as far as the pool bears them out) the width and the
+    /// posture; P1..P4 fall at their predicted instants.
     Segments,
 }
 
@@ -62,10 +63,9 @@ pub fn dimensionless_speed(speed_m_s: f64, leg_mm: f64) -> f64 {
 /// populations, the poulaine RMS 11.7 → 10.4 mm and the timing 8.6–8.7 →
 /// 7.0–7.1 mm; on
 /// the real captures the timing 11.4–11.9 → 9.9–10.4 mm and the hip and
-/// knee slightly better, the poulaine 0.5–1.1 mm worse. (The knee angle
-/// at P3 was tried too: it helps on the synthetic walkers, whose stance
-/// share is drawn with their posture, and costs 3 mm on the real
-/// captures, so it is not used.)
+/// knee slightly better, the poulaine 0.5–1.1 mm worse. The width and
+/// the posture are secondary features, under a ridge the pool chooses
+/// ([`predict_segment_timing`]).
 pub fn timing_features(h: &Hypotheses, speed_m_s: f64, model: &HermiteLoop) -> Vec<f64> {
     features_with(h, speed_m_s, &arc_shares(model))
 }
@@ -147,38 +147,122 @@ pub fn normalised_shares(raw: [f64; 4]) -> [f64; 4] {
     shares
 }
 
-/// The ridge of the timing regressions (on standardised features): small,
-/// so a feature the pool spans is used and one it does not is dropped.
+/// The ridge of the timing regressions on their primary features
+/// ([`timing_features`], standardised): small, so a feature the pool
+/// spans is used and one it does not is dropped.
 const RIDGE: f64 = 1e-3;
+
+/// The ridges the timing's secondary features are offered (standardised),
+/// from kept whole to shrunk away.
+const TIMING_RIDGES: [f64; 8] = [1e-5, 1e-4, 1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0];
+
+/// The secondary features of the per-segment timing, for a walk of
+/// dimensionless hypotheses `regression` (those of
+/// [`super::interpolate::hypotheses_features`]: stride / leg, width / leg,
+/// then the posture): the width and the posture, the stride being a
+/// primary feature already.
+fn posture_features(regression: &[f64]) -> &[f64] {
+    regression.get(1..).unwrap_or(&[])
+}
 
 /// The per-segment timing predicted for a walk of hypotheses `h` at
 /// `speed_m_s` along the loop `model` (the interpolated one) from
-/// `walks`: each share and each profile value regressed linearly on the
-/// [`timing_features`] over the walks that have them. None when no walk
-/// has them.
+/// `walks`: each share and each profile value regressed on the
+/// [`timing_features`] over the walks that have them, and on the walk's
+/// width and posture (in the kind `h` gives it) with every second-order
+/// product of the lot, those under a ridge the pool chooses by leaving
+/// its subjects out ([`crate::regression::choose_ridge_by_groups`] on the
+/// shares). A pool whose law of timing depends on posture (a stance share
+/// drawn with it) keeps them; a few walks of many labs shrink them away.
+/// When no walk has a posture of `h`'s kind, the primary features alone
+/// (linear, as before stop 21). None when no walk has them.
+///
+/// The features are clamped to the pool's range first
+/// ([`crate::regression::clamp_to_range`]), as the model regression's
+/// are: beyond the pool the timing is the edge's, not a parabola's (nor a
+/// line's: a linear term fitted beside a square compensates it, and
+/// alone it runs off).
 pub fn predict_segment_timing(
     walks: &[&StoredWalk],
     h: &Hypotheses,
     speed_m_s: f64,
     model: &HermiteLoop,
 ) -> Option<SegmentTiming> {
-    let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
-        .iter()
-        .filter_map(|w| {
-            let f = walk_features(w)?;
-            let mut o = w.model.spans.to_vec();
-            for s in &w.v_star_segments {
-                o.extend_from_slice(s);
-            }
-            Some((f, o))
-        })
-        .unzip();
-    let fit = LinearModel::fit(&x, &y, None, RIDGE)?;
-    let p = fit.predict(&timing_features(h, speed_m_s, model));
+    let primary = timing_features(h, speed_m_s, model);
+    let p =
+        predict_with_posture(walks, h, &primary).or_else(|| predict_primary(walks, &primary))?;
     let shares = normalised_shares(std::array::from_fn(|k| p[k]));
     let g = profile::GRID;
     let profiles = std::array::from_fn(|k| p[4 + k * g..4 + (k + 1) * g].to_vec());
     Some(SegmentTiming { shares, profiles })
+}
+
+/// What the timing regressions predict: the four shares, then the four
+/// profiles on the grid, one after the other.
+fn timing_outputs(w: &StoredWalk) -> Vec<f64> {
+    let mut o = w.model.spans.to_vec();
+    for s in &w.v_star_segments {
+        o.extend_from_slice(s);
+    }
+    o
+}
+
+/// [`predict_segment_timing`] on the primary features alone, linear.
+fn predict_primary(walks: &[&StoredWalk], asked: &[f64]) -> Option<Vec<f64>> {
+    let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
+        .iter()
+        .filter_map(|w| Some((walk_features(w)?, timing_outputs(w))))
+        .unzip();
+    Some(LinearModel::fit(&x, &y, None, RIDGE)?.predict(asked))
+}
+
+/// [`predict_segment_timing`] on the primary features, the width and the
+/// posture and their second-order products; None when no walk of
+/// `walks` has a posture of `h`'s kind.
+fn predict_with_posture(
+    walks: &[&StoredWalk],
+    h: &Hypotheses,
+    primary: &[f64],
+) -> Option<Vec<f64>> {
+    let mut groups: Vec<&str> = Vec::new();
+    let (x, y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = walks
+        .iter()
+        .filter_map(|w| {
+            let mut f = walk_features(w)?;
+            let regression = super::interpolate::walk_features(w, &h.posture)?;
+            f.extend_from_slice(posture_features(&regression));
+            groups.push(w.subject.as_deref().unwrap_or(&w.trial));
+            Some((f, timing_outputs(w)))
+        })
+        .unzip();
+    if x.is_empty() {
+        return None;
+    }
+    let mut asked = primary.to_vec();
+    asked.extend_from_slice(posture_features(&super::interpolate::hypotheses_features(
+        h,
+    )));
+    let expanded: Vec<Vec<f64>> = x
+        .iter()
+        .map(|f| crate::regression::with_quadratic_terms(f))
+        .collect();
+    let shares: Vec<Vec<f64>> = y.iter().map(|o| o[..4].to_vec()).collect();
+    let first = primary.len();
+    let lambda = crate::regression::choose_ridge_by_groups(
+        &expanded,
+        &shares,
+        &groups,
+        RIDGE,
+        first,
+        &TIMING_RIDGES,
+    );
+    let penalties: Vec<f64> = (0..expanded.first().map_or(0, |f| f.len()))
+        .map(|j| if j < first { RIDGE } else { lambda })
+        .collect();
+    let fit = LinearModel::fit_penalised(&expanded, &y, None, &penalties)?;
+    let features =
+        crate::regression::with_quadratic_terms(&crate::regression::clamp_to_range(&x, &asked));
+    Some(fit.predict(&features))
 }
 
 /// The loop's points at `frames` instants t* = i / frames of one cycle
@@ -441,6 +525,73 @@ mod tests {
         // farther off than that.
         let mean: f64 = pool.iter().map(|w| w.model.spans[0]).sum::<f64>() / pool.len() as f64;
         assert!((mean - want[0]).abs() > 5e-3, "{mean} vs {}", want[0]);
+    }
+
+    #[test]
+    fn the_predicted_shares_follow_a_posture_law_that_curves_and_the_primary_features_cannot() {
+        // 30 subjects of two walks on one loop at about one speed: the
+        // first segment's time share grows with the square of the
+        // posture's distance from the middle of the pool's range (the
+        // stance share of the synthetic walkers is drawn with their
+        // posture), the third gives it back.
+        let law = |d: f64| 0.25 + 3.0 * (d - 0.85).powi(2);
+        let pool: Vec<StoredWalk> = (0..60)
+            .map(|i| {
+                let mut w = constant_speed_walk(i, ellipse_loop());
+                let d = 0.75 + 0.2 * ((i * 37) % 60) as f64 / 59.0;
+                w.posture_mm = d * w.leg_mm;
+                let s = law(d);
+                w.model.spans = [s, 0.25, 0.5 - s, 0.25];
+                w.subject = Some(format!("s{}", i / 2));
+                w
+            })
+            .collect();
+        let refs: Vec<&StoredWalk> = pool.iter().collect();
+        let leg = 930.0;
+        let at = |d: f64| {
+            let h = Hypotheses {
+                femur_mm: 0.52 * leg,
+                tibia_mm: 0.48 * leg,
+                step_length_mm: 1.3 * leg,
+                step_width_mm: 100.0,
+                posture: Posture::Distance(d * leg),
+            };
+            predict_segment_timing(&refs, &h, 1.2, &ellipse_loop()).unwrap()
+        };
+        for d in [0.77, 0.85, 0.93] {
+            let t = at(d);
+            assert!(
+                (t.shares[0] - law(d)).abs() < 1e-3 && (t.shares[2] - (0.5 - law(d))).abs() < 1e-3,
+                "posture {d}: {:?} against {}",
+                t.shares,
+                law(d)
+            );
+        }
+        // The primary features alone (speed, stride, arc shares) give
+        // nearly the pool's mean (0.26) whatever the posture: at the
+        // middle of the range they are off by more than five times that.
+        let primary = timing_features(
+            &Hypotheses {
+                femur_mm: 0.52 * leg,
+                tibia_mm: 0.48 * leg,
+                step_length_mm: 1.3 * leg,
+                step_width_mm: 100.0,
+                posture: Posture::Distance(0.85 * leg),
+            },
+            1.2,
+            &ellipse_loop(),
+        );
+        let p = predict_primary(&refs, &primary).unwrap();
+        assert!((p[0] - law(0.85)).abs() > 5e-3, "{} vs {}", p[0], law(0.85));
+        // Far outside the pool the share is the range's edge's, not a
+        // parabola's (law(2.0) is 4.2).
+        let far = at(2.0);
+        assert!(
+            (far.shares[0] - law(0.95)).abs() < 1e-3,
+            "{:?} against the edge's {}",
+            far.shares,
+            law(0.95)
+        );
     }
 
     fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
