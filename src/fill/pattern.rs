@@ -23,30 +23,45 @@ fn velocities(m: &Markers, a: usize, frames: std::ops::Range<usize>) -> Vec<Opti
 }
 
 /// Correlation of the frame-to-frame velocities `va` of the gapped marker
-/// (from [`velocities`] over the frames from `first`) with those of donor
-/// `b`, over the frames where both are measured at consecutive frames.
-fn velocity_correlation(
+/// (from [`velocities`] over the frames from `first`) with those of each
+/// donor of `donors`, over the frames where the donor is measured at
+/// consecutive frames; None for a donor with fewer than 10 such frames or
+/// without motion. One pass over the frames for all the donors, each
+/// frame's samples side by side in memory (the per-donor sums run in the
+/// frames' order, as a pass per donor would add them): the cascade's
+/// probes call this for every donor of every probe.
+fn velocity_correlations(
     m: &Markers,
     va: &[Option<[f64; 3]>],
-    b: usize,
+    donors: &[usize],
     first: usize,
-) -> Option<f64> {
-    let (mut saa, mut sbb, mut sab, mut n) = (0.0, 0.0, 0.0, 0);
+) -> Vec<Option<f64>> {
+    let c = m.count;
+    // Per donor: Σ va², Σ vb², Σ va·vb, frames.
+    let mut sums = vec![(0.0, 0.0, 0.0, 0usize); donors.len()];
     for (f, va) in (first..).zip(va) {
         let Some(va) = va else { continue };
-        if !(m.is_valid(f, b) && m.is_valid(f + 1, b)) {
-            continue;
+        // A velocity of the marker at f means f + 1 is a frame.
+        let (row0, row1) = (f * c, (f + 1) * c);
+        for (s, &b) in sums.iter_mut().zip(donors) {
+            if !(m.valid[row0 + b] && m.valid[row1 + b]) {
+                continue;
+            }
+            let (pb, qb) = (m.xyz[row0 + b], m.xyz[row1 + b]);
+            for k in 0..3 {
+                let vb = qb[k] - pb[k];
+                s.0 += va[k] * va[k];
+                s.1 += vb * vb;
+                s.2 += va[k] * vb;
+            }
+            s.3 += 1;
         }
-        let (pb, qb) = (m.at(f, b), m.at(f + 1, b));
-        for k in 0..3 {
-            let vb = qb[k] - pb[k];
-            saa += va[k] * va[k];
-            sbb += vb * vb;
-            sab += va[k] * vb;
-        }
-        n += 1;
     }
-    (n >= 10 && saa > 0.0 && sbb > 0.0).then(|| sab / (saa * sbb).sqrt())
+    sums.into_iter()
+        .map(|(saa, sbb, sab, n)| {
+            (n >= 10 && saa > 0.0 && sbb > 0.0).then(|| sab / (saa * sbb).sqrt())
+        })
+        .collect()
 }
 
 /// Fills `gap` from the best-correlated donor, returning the positions and
@@ -58,9 +73,13 @@ pub fn fill_pattern(m: &Markers, gap: &Gap) -> Result<(Vec<[f64; 3]>, Vec<usize>
     let around = gap.first.saturating_sub(window)..(gap.last + window).min(m.frames);
     let span = before.unwrap_or(gap.first)..after.map_or(gap.last + 1, |a| a + 1);
     let va = velocities(m, gap.marker, around.clone());
-    let donor = (0..m.count)
+    let candidates: Vec<usize> = (0..m.count)
         .filter(|&d| d != gap.marker && m.valid_over(d, span.clone()))
-        .filter_map(|d| Some((velocity_correlation(m, &va, d, around.start)?, d)))
+        .collect();
+    let donor = velocity_correlations(m, &va, &candidates, around.start)
+        .into_iter()
+        .zip(&candidates)
+        .filter_map(|(r, &d)| Some((r?, d)))
         .max_by(|a, b| a.0.total_cmp(&b.0));
     let Some((r, donor)) = donor else {
         return Err(Refusal::TooFewDonors);
