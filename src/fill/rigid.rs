@@ -62,6 +62,68 @@ fn distance_sd_every(m: &Markers, a: usize, b: usize, stride: usize) -> Option<f
     })
 }
 
+/// [`distance_sd`] when it is under `limit`, else None: the same value,
+/// found without reading every frame of the pairs that are far from
+/// rigid. A subset of k of the n frames bounds the whole's variance from
+/// below (n·var ≥ Σ over the subset of (d − whole's mean)² ≥ k·var of the
+/// subset), so once k·var_k / n_max exceeds limit² (n_max the frames the
+/// pass could count, a margin for rounding) the pair is over the limit
+/// whatever the remaining frames say. Only from 10 frames on, where the
+/// pass is sure to give a value (fewer, and [`distance_sd`] would search
+/// every frame instead). The cascade's rigid probes ask this for every
+/// candidate donor of every probe, most of them on other segments.
+pub fn distance_sd_under(m: &Markers, a: usize, b: usize, limit: f64) -> Option<f64> {
+    let stride = (m.frames / SD_FRAMES).max(1);
+    match distance_sd_every_under(m, a, b, stride, limit) {
+        Pass::Sd(sd) => (sd < limit).then_some(sd),
+        Pass::Over => None,
+        Pass::TooFew if stride > 1 => match distance_sd_every_under(m, a, b, 1, limit) {
+            Pass::Sd(sd) => (sd < limit).then_some(sd),
+            Pass::Over | Pass::TooFew => None,
+        },
+        Pass::TooFew => None,
+    }
+}
+
+/// What a pass of [`distance_sd_every_under`] found.
+enum Pass {
+    /// The standard deviation, over every frame of the pass.
+    Sd(f64),
+    /// Over the limit, known before the pass's end.
+    Over,
+    /// Fewer than 10 frames with both measured.
+    TooFew,
+}
+
+/// [`distance_sd_every`] that stops once the frames read prove the
+/// deviation over `limit` (see [`distance_sd_under`]).
+fn distance_sd_every_under(m: &Markers, a: usize, b: usize, stride: usize, limit: f64) -> Pass {
+    let stride = stride.max(1);
+    let most = m.frames.div_ceil(stride) as f64;
+    let bound = limit * limit * (1.0 + 1e-6) + 1e-6;
+    let (mut n, mut s, mut s2) = (0usize, 0.0, 0.0);
+    for f in (0..m.frames).step_by(stride) {
+        if m.is_valid(f, a) && m.is_valid(f, b) {
+            let d = (v(m.at(f, a)) - v(m.at(f, b))).norm();
+            n += 1;
+            s += d;
+            s2 += d * d;
+            if n >= 10 && n % 4 == 0 {
+                let mean = s / n as f64;
+                let var = s2 / n as f64 - mean * mean;
+                if n as f64 * var / most > bound {
+                    return Pass::Over;
+                }
+            }
+        }
+    }
+    if n < 10 {
+        return Pass::TooFew;
+    }
+    let mean = s / n as f64;
+    Pass::Sd((s2 / n as f64 - mean * mean).max(0.0).sqrt())
+}
+
 /// The rigid motion (R, t) that best maps points `from` onto `to`.
 pub fn kabsch(from: &[V3], to: &[V3]) -> (Matrix3<f64>, V3) {
     let n = from.len() as f64;
@@ -100,10 +162,7 @@ pub fn rigid_donors(m: &Markers, gap: &Gap, references: &[usize]) -> Vec<usize> 
         .filter(|&d| d != gap.marker)
         .filter(|&d| segment.is_none() || m.segments.get(d).copied().flatten() == segment)
         .filter(|&d| m.valid_over(d, span.clone()) && references.iter().all(|&r| m.is_valid(r, d)))
-        .filter_map(|d| {
-            let sd = distance_sd(m, gap.marker, d)?;
-            (sd < limit).then_some((sd, d))
-        })
+        .filter_map(|d| Some((distance_sd_under(m, gap.marker, d, limit)?, d)))
         .collect();
     donors.sort_by(|a, b| a.0.total_cmp(&b.0));
     // The donors must be rigid with each other too: a marker on a hinge
@@ -116,7 +175,7 @@ pub fn rigid_donors(m: &Markers, gap: &Gap, references: &[usize]) -> Vec<usize> 
         }
         if chosen
             .iter()
-            .all(|&c| distance_sd(m, c, d).is_some_and(|sd| sd < limit))
+            .all(|&c| distance_sd_under(m, c, d, limit).is_some())
         {
             chosen.push(d);
         }
@@ -180,6 +239,60 @@ mod tests {
     }
 
     #[test]
+    fn the_early_stop_gives_distance_sd_under_every_limit() {
+        // Pairs whose distance varies little, then a lot late in the
+        // trial (the first frames alone would call them rigid), or a lot
+        // first and little after (the first frames alone would call them
+        // loose), by amounts from none to 20 mm, with gaps: under every
+        // limit the early stop answers what the whole pass does.
+        let mut rng = crate::rng::Rng::new(9);
+        for trial in 0..40 {
+            let (frames, count) = (150 + 40 * trial, 6);
+            let mut xyz = vec![[0.0; 3]; frames * count];
+            let mut valid = vec![true; frames * count];
+            let late = rng.uniform() * frames as f64;
+            for f in 0..frames {
+                for k in 0..count {
+                    // Calm then wobbling on even trials, the reverse on odd
+                    // ones (a partial variance above the whole's).
+                    let early = (f as f64) < late;
+                    let wobble = if early == (trial % 2 == 0) {
+                        0.5
+                    } else {
+                        4.0 * k as f64
+                    };
+                    xyz[f * count + k] = [
+                        f as f64 + 60.0 * k as f64 + wobble * (rng.uniform() - 0.5),
+                        10.0 * k as f64,
+                        0.0,
+                    ];
+                    valid[f * count + k] = rng.uniform() > 0.1 * (k % 3) as f64;
+                }
+            }
+            let m = Markers {
+                frames,
+                count,
+                rate: 100.0,
+                xyz: &xyz,
+                valid: &valid,
+                segments: &[],
+            };
+            for a in 0..count {
+                for b in 0..count {
+                    let whole = distance_sd(&m, a, b);
+                    for limit in [0.1, 0.3, 1.0, 2.5, 5.0, 10.0, 40.0] {
+                        assert_eq!(
+                            distance_sd_under(&m, a, b, limit),
+                            whole.filter(|&sd| sd < limit),
+                            "trial {trial}, markers {a} and {b}, limit {limit}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn markers_seen_together_rarely_still_get_a_distance_sd() {
         // 3,000 frames (a stride of 25): marker 1 is measured only on 40
         // frames off the stride's grid, its distance to marker 0 varying
@@ -208,6 +321,8 @@ mod tests {
         assert_eq!(distance_sd_every(&m, 0, 1, 25), None);
         let sd = distance_sd(&m, 0, 1).expect("every frame is searched");
         assert!((sd - 1.0).abs() < 1e-9, "{sd}");
+        assert_eq!(distance_sd_under(&m, 0, 1, 2.5), Some(sd));
+        assert_eq!(distance_sd_under(&m, 0, 1, 0.5), None);
         // Fewer than 10 frames together even then: no SD.
         let mut sparse = valid.clone();
         for j in 9..40 {
@@ -218,5 +333,6 @@ mod tests {
             ..m
         };
         assert_eq!(distance_sd(&m, 0, 1), None);
+        assert_eq!(distance_sd_under(&m, 0, 1, 100.0), None);
     }
 }
