@@ -109,11 +109,14 @@ impl LinearModel {
             a[(j, j)] += (penalties[j - 1].max(0.0) + 1e-10) * total;
         }
         let chol = a.cholesky()?;
-        let coefficients = (0..m)
-            .map(|k| {
-                let y = DVector::from_fn(n, |i, _| outputs[i][k]);
-                chol.solve(&(&xtw * y)).iter().copied().collect()
-            })
+        // Every output at once: one product Xᵀ W Y and one solve of it (the
+        // per-segment timing has 408 outputs, and a product per output
+        // was most of `validate`'s time once its features grew to 44).
+        let y = DMatrix::from_fn(n, m, |i, k| outputs[i][k]);
+        let solved = chol.solve(&(&xtw * y));
+        let coefficients = solved
+            .column_iter()
+            .map(|c| c.iter().copied().collect())
             .collect();
         Some(LinearModel {
             mean,
@@ -233,37 +236,30 @@ pub fn choose_ridge_by_groups(
             if v > 1e-24 { v } else { 1.0 }
         })
         .collect();
-    let rows: Vec<DVector<f64>> = features
-        .iter()
-        .map(|f| {
-            DVector::from_fn(p + 1, |j, _| {
-                if j == 0 {
-                    1.0
-                } else {
-                    (f[j - 1] - mean[j - 1]) / scale[j - 1]
-                }
-            })
-        })
-        .collect();
     let k = folds.iter().max().map_or(0, |f| f + 1);
-    // Each fold's Gram matrix and cross products; training's are the
+    // Each fold's Gram matrix and cross products, as products of its rows
+    // (standardised, with the intercept) and outputs; training's are the
     // whole's less the fold's.
-    let mut gram = vec![DMatrix::<f64>::zeros(p + 1, p + 1); k];
-    let mut cross = vec![DMatrix::<f64>::zeros(p + 1, m); k];
+    let mut gram = Vec::with_capacity(k);
+    let mut cross = Vec::with_capacity(k);
     let mut squares = vec![vec![0.0; m]; k];
-    for (i, a) in rows.iter().enumerate() {
-        for (s, y) in squares[folds[i]].iter_mut().zip(&outputs[i]) {
-            *s += y * y;
-        }
-        let (g, x) = (&mut gram[folds[i]], &mut cross[folds[i]]);
-        for r in 0..=p {
-            for c in 0..=p {
-                g[(r, c)] += a[r] * a[c];
+    for (fold, square) in squares.iter_mut().enumerate() {
+        let members: Vec<usize> = (0..n).filter(|&i| folds[i] == fold).collect();
+        let x = DMatrix::from_fn(members.len(), p + 1, |r, j| {
+            if j == 0 {
+                1.0
+            } else {
+                (features[members[r]][j - 1] - mean[j - 1]) / scale[j - 1]
             }
-            for (c, y) in outputs[i].iter().enumerate() {
-                x[(r, c)] += a[r] * y;
+        });
+        let y = DMatrix::from_fn(members.len(), m, |r, c| outputs[members[r]][c]);
+        for &i in &members {
+            for (s, y) in square.iter_mut().zip(&outputs[i]) {
+                *s += y * y;
             }
         }
+        gram.push(x.tr_mul(&x));
+        cross.push(x.tr_mul(&y));
     }
     let gram_all: DMatrix<f64> = gram.iter().fold(DMatrix::zeros(p + 1, p + 1), |s, g| s + g);
     let cross_all: DMatrix<f64> = cross.iter().fold(DMatrix::zeros(p + 1, m), |s, c| s + c);
