@@ -295,6 +295,28 @@ pub fn choose_ridge_by_groups(
     best.1
 }
 
+/// A fit on `features` whose first `first` columns keep ridge `base` and
+/// whose others get the ridge among `grid` that best predicts `judged`
+/// (the outputs the choice is made on: all of them, or the few that
+/// matter) for `groups` left out ([`choose_ridge_by_groups`]); the fit
+/// is of every `outputs` column, with the ridge chosen. What the model
+/// regression and the per-segment timing both do with their second-order
+/// terms. None where [`LinearModel::fit_penalised`] is.
+pub fn fit_with_chosen_ridge(
+    features: &[Vec<f64>],
+    outputs: &[Vec<f64>],
+    judged: &[Vec<f64>],
+    groups: &[&str],
+    (base, first): (f64, usize),
+    grid: &[f64],
+) -> Option<LinearModel> {
+    let lambda = choose_ridge_by_groups(features, judged, groups, base, first, grid);
+    let penalties: Vec<f64> = (0..features.first().map_or(0, |f| f.len()))
+        .map(|j| if j < first { base } else { lambda })
+        .collect();
+    LinearModel::fit_penalised(features, outputs, None, &penalties)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -47,19 +47,10 @@ pub fn distance_sd(m: &Markers, a: usize, b: usize) -> Option<f64> {
 
 /// [`distance_sd`] over every `stride`-th frame.
 fn distance_sd_every(m: &Markers, a: usize, b: usize, stride: usize) -> Option<f64> {
-    let (mut n, mut s, mut s2) = (0usize, 0.0, 0.0);
-    for f in (0..m.frames).step_by(stride) {
-        if m.is_valid(f, a) && m.is_valid(f, b) {
-            let d = (v(m.at(f, a)) - v(m.at(f, b))).norm();
-            n += 1;
-            s += d;
-            s2 += d * d;
-        }
+    match distance_sd_every_under(m, a, b, stride, f64::INFINITY) {
+        Pass::Sd(sd) => Some(sd),
+        Pass::Over | Pass::TooFew => None,
     }
-    (n >= 10).then(|| {
-        let mean = s / n as f64;
-        (s2 / n as f64 - mean * mean).max(0.0).sqrt()
-    })
 }
 
 /// [`distance_sd`] when it is under `limit`, else None: the same value,

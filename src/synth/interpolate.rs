@@ -657,19 +657,15 @@ pub fn regress(
         .iter()
         .map(|w| w.subject.as_deref().unwrap_or(&w.trial))
         .collect();
-    let lambda = crate::regression::choose_ridge_by_groups(
+    let fit = crate::regression::fit_with_chosen_ridge(
         &quadratic,
         &y,
+        &y,
         &groups,
-        REGRESSION_RIDGE,
-        linear,
+        (REGRESSION_RIDGE, linear),
         &QUADRATIC_RIDGES,
-    );
-    let penalties: Vec<f64> = (0..quadratic.first().map_or(0, |f| f.len()))
-        .map(|j| if j < linear { REGRESSION_RIDGE } else { lambda })
-        .collect();
-    let fit = crate::regression::LinearModel::fit_penalised(&quadratic, &y, None, &penalties)
-        .ok_or_else(|| {
+    )
+    .ok_or_else(|| {
             InterpolateError::Empty(
                 "no walk of the database has a step length (and a hip angle, for a posture in angles) to regress on".into(),
             )

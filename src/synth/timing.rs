@@ -247,19 +247,14 @@ fn predict_with_posture(
         .map(|f| crate::regression::with_quadratic_terms(f))
         .collect();
     let shares: Vec<Vec<f64>> = y.iter().map(|o| o[..4].to_vec()).collect();
-    let first = primary.len();
-    let lambda = crate::regression::choose_ridge_by_groups(
+    let fit = crate::regression::fit_with_chosen_ridge(
         &expanded,
+        &y,
         &shares,
         &groups,
-        RIDGE,
-        first,
+        (RIDGE, primary.len()),
         &TIMING_RIDGES,
-    );
-    let penalties: Vec<f64> = (0..expanded.first().map_or(0, |f| f.len()))
-        .map(|j| if j < first { RIDGE } else { lambda })
-        .collect();
-    let fit = LinearModel::fit_penalised(&expanded, &y, None, &penalties)?;
+    )?;
     let features =
         crate::regression::with_quadratic_terms(&crate::regression::clamp_to_range(&x, &asked));
     Some(fit.predict(&features))
