@@ -37,20 +37,7 @@ pub const SD_FRAMES: usize = 120;
 /// markers seen together only now and then), and None with fewer than 10
 /// even then.
 pub fn distance_sd(m: &Markers, a: usize, b: usize) -> Option<f64> {
-    let stride = (m.frames / SD_FRAMES).max(1);
-    distance_sd_every(m, a, b, stride).or_else(|| {
-        (stride > 1)
-            .then(|| distance_sd_every(m, a, b, 1))
-            .flatten()
-    })
-}
-
-/// [`distance_sd`] over every `stride`-th frame.
-fn distance_sd_every(m: &Markers, a: usize, b: usize, stride: usize) -> Option<f64> {
-    match distance_sd_every_under(m, a, b, stride, f64::INFINITY) {
-        Pass::Sd(sd) => Some(sd),
-        Pass::Over | Pass::TooFew => None,
-    }
+    distance_sd_under(m, a, b, f64::INFINITY)
 }
 
 /// [`distance_sd`] when it is under `limit`, else None: the same value,
@@ -60,19 +47,14 @@ fn distance_sd_every(m: &Markers, a: usize, b: usize, stride: usize) -> Option<f
 /// subset), so once k·var_k / n_max exceeds limit² (n_max the frames the
 /// pass could count, a margin for rounding) the pair is over the limit
 /// whatever the remaining frames say. Only from 10 frames on, where the
-/// pass is sure to give a value (fewer, and [`distance_sd`] would search
-/// every frame instead). The cascade's rigid probes ask this for every
-/// candidate donor of every probe, most of them on other segments.
+/// pass is sure to give a value (fewer, and every frame is searched
+/// instead). The cascade's rigid probes ask this for every candidate
+/// donor of every probe, most of them on other segments.
 pub fn distance_sd_under(m: &Markers, a: usize, b: usize, limit: f64) -> Option<f64> {
     let stride = (m.frames / SD_FRAMES).max(1);
     match distance_sd_every_under(m, a, b, stride, limit) {
-        Pass::Sd(sd) => (sd < limit).then_some(sd),
-        Pass::Over => None,
-        Pass::TooFew if stride > 1 => match distance_sd_every_under(m, a, b, 1, limit) {
-            Pass::Sd(sd) => (sd < limit).then_some(sd),
-            Pass::Over | Pass::TooFew => None,
-        },
-        Pass::TooFew => None,
+        Pass::TooFew if stride > 1 => distance_sd_every_under(m, a, b, 1, limit).under(limit),
+        pass => pass.under(limit),
     }
 }
 
@@ -86,8 +68,19 @@ enum Pass {
     TooFew,
 }
 
-/// [`distance_sd_every`] that stops once the frames read prove the
-/// deviation over `limit` (see [`distance_sd_under`]).
+impl Pass {
+    /// The deviation if the pass gave one under `limit`.
+    fn under(self, limit: f64) -> Option<f64> {
+        match self {
+            Pass::Sd(sd) => (sd < limit).then_some(sd),
+            Pass::Over | Pass::TooFew => None,
+        }
+    }
+}
+
+/// The deviation of the distance between `a` and `b` over every
+/// `stride`-th frame where both are measured, stopping once the frames
+/// read prove it over `limit` (see [`distance_sd_under`]).
 fn distance_sd_every_under(m: &Markers, a: usize, b: usize, stride: usize, limit: f64) -> Pass {
     let stride = stride.max(1);
     let most = m.frames.div_ceil(stride) as f64;
@@ -309,7 +302,10 @@ mod tests {
             valid: &valid,
             segments: &[],
         };
-        assert_eq!(distance_sd_every(&m, 0, 1, 25), None);
+        assert!(matches!(
+            distance_sd_every_under(&m, 0, 1, 25, f64::INFINITY),
+            Pass::TooFew
+        ));
         let sd = distance_sd(&m, 0, 1).expect("every frame is searched");
         assert!((sd - 1.0).abs() < 1e-9, "{sd}");
         assert_eq!(distance_sd_under(&m, 0, 1, 2.5), Some(sd));
