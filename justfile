@@ -34,6 +34,13 @@ fill IN OUT *ARGS:
 bench-fill:
     cargo run --release -- bench fill "{{corpus}}/c3d-org/sample_00/pyCGM2 lower limb CGM24 Walking01.c3d" "{{corpus}}/c3d-org/sample_03/gait-pig-nz.c3d"
 
+# The same evaluation on any complete trials, with the peers (PredictMissingMarkers R1/R2, a cubic
+# spline; numpy) scored on the same gaps: issue 20's table per trial.
+bench-fill-peers +FILES:
+    mkdir -p target
+    cargo run --release -- bench fill --markerset auto --windows 20 --gaps-out target/fill-gaps.json {{FILES}} > /dev/null
+    python3 tools/fill_peers.py target/fill-gaps.json --json target/fill-peers.json --markdown
+
 # Captures as Parquet tables (trials, markers, events).
 ingest OUT +INPUTS:
     cargo run -- ingest {{INPUTS}} -o "{{OUT}}"

@@ -104,6 +104,35 @@ pub struct FillBenchFile {
     pub markers_by: String,
     /// Rows of [`crate::fill::evaluate::evaluate`].
     pub rows: Vec<crate::fill::evaluate::EvalRow>,
+    /// The gaps the rows were scored on, with the markers' data
+    /// (`bench fill --gaps-out`; not in `--json`).
+    #[serde(skip)]
+    pub gaps: FillGaps,
+}
+
+/// What `bench fill --gaps-out` writes for one trial: the evaluated
+/// markers, their measured positions and every window the cascade was
+/// scored on, so that a filler outside poulaine (`tools/fill_peers.py`
+/// runs PredictMissingMarkers and a cubic spline) is scored on the very
+/// same gaps.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct FillGaps {
+    /// The file.
+    pub path: PathBuf,
+    /// Frame rate, Hz.
+    pub rate: f64,
+    /// Frames.
+    pub frames: usize,
+    /// Labels of the evaluated markers (window gaps index into these).
+    pub labels: Vec<String>,
+    /// The C3D point index (0-based, in `POINT:LABELS` order) of each
+    /// evaluated marker, for reading them back with another reader.
+    pub points: Vec<usize>,
+    /// Positions in mm, frame-major (`frame * labels.len() + marker`):
+    /// every evaluated marker is measured in every frame.
+    pub positions: Vec<[f64; 3]>,
+    /// The windows of each scenario and length, with the cascade's RMSE.
+    pub lines: Vec<crate::fill::evaluate::EvalWindows>,
 }
 
 /// The markers a file is evaluated on, and what they were chosen by.
@@ -167,14 +196,23 @@ pub fn bench_fill(
         let (keep, segment, by) = eval_markers(&t, set);
         let t = t.select(&keep);
         let segment = segment.unwrap_or_else(|| evaluate::rigid_groups(&t.markers()));
-        let rows = evaluate::evaluate(&t.markers(), &segment, windows, 1);
+        let e = evaluate::evaluate(&t.markers(), &segment, windows, 1);
         out.push(FillBenchFile {
             path: path.clone(),
             frames: t.frames,
             rate: t.rate,
             markers: t.labels.clone(),
             markers_by: by,
-            rows,
+            rows: e.rows,
+            gaps: FillGaps {
+                path: path.clone(),
+                rate: t.rate,
+                frames: t.frames,
+                labels: t.labels.clone(),
+                points: t.points.clone(),
+                positions: t.xyz.clone(),
+                lines: e.windows,
+            },
         });
     }
     let mut mean = Vec::new();

@@ -100,6 +100,10 @@ pub enum Command {
         /// Windows per length and scenario.
         #[arg(long, default_value_t = 20)]
         windows: usize,
+        /// Also write the gaps scored, with the markers' data, to this JSON file (one object per
+        /// trial under "files"), for scoring other fillers on the same gaps (tools/fill_peers.py).
+        #[arg(long)]
+        gaps_out: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -216,6 +220,7 @@ pub fn run(what: Command) -> anyhow::Result<()> {
             files,
             markerset,
             windows,
+            gaps_out,
             json,
         } => {
             let set = if markerset.eq_ignore_ascii_case("none") {
@@ -229,6 +234,17 @@ pub fn run(what: Command) -> anyhow::Result<()> {
                     .map_err(|e| anyhow::anyhow!(e))?
             };
             let r = poulaine::bench::bench_fill(&files, &set, windows)?;
+            if let Some(out) = &gaps_out {
+                let gaps: Vec<&poulaine::bench::FillGaps> =
+                    r.files.iter().map(|f| &f.gaps).collect();
+                let bytes = serde_json::to_vec(&serde_json::json!({
+                    "written_by": concat!("poulaine ", env!("CARGO_PKG_VERSION"), " bench fill --gaps-out"),
+                    "files": gaps,
+                }))?;
+                poulaine::atomic::write_atomic(out, &bytes).map_err(|e| {
+                    anyhow::anyhow!("{}: cannot write the gaps: {e}", out.display())
+                })?;
+            }
             if json {
                 emitln!("{}", serde_json::to_string(&r)?);
             } else {

@@ -93,8 +93,9 @@ pub fn rigid_groups(m: &Markers) -> Vec<Option<usize>> {
 /// The evaluation of `m`: `windows` random windows per length and
 /// scenario; `segment` gives each marker's segment (None: every marker its
 /// own segment).
-pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u64) -> Vec<EvalRow> {
+pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u64) -> Evaluation {
     let mut rows = Vec::new();
+    let mut drawn = Vec::new();
     let mut rng = Rng::new(seed);
     for scenario in ["single", "triple", "edge"] {
         let count = if scenario == "triple" { 3 } else { 1 };
@@ -146,6 +147,7 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
                     trials.push(gaps);
                 }
             }
+            let mut cascade_rmse = Vec::with_capacity(trials.len());
             let mut methods: Vec<Option<Method>> = vec![None];
             methods.extend(Method::ALL.into_iter().map(Some));
             for method in methods {
@@ -214,9 +216,11 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
                             n += 1;
                         }
                     }
-                    if complete && n > 0 {
-                        errors.push((sq / n as f64).sqrt());
+                    let rmse = (complete && n > 0).then(|| (sq / n as f64).sqrt());
+                    if method.is_none() {
+                        cascade_rmse.push(rmse);
                     }
+                    errors.extend(rmse);
                 }
                 rows.push(EvalRow {
                     scenario: scenario.to_string(),
@@ -234,9 +238,67 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
                     honesty: honesty(&judged),
                 });
             }
+            drawn.push(EvalWindows {
+                scenario: scenario.to_string(),
+                length_s,
+                windows: trials
+                    .iter()
+                    .map(|gaps| {
+                        gaps.iter()
+                            .map(|g| HiddenGap {
+                                marker: g.marker,
+                                first: g.first,
+                                last: g.last,
+                            })
+                            .collect()
+                    })
+                    .collect(),
+                cascade_rmse_mm: cascade_rmse,
+            });
         }
     }
-    rows
+    Evaluation {
+        rows,
+        windows: drawn,
+    }
+}
+
+/// The windows of one line of the evaluation (a scenario and a length),
+/// so that other fillers can be scored on the very gaps the cascade was
+/// (`poulaine bench fill --gaps-out`, `tools/fill_peers.py`).
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalWindows {
+    /// "single", "triple" or "edge".
+    pub scenario: String,
+    /// Gap length, s.
+    pub length_s: f64,
+    /// Each window's hidden stretches.
+    pub windows: Vec<Vec<HiddenGap>>,
+    /// The cascade's RMSE on each window, mm (None: not every stretch
+    /// filled).
+    pub cascade_rmse_mm: Vec<Option<f64>>,
+}
+
+/// One hidden stretch of a window: a marker (index into the evaluated
+/// markers) over frames `first..=last` (0-based).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct HiddenGap {
+    /// Marker index.
+    pub marker: usize,
+    /// First hidden frame.
+    pub first: usize,
+    /// Last hidden frame (inclusive).
+    pub last: usize,
+}
+
+/// The whole evaluation of one trial: its lines, and the windows they
+/// were scored on.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// One line per scenario, length and method.
+    pub rows: Vec<EvalRow>,
+    /// The windows of each scenario and length.
+    pub windows: Vec<EvalWindows>,
 }
 
 /// One cascade fill judged: the method chosen, its expected and actual

@@ -427,7 +427,8 @@ fn the_cascade_holds_its_own_on_real_gait_trials() {
         // every window, and far better than the spline.
         // And issue 4's goal: at most half of PredictMissingMarkers'
         // published mean errors (Gløersen & Federolf's figures on two
-        // real gait trials, as the issue quotes them; not run here).
+        // real gait trials, as the issue quotes them; tools/fill_peers.py
+        // runs it on the same gaps, docs/fill.md).
         let published = match scenario {
             "single" => [3.17, 4.94, 6.96, 10.7],
             _ => [4.62, 4.71, 7.94, 13.1],
@@ -647,4 +648,113 @@ fn expected_errors_are_honest_and_edge_gaps_are_filled_on_other_labs_trials() {
         }
         assert!(judged >= 10, "{judged} lines judged");
     }
+}
+
+#[test]
+fn the_peers_are_scored_on_the_gaps_the_cascade_was_and_agree_with_its_spline() {
+    // `bench fill --gaps-out` writes the windows and the markers' data;
+    // tools/fill_peers.py scores PredictMissingMarkers and a cubic spline
+    // on them. Checked here: the exported positions are what an
+    // independent reader (ezc3d) reads at the exported point indices; the
+    // peers' script passes its own checks; the cascade's per-window errors
+    // it reads average to the cascade's line of `--json`; and its spline,
+    // written apart from poulaine's, agrees with poulaine's spline on the
+    // same windows (both are cubic splines through the measured samples
+    // either side, with different numbers of knots: within 1 %).
+    let file = corpus_dir().join("c3d-org/sample_03/gait-pig-nz.c3d");
+    let out = tmp("peers");
+    std::fs::create_dir_all(&out).unwrap();
+    let gaps = out.join("gaps.json");
+    let o = poulaine(&[
+        "bench",
+        "fill",
+        "--markerset",
+        "auto",
+        "--json",
+        "--windows",
+        "3",
+        "--gaps-out",
+        gaps.to_str().unwrap(),
+        file.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bench: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let exported = json(&gaps);
+    let f = &exported["files"][0];
+    assert_eq!(f["labels"], bench["files"][0]["markers"]);
+    assert_eq!(f["frames"], bench["files"][0]["frames"]);
+
+    let read_back = r#"
+import json, sys
+import ezc3d, numpy as np
+g = json.load(open(sys.argv[1]))["files"][0]
+c = ezc3d.c3d(g["path"])
+units = c["parameters"]["POINT"]["UNITS"]["value"][0].strip()
+scale = 1000.0 if units == "m" else 1.0
+x = c["data"]["points"][:3, g["points"], :].transpose(2, 1, 0) * scale
+e = np.array(g["positions"]).reshape(g["frames"], len(g["labels"]), 3)
+labels = c["parameters"]["POINT"]["LABELS"]["value"]
+print(json.dumps({"shape": list(x.shape), "max_diff": float(np.abs(x - e).max()),
+                  "labels": [labels[i] for i in g["points"]]}))
+"#;
+    let o = common::python(read_back, &[gaps.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["shape"][0], f["frames"]);
+    assert!(r["max_diff"].as_f64().unwrap() < 1e-3, "{r}");
+    for (theirs, ours) in r["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(f["labels"].as_array().unwrap())
+    {
+        assert!(
+            theirs.as_str().unwrap().ends_with(ours.as_str().unwrap()),
+            "{theirs} {ours}"
+        );
+    }
+
+    let peers = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/fill_peers.py");
+    let python = std::env::var("POULAINE_PYTHON").unwrap_or_else(|_| "python3".to_string());
+    let o = std::process::Command::new(&python)
+        .arg(&peers)
+        .arg("--self-test")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scored = out.join("peers.json");
+    let o = std::process::Command::new(&python)
+        .arg(&peers)
+        .arg(&gaps)
+        .arg("--json")
+        .arg(&scored)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scored = json(&scored);
+    let rows = bench["files"][0]["rows"].as_array().unwrap();
+    let mut compared = 0;
+    for line in scored["files"][0]["lines"].as_array().unwrap() {
+        let scenario = line["scenario"].as_str().unwrap();
+        let length = line["length_s"].as_f64().unwrap();
+        if line["windows"].as_u64().unwrap() == 0 {
+            continue;
+        }
+        let ours = |method: &str| mean_rmse(rows, scenario, length, method);
+        let cascade = line["cascade_mm"].as_f64().unwrap();
+        assert!((cascade - ours("cascade").unwrap()).abs() < 1e-9, "{line}");
+        for peer in ["pmm_r1_mm", "pmm_r2_mm"] {
+            let e = line[peer].as_f64().unwrap_or(f64::NAN);
+            assert!(e.is_finite() && e > 0.0 && e < 100.0, "{peer}: {line}");
+        }
+        if scenario != "edge" && length <= 0.25 {
+            let (theirs, ours) = (line["spline_mm"].as_f64().unwrap(), ours("spline").unwrap());
+            assert!(
+                (theirs - ours).abs() <= 0.01 * ours,
+                "{scenario} {length} s: peer {theirs} ours {ours}"
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 4);
 }
