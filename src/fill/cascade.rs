@@ -11,7 +11,9 @@
 use super::gaps::{Gap, find_gaps};
 use super::guard::{Bounds, Implausible, bounds_for, check};
 use super::markers::Markers;
-use super::probes::{Expected, ProbeSource, Side, expected_errors, marker_expected_errors};
+use super::probes::{
+    Expected, ProbeSource, Side, complete, expected_errors, marker_expected_errors,
+};
 use super::{Method, Refusal};
 
 /// How `fill` works.
@@ -100,7 +102,7 @@ type Table = std::collections::HashMap<(usize, i64, Side), Expected>;
 /// whichever marker's gap asks, so the first gap of a bucket and side to
 /// need one (the shortest) measures it and the gaps of other markers that
 /// need one share it (three gapped markers paid it three times).
-type PooledTable = std::collections::HashMap<(i64, Side), ([Option<f64>; 4], usize)>;
+type PooledTable = std::collections::HashMap<(i64, Side), Expected>;
 
 /// Second method averaged in when its expected error is within this
 /// factor of the best one's.
@@ -187,35 +189,35 @@ fn fill_one(
     let edge = gap.is_edge(work.frames);
     let key = bucket(gap.len());
     let side = Side::of(&gap, work.frames);
-    let expected = *table.entry((gap.marker, key, side)).or_insert_with(|| {
+    let mut expected = *table.entry((gap.marker, key, side)).or_insert_with(|| {
         marker_expected_errors(work, measured, gap.marker, gap.len(), o, side).unwrap_or_else(
             || {
-                let (errors, probes) = *pooled
+                *pooled
                     .entry((key, side))
-                    .or_insert_with(|| expected_errors(work, measured, gap.len(), o, side));
-                Expected {
-                    errors,
-                    source: ProbeSource::Pooled,
-                    probes,
-                }
+                    .or_insert_with(|| expected_errors(work, measured, gap.len(), o, side))
             },
         )
     });
-    let expected_of = |method: Method| {
-        Method::ALL
-            .iter()
-            .position(|x| *x == method)
-            .and_then(|i| expected.errors[i])
-    };
+    let index = |method: Method| Method::ALL.iter().position(|x| *x == method);
+    let expected_of = |e: &Expected, method: Method| index(method).and_then(|i| e.errors[i]);
     // Tried in the order of their expected errors (a method without an
     // estimate last, ties in the cascade's order), until two fills are
     // plausible: only the best and the second can make the fill, so the
     // others need not run (the same fills, a tenth less time).
+    let rank = |e: &Expected, methods: &mut [Method]| {
+        let key = |m: Method| {
+            (
+                expected_of(e, m).unwrap_or(f64::INFINITY),
+                o.methods.iter().position(|x| *x == m),
+            )
+        };
+        methods.sort_by(|&a, &b| {
+            let (ka, kb) = (key(a), key(b));
+            ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1))
+        });
+    };
     let mut methods = o.methods.clone();
-    methods.sort_by(|&a, &b| {
-        let key = |m: Method| expected_of(m).unwrap_or(f64::INFINITY);
-        key(a).total_cmp(&key(b))
-    });
+    rank(&expected, &mut methods);
     let mut candidates: Vec<Filled> = Vec::new();
     let mut refusals: Vec<MethodRefusal> = Vec::new();
     let refuse = |method: Method, reason: String, implausible: Option<Implausible>| MethodRefusal {
@@ -223,10 +225,31 @@ fn fill_one(
         reason,
         implausible,
     };
-    for method in methods {
-        if candidates.len() == 2 {
-            break;
+    let mut next = 0;
+    while next < methods.len() && candidates.len() < 2 {
+        let method = methods[next];
+        // The second fill only serves an average: none with a method that
+        // never blends (so not tried as the second, and none tried beside
+        // one chosen first).
+        if let Some(first) = candidates.first() {
+            if !first.method.blends() {
+                break;
+            }
+            if !method.blends() {
+                next += 1;
+                continue;
+            }
         }
+        // A method whose probes stopped early is reached only when the
+        // methods ranked before it were refused: measured in full now, on
+        // the same probes, and the rest ranked again.
+        if index(method).is_some_and(|i| expected.lower_bound[i]) {
+            complete(work, measured, gap.marker, o, side, &mut expected);
+            table.insert((gap.marker, key, side), expected);
+            rank(&expected, &mut methods[next..]);
+            continue;
+        }
+        next += 1;
         if edge && !method.uses_donors() {
             refusals.push(refuse(method, Refusal::Edge.to_string(), None));
             continue;
@@ -248,7 +271,7 @@ fn fill_one(
         candidates.push(Filled {
             method,
             donors,
-            expected_error_mm: expected_of(method),
+            expected_error_mm: expected_of(&expected, method),
             expected_from: expected.source,
             positions,
             blended: None,
@@ -263,8 +286,8 @@ fn fill_one(
         && let (Some(e1), Some(e2)) = (b.expected_error_mm, second.expected_error_mm)
         && e2 <= BLEND_RATIO * e1
         && e1 > 0.0
-        && b.method != Method::Pattern
-        && second.method != Method::Pattern
+        && b.method.blends()
+        && second.method.blends()
     {
         let (w1, w2) = (1.0 / (e1 * e1), 1.0 / (e2 * e2));
         let mut blend = b.positions.clone();

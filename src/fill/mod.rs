@@ -76,6 +76,13 @@ impl Method {
         }
     }
 
+    /// Whether the cascade may average this method's fill with another's
+    /// (measured by `poulaine bench fill`: with pattern in the pair the
+    /// average was worse, so pattern never blends).
+    pub fn blends(self) -> bool {
+        self != Method::Pattern
+    }
+
     /// Whether the method uses other markers (the only kind allowed at the
     /// trial's edges).
     pub fn uses_donors(self) -> bool {

@@ -432,6 +432,140 @@ pub struct Expected {
     pub source: ProbeSource,
     /// How many.
     pub probes: usize,
+    /// Methods whose probes stopped early (as `errors`): their error is a
+    /// lower bound, above the best method's, so they rank after the fill
+    /// that is kept; [`complete`] measures them in full when the cascade
+    /// reaches one (the best refused by the guard).
+    pub lower_bound: [bool; 4],
+    /// The probes' length, frames (for [`complete`]).
+    pub len: usize,
+}
+
+/// The method whose probes stop early once they cannot rank it first
+/// (it never blends, so it is never tried as the second fill): pattern,
+/// whose probes were a quarter of a fill's instructions with three
+/// gapped markers, and which from 0.25 s makes 5-40 times the PCA's
+/// error (docs/fill.md).
+pub const RACED: Method = Method::Pattern;
+
+/// One method's errors on a set of probes: every probe's, or, stopped
+/// early, a lower bound of their mean.
+enum Estimate {
+    /// The error of every probe the method filled.
+    Errors(Vec<f64>),
+    /// Stopped early: the mean is at least this.
+    AtLeast(f64),
+}
+
+/// The errors `error` gives on `probes` in turn, stopped as soon as their
+/// mean over all of them can no longer be `limit` or less: the errors are
+/// non-negative, so k of n probes summing to S leave a mean of at least
+/// S / n (over the probes filled, at least that too).
+fn raced<T>(probes: &[T], limit: f64, mut error: impl FnMut(&T) -> Option<f64>) -> Estimate {
+    let bar = limit * probes.len() as f64;
+    let (mut errors, mut sum) = (Vec::with_capacity(probes.len()), 0.0);
+    for (i, p) in probes.iter().enumerate() {
+        if let Some(e) = error(p) {
+            sum += e;
+            errors.push(e);
+            if sum > bar && i + 1 < probes.len() {
+                return Estimate::AtLeast(sum / probes.len() as f64);
+            }
+        }
+    }
+    Estimate::Errors(errors)
+}
+
+/// Measures in full the errors of `e`'s methods whose probes stopped
+/// early, on the same probes (`marker`'s own, or the pooled ones, as
+/// `e.source` says) and the same `work`.
+pub fn complete(
+    work: &Markers,
+    measured: &Markers,
+    marker: usize,
+    o: &FillOptions,
+    side: Side,
+    e: &mut Expected,
+) {
+    let n = probes_per_length(measured, e.len, o);
+    let mut valid = work.valid.to_vec();
+    for (i, method) in Method::ALL.into_iter().enumerate() {
+        if !e.lower_bound[i] {
+            continue;
+        }
+        let errors = match e.source {
+            ProbeSource::Marker => {
+                let probes = marker_probes(measured, marker, e.len, n, PROBE_SEED, side);
+                let budget = (MAX_PROBE_SHARE * measured_frames(measured, marker) as f64) as usize;
+                marker_method_errors(
+                    work,
+                    method,
+                    &probes,
+                    side,
+                    budget,
+                    &mut valid,
+                    f64::INFINITY,
+                )
+            }
+            ProbeSource::Pooled => {
+                let stretches = stretches_at(measured, e.len, n, PROBE_SEED, side);
+                pooled_method_errors(work, method, &stretches, &mut valid, f64::INFINITY)
+            }
+        };
+        if let Estimate::Errors(errors) = errors {
+            e.errors[i] = mean(&errors);
+        }
+        e.lower_bound[i] = false;
+    }
+}
+
+/// Seed of the probes' places.
+const PROBE_SEED: u64 = 0xf111;
+
+/// `method`'s errors on the marker's own `probes` touching `side`
+/// (stopped early past `limit`, see [`raced`]); the PCA's interior probes
+/// in groups of at most `budget` hidden frames that one fit serves
+/// ([`pca_probe_errors`], never stopped early).
+fn marker_method_errors(
+    work: &Markers,
+    method: Method,
+    probes: &[Probe],
+    side: Side,
+    budget: usize,
+    valid: &mut [bool],
+    limit: f64,
+) -> Estimate {
+    if method == Method::Pca && side == Side::Interior {
+        Estimate::Errors(pca_probe_errors(work, probes, budget, valid))
+    } else {
+        raced(probes, limit, |p| probe_error_on(work, method, p, valid))
+    }
+}
+
+/// `method`'s errors on the pooled `stretches` (stopped early past
+/// `limit`, see [`raced`]).
+fn pooled_method_errors(
+    work: &Markers,
+    method: Method,
+    stretches: &[Gap],
+    valid: &mut [bool],
+    limit: f64,
+) -> Estimate {
+    raced(stretches, limit, |g| {
+        probe_error_in(work, method, &[(*g, g.first..g.last + 1)], valid)
+    })
+}
+
+/// Frames where `marker` is measured.
+fn measured_frames(measured: &Markers, marker: usize) -> usize {
+    (0..measured.frames)
+        .filter(|&f| measured.is_valid(f, marker))
+        .count()
+}
+
+/// The mean of `errors`, or None if there are none.
+fn mean(errors: &[f64]) -> Option<f64> {
+    (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
 }
 
 /// Expected error of each method for a gap of `len` frames of `marker`
@@ -454,14 +588,8 @@ pub fn expected_errors_of(
     o: &FillOptions,
     side: Side,
 ) -> Expected {
-    marker_expected_errors(work, measured, marker, len, o, side).unwrap_or_else(|| {
-        let (errors, probes) = expected_errors(work, measured, len, o, side);
-        Expected {
-            errors,
-            source: ProbeSource::Pooled,
-            probes,
-        }
-    })
+    marker_expected_errors(work, measured, marker, len, o, side)
+        .unwrap_or_else(|| expected_errors(work, measured, len, o, side))
 }
 
 /// The estimate of [`expected_errors_of`] from the marker's own probes,
@@ -483,13 +611,11 @@ pub fn marker_expected_errors(
     // would be estimated on far fewer training frames than the real gap
     // leaves them, pessimistically, while those that need none (pattern)
     // would not, and the wrong one would be chosen.
-    let measured_frames = (0..measured.frames)
-        .filter(|&f| measured.is_valid(f, marker))
-        .count();
+    let measured_frames = measured_frames(measured, marker);
     let probes = if len as f64 > MAX_PROBE_SHARE * measured_frames as f64 {
         Vec::new()
     } else {
-        marker_probes(measured, marker, len, n, 0xf111, side)
+        marker_probes(measured, marker, len, n, PROBE_SEED, side)
     };
     if probes.len() < MIN_MARKER_PROBES.min(n) {
         return None;
@@ -497,20 +623,15 @@ pub fn marker_expected_errors(
     // The PCA's probes in groups that one fit serves (interior probes
     // only: a one-sided probe has its own cut of the trial).
     let budget = (MAX_PROBE_SHARE * measured_frames as f64) as usize;
-    let errors = mean_error_per_method(work, o, |method, valid| {
-        if method == Method::Pca && side == Side::Interior {
-            pca_probe_errors(work, &probes, budget, valid)
-        } else {
-            probes
-                .iter()
-                .filter_map(|p| probe_error_on(work, method, p, valid))
-                .collect()
-        }
+    let (errors, lower_bound) = mean_error_per_method(work, o, |method, valid, limit| {
+        marker_method_errors(work, method, &probes, side, budget, valid, limit)
     });
     Some(Expected {
         errors,
         source: ProbeSource::Marker,
         probes: probes.len(),
+        lower_bound,
+        len,
     })
 }
 
@@ -528,39 +649,75 @@ pub fn expected_errors(
     len: usize,
     o: &FillOptions,
     side: Side,
-) -> ([Option<f64>; 4], usize) {
+) -> Expected {
     let probes = probes_per_length(measured, len, o);
-    let stretches = stretches_at(measured, len, probes, 0xf111, side);
-    let out = mean_error_per_method(work, o, |method, valid| {
-        stretches
-            .iter()
-            .filter_map(|g| probe_error_in(work, method, &[(*g, g.first..g.last + 1)], valid))
-            .collect()
+    let stretches = stretches_at(measured, len, probes, PROBE_SEED, side);
+    let (errors, lower_bound) = mean_error_per_method(work, o, |method, valid, limit| {
+        pooled_method_errors(work, method, &stretches, valid, limit)
     });
-    (out, stretches.len())
+    Expected {
+        errors,
+        source: ProbeSource::Pooled,
+        probes: stretches.len(),
+        lower_bound,
+        len,
+    }
 }
 
 /// Per method allowed by `o` (in [`Method::ALL`] order): the mean of the
 /// probe errors `errors` gives for it (each call gets the validity mask
-/// of `work` to hide probes in, restored by the probes), None for a
-/// method not allowed or without a probe it could fill.
+/// of `work` to hide probes in, restored by the probes, and a limit on
+/// the mean past which it may stop early), None for a method not allowed
+/// or without a probe it could fill; and which of them stopped early.
+///
+/// [`RACED`] goes last, with the best error of the others as its limit
+/// (it never blends, so only first place counts; the second-best if it
+/// did): stopped early, its lower bound still ranks it after the fill
+/// that is kept unless the guard refuses that one (then the cascade
+/// [`complete`]s it), so the fills are the same.
 fn mean_error_per_method(
     work: &Markers,
     o: &FillOptions,
-    mut errors: impl FnMut(Method, &mut [bool]) -> Vec<f64>,
-) -> [Option<f64>; 4] {
+    mut errors: impl FnMut(Method, &mut [bool], f64) -> Estimate,
+) -> ([Option<f64>; 4], [bool; 4]) {
     let mut out = [None; 4];
+    let mut bound = [false; 4];
     let mut valid = work.valid.to_vec();
-    for (i, method) in Method::ALL.into_iter().enumerate() {
+    let order = Method::ALL
+        .into_iter()
+        .enumerate()
+        .filter(|(_, m)| *m != RACED)
+        .chain(
+            Method::ALL
+                .into_iter()
+                .enumerate()
+                .filter(|(_, m)| *m == RACED),
+        );
+    for (i, method) in order {
         if !o.methods.contains(&method) {
             continue;
         }
-        let e = errors(method, &mut valid);
-        if !e.is_empty() {
-            out[i] = Some(e.iter().sum::<f64>() / e.len() as f64);
+        let limit = if method == RACED {
+            // A method that never blends is never tried second, so it
+            // counts only if it ranks first.
+            let mut known: Vec<f64> = out.iter().flatten().copied().collect();
+            known.sort_by(f64::total_cmp);
+            known
+                .get(usize::from(RACED.blends()))
+                .copied()
+                .unwrap_or(f64::INFINITY)
+        } else {
+            f64::INFINITY
+        };
+        match errors(method, &mut valid, limit) {
+            Estimate::Errors(e) => out[i] = mean(&e),
+            Estimate::AtLeast(b) => {
+                out[i] = Some(b);
+                bound[i] = true;
+            }
         }
     }
-    out
+    (out, bound)
 }
 
 #[cfg(test)]
@@ -617,6 +774,97 @@ mod tests {
             }
         }
         (xyz, vec![true; frames * count])
+    }
+
+    #[test]
+    fn a_raced_estimate_stops_only_past_its_limit_and_bounds_the_full_mean() {
+        let mut rng = Rng::new(11);
+        for _ in 0..500 {
+            let n = 1 + rng.below(8);
+            let errors: Vec<Option<f64>> = (0..n)
+                .map(|_| (rng.below(5) > 0).then(|| rng.below(1000) as f64 / 100.0))
+                .collect();
+            let filled: Vec<f64> = errors.iter().flatten().copied().collect();
+            let full = mean(&filled);
+            let limit = rng.below(600) as f64 / 100.0;
+            let mut calls = 0;
+            match raced(&errors, limit, |e| {
+                calls += 1;
+                *e
+            }) {
+                Estimate::Errors(e) => {
+                    assert_eq!(e, filled);
+                    assert_eq!(calls, n);
+                }
+                Estimate::AtLeast(b) => {
+                    assert!(b > limit, "{b} {limit}");
+                    assert!(b <= full.unwrap() + 1e-12, "{b} {full:?}");
+                    assert!(calls < n);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_stopped_method_ranks_after_the_best_and_completes_to_the_full_estimate() {
+        // Walking-like markers, each its own phase and amplitude: the
+        // PCA (linear in the donors) is far better than pattern (one
+        // donor's shape), which stops early.
+        let (frames, count) = (400, 6);
+        let mut xyz = Vec::with_capacity(frames * count);
+        for f in 0..frames {
+            let t = f as f64 * 0.01;
+            for k in 0..count {
+                let k = k as f64;
+                xyz.push([
+                    1000.0 * t + (20.0 + 5.0 * k) * (6.0 * t + 0.3 * k).sin() + 60.0 * k,
+                    20.0 * (3.0 * t + k).cos() + 40.0 * (k % 2.0),
+                    900.0 + (8.0 + 2.0 * k) * (6.0 * t + 0.5 * k).cos() + 15.0 * k,
+                ]);
+            }
+        }
+        let valid = vec![true; frames * count];
+        let m = Markers {
+            frames,
+            count,
+            rate: 100.0,
+            xyz: &xyz,
+            valid: &valid,
+            segments: &[],
+        };
+        let o = FillOptions::default();
+        let mut stopped = 0;
+        for marker in 0..count {
+            for len in [10, 25, 50] {
+                let e = marker_expected_errors(&m, &m, marker, len, &o, Side::Interior).unwrap();
+                // The same probes measured in full, every method.
+                let mut full = e;
+                full.lower_bound = [true; 4];
+                complete(&m, &m, marker, &o, Side::Interior, &mut full);
+                assert_eq!(full.lower_bound, [false; 4]);
+                let best = full
+                    .errors
+                    .iter()
+                    .zip(Method::ALL)
+                    .filter(|(_, m)| *m != RACED)
+                    .filter_map(|(e, _)| *e)
+                    .fold(f64::INFINITY, f64::min);
+                for (i, method) in Method::ALL.into_iter().enumerate() {
+                    if e.lower_bound[i] {
+                        assert_eq!(method, RACED);
+                        stopped += 1;
+                        let (b, f) = (e.errors[i].unwrap(), full.errors[i].unwrap());
+                        assert!(b <= f + 1e-12 && b > best, "{b} {f} {best}");
+                        let mut done = e;
+                        complete(&m, &m, marker, &o, Side::Interior, &mut done);
+                        assert_eq!(done.errors, full.errors);
+                    } else {
+                        assert_eq!(e.errors[i], full.errors[i], "{method:?}");
+                    }
+                }
+            }
+        }
+        assert!(stopped > 0, "pattern never stopped early");
     }
 
     #[test]
