@@ -1,6 +1,8 @@
 //! Marker sets as data (`markersets/*.json`): which labels are physical
-//! markers and which segment each belongs to. Plug-in Gait lower body is
-//! built in (the file is embedded at compile time).
+//! markers and which segment each belongs to. Plug-in Gait lower body
+//! (and its full-body extension), Helen Hayes, ISB/CAST, OpenSim's and a
+//! Qualisys-style lower body are built in (the files are embedded at
+//! compile time).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -19,6 +21,11 @@ pub struct MarkerSet {
     /// Role → the labels that carry it, first match wins (case-insensitive).
     #[serde(default)]
     pub roles: BTreeMap<String, Vec<String>>,
+    /// A built-in set this one adds to (`"extends": "plug-in-gait"`): its
+    /// segments and roles come first, this set's replace those of the same
+    /// name and add the others. Merged on loading (the name is kept).
+    #[serde(default)]
+    pub extends: Option<String>,
 }
 
 /// Why a marker set cannot be loaded: each variant names the file (or the
@@ -56,6 +63,23 @@ pub enum MarkerSetError {
         /// Where and why parsing stopped.
         json: serde_json::Error,
     },
+    /// The set extends a set that is not built in.
+    #[error("{}: \"extends\": \"{base}\" is not a built-in marker set ({})", file.display(), built_in_names())]
+    UnknownBase {
+        /// The file (or the built-in set's name).
+        file: PathBuf,
+        /// The name it gave.
+        base: String,
+    },
+}
+
+/// The built-in sets' names, for an error.
+fn built_in_names() -> String {
+    BUILT_IN
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The built-in Plug-in Gait lower-body set (with the CGM 2.x extras).
@@ -66,8 +90,12 @@ pub const QUALISYS: &str = include_str!("../markersets/qualisys-lower-body.json"
 
 /// The built-in sets, by the name `--markerset` takes, in the order
 /// [`MarkerSet::choose`] prefers them on a tie.
-pub const BUILT_IN: [(&str, &str); 5] = [
+pub const BUILT_IN: [(&str, &str); 6] = [
     ("plug-in-gait", PLUG_IN_GAIT),
+    (
+        "plug-in-gait-full-body",
+        include_str!("../markersets/plug-in-gait-full-body.json"),
+    ),
     (
         "helen-hayes",
         include_str!("../markersets/helen-hayes.json"),
@@ -99,6 +127,7 @@ impl MarkerSet {
             name: "empty".into(),
             segments: BTreeMap::new(),
             roles: BTreeMap::new(),
+            extends: None,
         })
     }
 
@@ -111,26 +140,69 @@ impl MarkerSet {
                 name: AUTO.into(),
                 segments: BTreeMap::new(),
                 roles: BTreeMap::new(),
+                extends: None,
             });
         }
         if name_or_file.eq_ignore_ascii_case("pig") {
             return Ok(MarkerSet::plug_in_gait());
         }
-        if let Some((name, text)) = BUILT_IN
+        if let Some(&(name, _)) = BUILT_IN
             .iter()
             .find(|(n, _)| n.eq_ignore_ascii_case(name_or_file))
         {
-            return serde_json::from_str(text)
-                .map_err(|json| MarkerSetError::BuiltIn { name, json });
+            return MarkerSet::built_in(name);
         }
         let file = Path::new(name_or_file);
         let text = std::fs::read_to_string(file).map_err(|io| MarkerSetError::Read {
             file: file.to_path_buf(),
             io,
         })?;
-        serde_json::from_str(&text).map_err(|json| MarkerSetError::Parse {
+        let set: MarkerSet = serde_json::from_str(&text).map_err(|json| MarkerSetError::Parse {
             file: file.to_path_buf(),
             json,
+        })?;
+        set.resolved(file)
+    }
+
+    /// The built-in set `name` (one of [`BUILT_IN`]), its base merged in.
+    fn built_in(name: &'static str) -> Result<MarkerSet, MarkerSetError> {
+        let text = BUILT_IN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or("", |(_, t)| *t);
+        let set: MarkerSet =
+            serde_json::from_str(text).map_err(|json| MarkerSetError::BuiltIn { name, json })?;
+        set.resolved(Path::new(name))
+    }
+
+    /// This set with the built-in set it extends merged under it (`from`:
+    /// where it was read, for the error). A built-in base never extends
+    /// another (a unit test checks it), so this does not recurse.
+    fn resolved(mut self, from: &Path) -> Result<MarkerSet, MarkerSetError> {
+        let Some(base_name) = self.extends.clone() else {
+            return Ok(self);
+        };
+        let unknown = || MarkerSetError::UnknownBase {
+            file: from.to_path_buf(),
+            base: base_name.clone(),
+        };
+        let &(name, text) = BUILT_IN
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(&base_name))
+            .ok_or_else(unknown)?;
+        let base: MarkerSet =
+            serde_json::from_str(text).map_err(|json| MarkerSetError::BuiltIn { name, json })?;
+        if base.extends.is_some() {
+            return Err(unknown());
+        }
+        let mut segments = base.segments;
+        segments.append(&mut self.segments);
+        let mut roles = base.roles;
+        roles.append(&mut self.roles);
+        Ok(MarkerSet {
+            segments,
+            roles,
+            ..self
         })
     }
 
@@ -152,30 +224,48 @@ impl MarkerSet {
 
     /// The built-in set that best fits a capture's `labels`: the most of
     /// [`REQUIRED_ROLES`] and a back pelvis marker found, then the most of
-    /// [`USEFUL_ROLES`], then the first of [`BUILT_IN`]. A few hundred
-    /// label comparisons: microseconds a capture.
+    /// [`USEFUL_ROLES`], then the first of [`BUILT_IN`]; and then, in its
+    /// place, a set that extends it and places more of the labels in its
+    /// segments (a full-body capture gets the full-body set, whose lower
+    /// body is the lower-body set's). A few hundred label comparisons:
+    /// microseconds a capture.
     pub fn choose(labels: &[String]) -> MarkerSet {
         // The built-in sets, parsed once per process.
-        static SETS: std::sync::OnceLock<Vec<MarkerSet>> = std::sync::OnceLock::new();
+        static SETS: std::sync::OnceLock<Vec<(&'static str, MarkerSet)>> =
+            std::sync::OnceLock::new();
         let sets = SETS.get_or_init(|| {
             BUILT_IN
                 .iter()
-                .filter_map(|(_, text)| serde_json::from_str::<MarkerSet>(text).ok())
+                .filter_map(|(name, _)| MarkerSet::built_in(name).ok().map(|s| (*name, s)))
                 .collect()
         });
-        let mut best: Option<((usize, usize), &MarkerSet)> = None;
-        for set in sets {
+        let mut best: Option<((usize, usize), &'static str, &MarkerSet)> = None;
+        for (name, set) in sets {
             let has = |r: &str| set.find_role(r, labels).is_some();
             let back = (has("LPSI") && has("RPSI")) || has("SACR");
             let score = (
                 REQUIRED_ROLES.iter().filter(|r| has(r)).count() + usize::from(back),
                 USEFUL_ROLES.iter().filter(|r| has(r)).count(),
             );
-            if best.as_ref().is_none_or(|(b, _)| score > *b) {
-                best = Some((score, set));
+            if best.as_ref().is_none_or(|(b, _, _)| score > *b) {
+                best = Some((score, name, set));
             }
         }
-        best.map_or_else(MarkerSet::plug_in_gait, |(_, s)| s.clone())
+        let Some((_, name, set)) = best else {
+            return MarkerSet::plug_in_gait();
+        };
+        let placed = |s: &MarkerSet| labels.iter().filter(|l| s.segment_of(l).is_some()).count();
+        sets.iter()
+            .filter(|(_, e)| {
+                e.extends
+                    .as_deref()
+                    .is_some_and(|b| b.eq_ignore_ascii_case(name))
+            })
+            .map(|(_, e)| e)
+            .filter(|e| placed(e) > placed(set))
+            .max_by_key(|e| placed(e))
+            .unwrap_or(set)
+            .clone()
     }
 
     /// The labels among `labels` that come closest to `role`'s (for an
@@ -285,5 +375,70 @@ mod tests {
             )
         );
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_set_that_extends_another_takes_its_segments_and_roles_and_adds_its_own() {
+        let lower = MarkerSet::load("plug-in-gait").unwrap();
+        let full = MarkerSet::load("plug-in-gait-full-body").unwrap();
+        assert_eq!(full.name, "Plug-in Gait full body");
+        for (segment, markers) in &lower.segments {
+            assert_eq!(full.segments.get(segment), Some(markers), "{segment}");
+        }
+        assert_eq!(full.roles, lower.roles);
+        assert_eq!(full.segment_of("LELB"), Some("left_upper_arm"));
+        assert_eq!(full.segment_of("c7"), Some("thorax"));
+        assert_eq!(lower.segment_of("LELB"), None);
+        // No built-in base extends another (so loading never recurses).
+        for (name, _) in BUILT_IN {
+            let s: MarkerSet =
+                serde_json::from_str(BUILT_IN.iter().find(|(n, _)| *n == name).unwrap().1).unwrap();
+            if let Some(base) = &s.extends {
+                let b = BUILT_IN.iter().find(|(n, _)| n == base).unwrap();
+                let b: MarkerSet = serde_json::from_str(b.1).unwrap();
+                assert!(b.extends.is_none(), "{name} extends {base}, which extends");
+            }
+        }
+        // A lab's file extends a built-in set; an unknown base is named.
+        let dir = std::env::temp_dir().join(format!("poulaine-extends-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let lab = dir.join("lab.json");
+        std::fs::write(
+            &lab,
+            r#"{"name": "lab", "extends": "plug-in-gait", "segments": {"pelvis": ["LASI", "RASI", "SACR", "LPSI", "RPSI", "PEL4"]}}"#,
+        )
+        .unwrap();
+        let l = MarkerSet::load(lab.to_str().unwrap()).unwrap();
+        assert_eq!(l.segment_of("PEL4"), Some("pelvis"));
+        assert_eq!(l.segment_of("LKNE"), Some("left_thigh"));
+        std::fs::write(
+            &lab,
+            r#"{"name": "lab", "extends": "pig-xl", "segments": {}}"#,
+        )
+        .unwrap();
+        let e = MarkerSet::load(lab.to_str().unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("lab.json") && e.contains("\"pig-xl\" is not a built-in"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn auto_takes_the_full_body_set_only_where_it_places_more_of_the_labels() {
+        let labels = |l: &[&str]| l.iter().map(|s| s.to_string()).collect::<Vec<String>>();
+        let lower = labels(&[
+            "LASI", "RASI", "LPSI", "RPSI", "LKNE", "RKNE", "LANK", "RANK", "LHEE", "RHEE",
+        ]);
+        assert_eq!(MarkerSet::choose(&lower).name, "Plug-in Gait lower body");
+        let mut full = lower.clone();
+        full.extend(labels(&["C7", "LELB", "RWRA", "LFHD", "PELO", "LHUO"]));
+        assert_eq!(MarkerSet::choose(&full).name, "Plug-in Gait full body");
+        // Upper-body labels alone do not make a lower-body set's capture
+        // another set's: the roles decide first.
+        let other = labels(&["l_asis", "r_asis", "sacrum", "l_knee", "C7"]);
+        assert_ne!(MarkerSet::choose(&other).name, "Plug-in Gait full body");
     }
 }
