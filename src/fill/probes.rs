@@ -653,7 +653,14 @@ pub fn expected_errors(
     let probes = probes_per_length(measured, len, o);
     let stretches = stretches_at(measured, len, probes, PROBE_SEED, side);
     let (errors, lower_bound) = mean_error_per_method(work, o, |method, valid, limit| {
-        pooled_method_errors(work, method, &stretches, valid, limit)
+        match pooled_method_errors(work, method, &stretches, valid, limit) {
+            // Filled on fewer than half: the markers it suits, not the
+            // gap's (see MIN_POOLED_SHARE).
+            Estimate::Errors(e) if (e.len() as f64) < MIN_POOLED_SHARE * stretches.len() as f64 => {
+                Estimate::Errors(Vec::new())
+            }
+            e => e,
+        }
     });
     Expected {
         errors,
@@ -663,6 +670,18 @@ pub fn expected_errors(
         len,
     }
 }
+
+/// Least share of the pooled stretches a method must fill for its pooled
+/// estimate to stand: one that fills fewer was measured on the markers it
+/// suits, not on the gap's. Rigid fills only the markers of a rigid
+/// cluster: on the short full-body walks of docs/fill.md (arms and head,
+/// 2-3 s, whose 1 s gaps get the pooled estimate) the head's markers gave
+/// it 0.3 mm, and it was chosen for elbows, fingers and the spine at
+/// 2-10 mm (actual / expected 2.5-15). Without an estimate a method ranks
+/// after those with one. Measured on those 14 trials: 9 cascade lines
+/// lower by 2-34 %, none higher, the ratio lines outside 0.5-2 15 of 245
+/// -> 7 of 235; the trials without upper-body markers unchanged.
+pub const MIN_POOLED_SHARE: f64 = 0.5;
 
 /// Per method allowed by `o` (in [`Method::ALL`] order): the mean of the
 /// probe errors `errors` gives for it (each call gets the validity mask
@@ -865,6 +884,85 @@ mod tests {
             }
         }
         assert!(stopped > 0, "pattern never stopped early");
+    }
+
+    #[test]
+    fn a_method_that_fills_few_of_the_pooled_stretches_gets_no_pooled_estimate() {
+        // 16 markers: 4 move as one rigid cluster, the others each on
+        // their own (rigid, which needs three donors, can fill only the
+        // cluster's stretches); then the same trial with every marker in a
+        // rigid cluster of four.
+        let (frames, count) = (400, 16);
+        let build = |clusters: bool| {
+            let mut xyz = Vec::with_capacity(frames * count);
+            for f in 0..frames {
+                let t = f as f64 * 0.01;
+                for k in 0..count {
+                    let c = if clusters || k < 4 { k / 4 } else { k };
+                    let a = 0.7 * c as f64;
+                    let (s, co) = ((3.0 * t + a).sin(), (3.0 * t + a).cos());
+                    let off = [
+                        30.0 * (k % 4) as f64,
+                        20.0 * ((k + 1) % 3) as f64,
+                        10.0 * k as f64,
+                    ];
+                    // A rigid rotation of the offset about z, the cluster's
+                    // origin moving along its own path.
+                    xyz.push([
+                        1000.0 * t + 40.0 * s + co * off[0] - s * off[1] + 300.0 * c as f64,
+                        25.0 * (2.0 * t + a).cos() + s * off[0] + co * off[1],
+                        900.0 + 15.0 * co + off[2],
+                    ]);
+                }
+            }
+            xyz
+        };
+        let o = FillOptions::default();
+        let rigid = Method::ALL
+            .iter()
+            .position(|m| *m == Method::Rigid)
+            .unwrap();
+        let pca = Method::ALL.iter().position(|m| *m == Method::Pca).unwrap();
+        for (clusters, has_rigid) in [(false, false), (true, true)] {
+            let xyz = build(clusters);
+            let valid = vec![true; frames * count];
+            let m = Markers {
+                frames,
+                count,
+                rate: 100.0,
+                xyz: &xyz,
+                valid: &valid,
+                segments: &[],
+            };
+            let stretches = stretches_at(
+                &m,
+                40,
+                probes_per_length(&m, 40, &o),
+                PROBE_SEED,
+                Side::Interior,
+            );
+            let mut work = valid.clone();
+            let filled = stretches
+                .iter()
+                .filter(|g| {
+                    probe_error_in(&m, Method::Rigid, &[(**g, g.first..g.last + 1)], &mut work)
+                        .is_some()
+                })
+                .count();
+            let e = expected_errors(&m, &m, 40, &o, Side::Interior);
+            assert!(e.errors[pca].is_some());
+            assert_eq!(
+                e.errors[rigid].is_some(),
+                has_rigid,
+                "clusters {clusters}: rigid filled {filled} of {} stretches, {:?}",
+                stretches.len(),
+                e.errors
+            );
+            assert_eq!(
+                (filled as f64) >= MIN_POOLED_SHARE * stretches.len() as f64,
+                has_rigid
+            );
+        }
     }
 
     #[test]
