@@ -543,7 +543,8 @@ fn marker_method_errors(
 }
 
 /// `method`'s errors on the pooled `stretches` (stopped early past
-/// `limit`, see [`raced`]).
+/// `limit`, see [`raced`]), none if it filled fewer than
+/// [`MIN_POOLED_SHARE`] of them (the markers it suits, not the gap's).
 fn pooled_method_errors(
     work: &Markers,
     method: Method,
@@ -551,9 +552,14 @@ fn pooled_method_errors(
     valid: &mut [bool],
     limit: f64,
 ) -> Estimate {
-    raced(stretches, limit, |g| {
+    match raced(stretches, limit, |g| {
         probe_error_in(work, method, &[(*g, g.first..g.last + 1)], valid)
-    })
+    }) {
+        Estimate::Errors(e) if (e.len() as f64) < MIN_POOLED_SHARE * stretches.len() as f64 => {
+            Estimate::Errors(Vec::new())
+        }
+        e => e,
+    }
 }
 
 /// Frames where `marker` is measured.
@@ -653,14 +659,7 @@ pub fn expected_errors(
     let probes = probes_per_length(measured, len, o);
     let stretches = stretches_at(measured, len, probes, PROBE_SEED, side);
     let (errors, lower_bound) = mean_error_per_method(work, o, |method, valid, limit| {
-        match pooled_method_errors(work, method, &stretches, valid, limit) {
-            // Filled on fewer than half: the markers it suits, not the
-            // gap's (see MIN_POOLED_SHARE).
-            Estimate::Errors(e) if (e.len() as f64) < MIN_POOLED_SHARE * stretches.len() as f64 => {
-                Estimate::Errors(Vec::new())
-            }
-            e => e,
-        }
+        pooled_method_errors(work, method, &stretches, valid, limit)
     });
     Expected {
         errors,
