@@ -478,7 +478,10 @@ fn raced<T>(probes: &[T], limit: f64, mut error: impl FnMut(&T) -> Option<f64>) 
 
 /// Measures in full the errors of `e`'s methods whose probes stopped
 /// early, on the same probes (`marker`'s own, or the pooled ones, as
-/// `e.source` says) and the same `work`.
+/// `e.source` says) in `work` as it is now: the same as when `e` was made
+/// if that was for this gap, with the fills of the gaps since if it was
+/// for an earlier gap of the marker and length bucket (whose probes these
+/// are).
 pub fn complete(
     work: &Markers,
     measured: &Markers,
