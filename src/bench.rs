@@ -104,32 +104,24 @@ pub struct FillBenchFile {
     pub markers_by: String,
     /// Rows of [`crate::fill::evaluate::evaluate`].
     pub rows: Vec<crate::fill::evaluate::EvalRow>,
-    /// The gaps the rows were scored on, with the markers' data
-    /// (`bench fill --gaps-out`; not in `--json`).
+    /// The gaps the rows were scored on, with the markers' data, when
+    /// asked for (`bench fill --gaps-out`; not in `--json`).
     #[serde(skip)]
-    pub gaps: FillGaps,
+    pub gaps: Option<FillGaps>,
 }
 
-/// What `bench fill --gaps-out` writes for one trial: the evaluated
-/// markers, their measured positions and every window the cascade was
-/// scored on, so that a filler outside poulaine (`tools/fill_peers.py`
-/// runs PredictMissingMarkers and a cubic spline) is scored on the very
-/// same gaps.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+/// What `bench fill --gaps-out` writes for one trial beside its path,
+/// rate, frames and marker labels: the evaluated markers' measured
+/// positions and every window the cascade was scored on, so that a filler
+/// outside poulaine (`tools/fill_peers.py` runs PredictMissingMarkers and
+/// a cubic spline) is scored on the very same gaps.
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct FillGaps {
-    /// The file.
-    pub path: PathBuf,
-    /// Frame rate, Hz.
-    pub rate: f64,
-    /// Frames.
-    pub frames: usize,
-    /// Labels of the evaluated markers (window gaps index into these).
-    pub labels: Vec<String>,
     /// The C3D point index (0-based, in `POINT:LABELS` order) of each
     /// evaluated marker, for reading them back with another reader.
     pub points: Vec<usize>,
-    /// Positions in mm, frame-major (`frame * labels.len() + marker`):
-    /// every evaluated marker is measured in every frame.
+    /// Positions in mm, frame-major (`frame * markers + marker`): every
+    /// evaluated marker is measured in every frame.
     pub positions: Vec<[f64; 3]>,
     /// The windows of each scenario and length, with the cascade's RMSE.
     pub lines: Vec<crate::fill::evaluate::EvalWindows>,
@@ -182,11 +174,14 @@ pub const MIN_EVAL_MARKERS: usize = 10;
 
 /// Runs the gap-filling evaluation on `files`, with the markers of `set`
 /// that are measured in every frame (`auto`: the built-in set the labels
-/// fit; `none`: every complete trajectory, see `eval_markers`).
+/// fit; `none`: every complete trajectory, see `eval_markers`); with
+/// `keep_gaps`, each file keeps its windows and markers' data
+/// ([`FillGaps`]).
 pub fn bench_fill(
     files: &[PathBuf],
     set: &crate::fill::markerset::MarkerSet,
     windows: usize,
+    keep_gaps: bool,
 ) -> crate::c3d::Result<FillBench> {
     use crate::fill::{evaluate, markers};
     let mut out = Vec::new();
@@ -204,15 +199,11 @@ pub fn bench_fill(
             markers: t.labels.clone(),
             markers_by: by,
             rows: e.rows,
-            gaps: FillGaps {
-                path: path.clone(),
-                rate: t.rate,
-                frames: t.frames,
-                labels: t.labels.clone(),
+            gaps: keep_gaps.then(|| FillGaps {
                 points: t.points.clone(),
-                positions: t.xyz.clone(),
+                positions: t.xyz,
                 lines: e.windows,
-            },
+            }),
         });
     }
     let mut mean = Vec::new();

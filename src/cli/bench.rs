@@ -233,10 +233,23 @@ pub fn run(what: Command) -> anyhow::Result<()> {
                 poulaine::fill::markerset::MarkerSet::load(&markerset)
                     .map_err(|e| anyhow::anyhow!(e))?
             };
-            let r = poulaine::bench::bench_fill(&files, &set, windows)?;
+            let r = poulaine::bench::bench_fill(&files, &set, windows, gaps_out.is_some())?;
             if let Some(out) = &gaps_out {
-                let gaps: Vec<&poulaine::bench::FillGaps> =
-                    r.files.iter().map(|f| &f.gaps).collect();
+                let gaps: Vec<serde_json::Value> = r
+                    .files
+                    .iter()
+                    .map(|f| {
+                        serde_json::json!({
+                            "path": f.path,
+                            "rate": f.rate,
+                            "frames": f.frames,
+                            "labels": f.markers,
+                            "points": f.gaps.as_ref().map(|g| &g.points),
+                            "positions": f.gaps.as_ref().map(|g| &g.positions),
+                            "lines": f.gaps.as_ref().map(|g| &g.lines),
+                        })
+                    })
+                    .collect();
                 let bytes = serde_json::to_vec(&serde_json::json!({
                     "written_by": concat!("poulaine ", env!("CARGO_PKG_VERSION"), " bench fill --gaps-out"),
                     "files": gaps,

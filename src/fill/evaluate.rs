@@ -241,18 +241,7 @@ pub fn evaluate(m: &Markers, segment: &[Option<usize>], windows: usize, seed: u6
             drawn.push(EvalWindows {
                 scenario: scenario.to_string(),
                 length_s,
-                windows: trials
-                    .iter()
-                    .map(|gaps| {
-                        gaps.iter()
-                            .map(|g| HiddenGap {
-                                marker: g.marker,
-                                first: g.first,
-                                last: g.last,
-                            })
-                            .collect()
-                    })
-                    .collect(),
+                windows: trials,
                 cascade_rmse_mm: cascade_rmse,
             });
         }
@@ -272,23 +261,12 @@ pub struct EvalWindows {
     pub scenario: String,
     /// Gap length, s.
     pub length_s: f64,
-    /// Each window's hidden stretches.
-    pub windows: Vec<Vec<HiddenGap>>,
+    /// Each window's hidden stretches (markers index into the evaluated
+    /// markers, frames 0-based).
+    pub windows: Vec<Vec<Gap>>,
     /// The cascade's RMSE on each window, mm (None: not every stretch
     /// filled).
     pub cascade_rmse_mm: Vec<Option<f64>>,
-}
-
-/// One hidden stretch of a window: a marker (index into the evaluated
-/// markers) over frames `first..=last` (0-based).
-#[derive(Clone, Copy, Debug, Serialize)]
-pub struct HiddenGap {
-    /// Marker index.
-    pub marker: usize,
-    /// First hidden frame.
-    pub first: usize,
-    /// Last hidden frame (inclusive).
-    pub last: usize,
 }
 
 /// The whole evaluation of one trial: its lines, and the windows they

@@ -4,7 +4,7 @@ use super::markers::Markers;
 
 /// Frames `first..=last` (0-based data indices) where marker `marker` is
 /// missing, with valid samples (or the trial's ends) on both sides.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Gap {
     /// Marker index.
     pub marker: usize,
