@@ -202,7 +202,7 @@ def window_error(truth, filled, window):
     sq, n = 0.0, 0
     for g in window:
         a = filled[g["first"] : g["last"] + 1, g["marker"], :]
-        if a is None or np.isnan(a).any():
+        if np.isnan(a).any():
             return None
         b = truth[g["first"] : g["last"] + 1, g["marker"], :]
         sq += float(((a - b) ** 2).sum())
