@@ -363,14 +363,7 @@ mod tests {
                 })
                 .collect();
             let valid: Vec<bool> = (0..frames * count).map(|_| rng.uniform() > 0.3).collect();
-            let m = Markers {
-                frames,
-                count,
-                rate: 100.0,
-                xyz: &xyz,
-                valid: &valid,
-                segments: &[],
-            };
+            let m = Markers::at_100_hz(frames, count, &xyz, &valid);
             for g in fill(&m, &FillOptions::default()) {
                 assert!(g.gap.last < frames);
                 for f in g.gap.range() {

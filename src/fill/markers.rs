@@ -24,6 +24,27 @@ pub struct Markers<'a> {
     pub segments: &'a [Option<u16>],
 }
 
+#[cfg(test)]
+impl<'a> Markers<'a> {
+    /// A trial of `frames` × `count` markers at 100 Hz without a marker
+    /// set, as the fill's unit tests build them.
+    pub(crate) fn at_100_hz(
+        frames: usize,
+        count: usize,
+        xyz: &'a [[f64; 3]],
+        valid: &'a [bool],
+    ) -> Markers<'a> {
+        Markers {
+            frames,
+            count,
+            rate: 100.0,
+            xyz,
+            valid,
+            segments: &[],
+        }
+    }
+}
+
 impl Markers<'_> {
     /// Position of marker `m` at frame `f` (meaningful only if valid).
     pub fn at(&self, f: usize, m: usize) -> [f64; 3] {

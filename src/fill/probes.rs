@@ -745,23 +745,6 @@ fn mean_error_per_method(
 mod tests {
     use super::*;
 
-    /// A trial of `frames` × `count` markers at 100 Hz without a marker set.
-    fn at_100_hz<'a>(
-        frames: usize,
-        count: usize,
-        xyz: &'a [[f64; 3]],
-        valid: &'a [bool],
-    ) -> Markers<'a> {
-        Markers {
-            frames,
-            count,
-            rate: 100.0,
-            xyz,
-            valid,
-            segments: &[],
-        }
-    }
-
     #[test]
     fn edge_probes_touch_the_same_end_on_markers_measured_there() {
         // 4 markers, 200 frames; marker 2 missing over the first 40
@@ -773,7 +756,7 @@ mod tests {
             valid[f * count + 2] = false;
             valid[(frames - 1 - f) * count + 3] = false;
         }
-        let m = at_100_hz(frames, count, &xyz, &valid);
+        let m = Markers::at_100_hz(frames, count, &xyz, &valid);
         let start = stretches_at(&m, 25, 10, 1, Side::Start);
         assert_eq!(start.len(), 3, "{start:?}");
         assert!(
@@ -855,7 +838,7 @@ mod tests {
             }
         }
         let valid = vec![true; frames * count];
-        let m = at_100_hz(frames, count, &xyz, &valid);
+        let m = Markers::at_100_hz(frames, count, &xyz, &valid);
         let o = FillOptions::default();
         let mut stopped = 0;
         for marker in 0..count {
@@ -931,7 +914,7 @@ mod tests {
         for (clusters, has_rigid) in [(false, false), (true, true)] {
             let xyz = build(clusters);
             let valid = vec![true; frames * count];
-            let m = at_100_hz(frames, count, &xyz, &valid);
+            let m = Markers::at_100_hz(frames, count, &xyz, &valid);
             let stretches = stretches_at(
                 &m,
                 40,
@@ -971,7 +954,7 @@ mod tests {
         for f in 100..160 {
             valid[f * count + 1] = false;
         }
-        let m = at_100_hz(frames, count, &xyz, &valid);
+        let m = Markers::at_100_hz(frames, count, &xyz, &valid);
         let p = marker_probes(&m, 1, 20, 6, 7, Side::Interior);
         assert_eq!(p.len(), 6, "{p:?}");
         for q in &p {
@@ -1031,7 +1014,7 @@ mod tests {
     fn pca_probes_share_a_fit_within_the_budget_apart_and_with_the_same_donors() {
         let (frames, count) = (300, 5);
         let (xyz, valid) = circles(frames, count);
-        let m = at_100_hz(frames, count, &xyz, &valid);
+        let m = Markers::at_100_hz(frames, count, &xyz, &valid);
         let gap = |first: usize| Gap {
             marker: 1,
             first,
@@ -1094,7 +1077,7 @@ mod tests {
     fn a_probe_is_scored_in_its_view_and_the_workspace_comes_back_whole() {
         let (frames, count) = (240, 5);
         let (xyz, valid) = circles(frames, count);
-        let m = at_100_hz(frames, count, &xyz, &valid);
+        let m = Markers::at_100_hz(frames, count, &xyz, &valid);
         let mut work = valid.clone();
         // One-sided at the start of a view cut at frame 50: the spline,
         // which needs both sides, refuses; the same stretch inside the

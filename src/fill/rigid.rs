@@ -253,14 +253,7 @@ mod tests {
                     valid[f * count + k] = rng.uniform() > 0.1 * (k % 3) as f64;
                 }
             }
-            let m = Markers {
-                frames,
-                count,
-                rate: 100.0,
-                xyz: &xyz,
-                valid: &valid,
-                segments: &[],
-            };
+            let m = Markers::at_100_hz(frames, count, &xyz, &valid);
             for a in 0..count {
                 for b in 0..count {
                     let whole = distance_sd(&m, a, b);
